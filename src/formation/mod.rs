@@ -1,0 +1,689 @@
+//! Formations: the file model (schema v1), validation, docking topology and generated families.
+//!
+//! A [`Formation`] is a validated set of n ≥ 3 modules with centers in metres, an optional wheel
+//! heading each (radians), the wheel radius R and the docked center distance d. Positions are
+//! kept in file coordinates; [`Formation::positions`] gives r_i in the structure frame (origin at
+//! the centroid of the module centers unless the file sets `origin`).
+
+pub mod families;
+pub mod file;
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use serde_json::{Map, Value};
+
+pub use file::{Attach, FormationFile, ModuleEntry, SCHEMA_VERSION};
+
+/// Default omni-wheel radius R, metres (paper Table I).
+pub const DEFAULT_WHEEL_RADIUS: f64 = 0.028;
+/// Default docked center-to-center distance d, metres (paper Table I).
+pub const DEFAULT_MODULE_DIAMETER: f64 = 0.100;
+/// Relative tolerance on a dock's center distance: |dist − d| ≤ DOCK_TOLERANCE · d.
+pub const DOCK_TOLERANCE: f64 = 0.01;
+/// Number of faces of a module's contour (a regular 24-gon, one face every 15°).
+pub const FACES: i64 = 24;
+
+/// Why a formation could not be read; every variant names the file and, where it applies, the field.
+#[derive(Debug, thiserror::Error)]
+pub enum FormationError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        /// File name as given (`-` for stdin).
+        file: String,
+        /// Underlying I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The text is not valid JSON.
+    #[error("{file}: malformed JSON at line {line}, column {column}: {message}")]
+    Syntax {
+        /// File name as given.
+        file: String,
+        /// 1-based line of the error.
+        line: usize,
+        /// 1-based column of the error.
+        column: usize,
+        /// What the parser said.
+        message: String,
+    },
+    /// A field is missing, of the wrong type, unknown, or has an invalid value.
+    #[error("{file}: field `{field}`: {message}")]
+    Field {
+        /// File name as given.
+        file: String,
+        /// JSON path of the field, e.g. `modules[2].x`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+}
+
+/// One module of a validated formation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Module {
+    /// Unique id.
+    pub id: String,
+    /// Center x in metres, file frame.
+    pub x: f64,
+    /// Center y in metres, file frame.
+    pub y: f64,
+    /// Wheel heading in radians (structure frame), if known.
+    pub heading: Option<f64>,
+}
+
+/// A validated formation of n ≥ 3 docked modules.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Formation {
+    /// Human name.
+    pub name: String,
+    /// Omni-wheel radius R, metres.
+    pub wheel_radius: f64,
+    /// Docked center-to-center distance d, metres.
+    pub module_diameter: f64,
+    /// Structure origin in file coordinates, metres, when the file gives one.
+    pub origin: Option<[f64; 2]>,
+    /// The modules, in file order.
+    pub modules: Vec<Module>,
+    /// Docks as index pairs (i < j), declared or inferred.
+    pub docks: Vec<(usize, usize)>,
+    /// Whether the docks were declared in the file (otherwise inferred from contact distance).
+    pub docks_declared: bool,
+    /// The `optimization` report carried by a result file, verbatim.
+    pub optimization: Option<Map<String, Value>>,
+    /// The `energy_check` object carried by a result file, verbatim.
+    pub energy_check: Option<Map<String, Value>>,
+}
+
+fn field_err(file: &str, field: impl Into<String>, message: impl Into<String>) -> FormationError {
+    FormationError::Field {
+        file: file.to_string(),
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+impl Formation {
+    /// Reads and validates a formation file; `-` reads standard input.
+    pub fn from_path(path: &Path) -> Result<Formation, FormationError> {
+        let file = path.display().to_string();
+        let text = if file == "-" {
+            let mut s = String::new();
+            std::io::Read::read_to_string(&mut std::io::stdin(), &mut s).map_err(|source| {
+                FormationError::Io {
+                    file: file.clone(),
+                    source,
+                }
+            })?;
+            s
+        } else {
+            std::fs::read_to_string(path).map_err(|source| FormationError::Io {
+                file: file.clone(),
+                source,
+            })?
+        };
+        let stem = if file == "-" {
+            "stdin".to_string()
+        } else {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "formation".into())
+        };
+        Self::from_json_str(&text, &file, &stem)
+    }
+
+    /// Parses and validates formation JSON; `file` names the source in errors, `stem` is the default name.
+    pub fn from_json_str(text: &str, file: &str, stem: &str) -> Result<Formation, FormationError> {
+        let raw = parse_file(text, file)?;
+        Self::from_file_model(raw, file, stem)
+    }
+
+    /// Validates an already-parsed file model.
+    pub fn from_file_model(
+        raw: FormationFile,
+        file: &str,
+        stem: &str,
+    ) -> Result<Formation, FormationError> {
+        if let Some(v) = raw.schema_version {
+            if v != SCHEMA_VERSION {
+                return Err(field_err(
+                    file,
+                    "schema_version",
+                    format!("version {v} is not supported (this omniform reads version {SCHEMA_VERSION})"),
+                ));
+            }
+        }
+        let wheel_radius = positive(file, "wheel_radius", raw.wheel_radius, DEFAULT_WHEEL_RADIUS)?;
+        let module_diameter = positive(
+            file,
+            "module_diameter",
+            raw.module_diameter,
+            DEFAULT_MODULE_DIAMETER,
+        )?;
+        if let Some(o) = raw.origin {
+            for (k, v) in o.iter().enumerate() {
+                if !v.is_finite() {
+                    return Err(field_err(
+                        file,
+                        format!("origin[{k}]"),
+                        "must be a finite number (metres)",
+                    ));
+                }
+            }
+        }
+        let n = raw.modules.len();
+        if n < 3 {
+            return Err(field_err(
+                file,
+                "modules",
+                format!("a structure needs at least 3 modules, found {n}"),
+            ));
+        }
+        // Ids and positions; `attach` refers to earlier modules only.
+        let mut index: HashMap<String, usize> = HashMap::with_capacity(n);
+        let mut modules: Vec<Module> = Vec::with_capacity(n);
+        let mut attach_docks: Vec<(usize, usize)> = Vec::new();
+        for (i, m) in raw.modules.iter().enumerate() {
+            let id = m.id.clone().unwrap_or_else(|| i.to_string());
+            if id.is_empty() {
+                return Err(field_err(
+                    file,
+                    format!("modules[{i}].id"),
+                    "must not be empty",
+                ));
+            }
+            if let Some(&j) = index.get(&id) {
+                return Err(field_err(
+                    file,
+                    format!("modules[{i}].id"),
+                    format!("duplicate id \"{id}\" (already used by modules[{j}])"),
+                ));
+            }
+            let (x, y) = match (&m.attach, m.x, m.y) {
+                (Some(a), None, None) => {
+                    let Some(&j) = index.get(&a.to) else {
+                        return Err(field_err(
+                            file,
+                            format!("modules[{i}].attach.to"),
+                            format!("\"{}\" is not the id of an earlier module", a.to),
+                        ));
+                    };
+                    if !(0..FACES).contains(&a.face) {
+                        return Err(field_err(
+                            file,
+                            format!("modules[{i}].attach.face"),
+                            format!("face {} is out of range 0..=23 (faces every 15°)", a.face),
+                        ));
+                    }
+                    let (x, y) = face_position(modules[j].x, modules[j].y, a.face, module_diameter);
+                    attach_docks.push((j.min(i), j.max(i)));
+                    (x, y)
+                }
+                (Some(_), _, _) => {
+                    return Err(field_err(
+                        file,
+                        format!("modules[{i}]"),
+                        "give either `x` and `y` or `attach`, not both",
+                    ))
+                }
+                (None, Some(x), Some(y)) => (
+                    finite(file, &format!("modules[{i}].x"), x)?,
+                    finite(file, &format!("modules[{i}].y"), y)?,
+                ),
+                (None, None, _) => {
+                    return Err(field_err(
+                        file,
+                        format!("modules[{i}].x"),
+                        "missing: give `x` and `y` in metres, or `attach`",
+                    ))
+                }
+                (None, _, None) => {
+                    return Err(field_err(
+                        file,
+                        format!("modules[{i}].y"),
+                        "missing: give `x` and `y` in metres, or `attach`",
+                    ))
+                }
+            };
+            let heading = match m.heading {
+                Some(h) => Some(finite(file, &format!("modules[{i}].heading"), h)?),
+                None => None,
+            };
+            index.insert(id.clone(), i);
+            modules.push(Module { id, x, y, heading });
+        }
+        let tol = DOCK_TOLERANCE * module_diameter;
+        // Overlap: any two centers closer than d − tol.
+        for i in 0..n {
+            for j in i + 1..n {
+                let dist = distance(&modules[i], &modules[j]);
+                if dist < module_diameter - tol {
+                    return Err(field_err(
+                        file,
+                        format!("modules[{j}]"),
+                        format!(
+                            "\"{}\" overlaps \"{}\": centers {:.4} m apart, less than the module diameter {:.4} m",
+                            modules[j].id, modules[i].id, dist, module_diameter
+                        ),
+                    ));
+                }
+            }
+        }
+        let docks_declared = raw.docks.is_some();
+        let mut docks: Vec<(usize, usize)> = Vec::new();
+        if let Some(list) = &raw.docks {
+            for (k, [a, b]) in list.iter().enumerate() {
+                let lookup = |name: &String, side: usize| {
+                    index.get(name).copied().ok_or_else(|| {
+                        field_err(
+                            file,
+                            format!("docks[{k}][{side}]"),
+                            format!("\"{name}\" is not a module id"),
+                        )
+                    })
+                };
+                let i = lookup(a, 0)?;
+                let j = lookup(b, 1)?;
+                if i == j {
+                    return Err(field_err(
+                        file,
+                        format!("docks[{k}]"),
+                        format!("docks \"{a}\" to itself"),
+                    ));
+                }
+                let dist = distance(&modules[i], &modules[j]);
+                if (dist - module_diameter).abs() > tol {
+                    return Err(field_err(
+                        file,
+                        format!("docks[{k}]"),
+                        format!(
+                            "\"{a}\" and \"{b}\" are {dist:.4} m apart; docked modules are {module_diameter:.4} m ± {tol:.4} m apart"
+                        ),
+                    ));
+                }
+                let pair = (i.min(j), i.max(j));
+                if docks.contains(&pair) {
+                    return Err(field_err(
+                        file,
+                        format!("docks[{k}]"),
+                        format!("\"{a}\"–\"{b}\" is declared twice"),
+                    ));
+                }
+                docks.push(pair);
+            }
+            for p in attach_docks {
+                if !docks.contains(&p) {
+                    docks.push(p);
+                }
+            }
+        } else {
+            docks = infer_docks(&modules, module_diameter);
+        }
+        if let Some(unreached) = first_unconnected(n, &docks) {
+            let how = if docks_declared {
+                "declared"
+            } else {
+                "inferred from contact distance"
+            };
+            return Err(field_err(
+                file,
+                "docks",
+                format!(
+                    "the docking graph ({how}) is not connected: \"{}\" cannot be reached from \"{}\"",
+                    modules[unreached].id, modules[0].id
+                ),
+            ));
+        }
+        let name = raw.name.unwrap_or_else(|| stem.to_string());
+        Ok(Formation {
+            name,
+            wheel_radius,
+            module_diameter,
+            origin: raw.origin,
+            modules,
+            docks,
+            docks_declared,
+            optimization: raw.optimization,
+            energy_check: raw.energy_check,
+        })
+    }
+
+    /// Builds a formation from module centers (metres) with default R and d; docks are inferred.
+    pub fn from_centers(name: &str, centers: &[[f64; 2]]) -> Result<Formation, FormationError> {
+        Self::from_centers_with(name, centers, DEFAULT_WHEEL_RADIUS, DEFAULT_MODULE_DIAMETER)
+    }
+
+    /// Builds a formation from module centers (metres) with the given R and d (metres).
+    pub fn from_centers_with(
+        name: &str,
+        centers: &[[f64; 2]],
+        wheel_radius: f64,
+        module_diameter: f64,
+    ) -> Result<Formation, FormationError> {
+        let raw = FormationFile {
+            schema_version: None,
+            name: Some(name.to_string()),
+            wheel_radius: Some(wheel_radius),
+            module_diameter: Some(module_diameter),
+            origin: None,
+            modules: centers
+                .iter()
+                .map(|c| ModuleEntry {
+                    id: None,
+                    x: Some(c[0]),
+                    y: Some(c[1]),
+                    attach: None,
+                    heading: None,
+                })
+                .collect(),
+            docks: None,
+            optimization: None,
+            energy_check: None,
+        };
+        Self::from_file_model(raw, name, name)
+    }
+
+    /// Number of modules n.
+    pub fn len(&self) -> usize {
+        self.modules.len()
+    }
+
+    /// Always false: a validated formation has at least 3 modules.
+    pub fn is_empty(&self) -> bool {
+        self.modules.is_empty()
+    }
+
+    /// Structure origin in file coordinates (metres): the given `origin` or the centroid.
+    pub fn origin_point(&self) -> [f64; 2] {
+        self.origin.unwrap_or_else(|| {
+            let n = self.modules.len() as f64;
+            let (sx, sy) = self
+                .modules
+                .iter()
+                .fold((0.0, 0.0), |(a, b), m| (a + m.x, b + m.y));
+            [sx / n, sy / n]
+        })
+    }
+
+    /// Module centers r_i in the structure frame, metres.
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        let o = self.origin_point();
+        self.modules
+            .iter()
+            .map(|m| [m.x - o[0], m.y - o[1]])
+            .collect()
+    }
+
+    /// All wheel headings (radians) when every module has one.
+    pub fn headings(&self) -> Option<Vec<f64>> {
+        self.modules.iter().map(|m| m.heading).collect()
+    }
+
+    /// A copy with the given headings (radians) and no report objects.
+    pub fn with_headings(&self, headings: &[f64]) -> Formation {
+        assert_eq!(headings.len(), self.modules.len(), "one heading per module");
+        let mut f = self.clone();
+        for (m, &h) in f.modules.iter_mut().zip(headings) {
+            m.heading = Some(h);
+        }
+        f.optimization = None;
+        f.energy_check = None;
+        f
+    }
+
+    /// The file model of this formation: explicit coordinates and docks, headings where known.
+    pub fn to_file_model(&self) -> FormationFile {
+        FormationFile {
+            schema_version: Some(SCHEMA_VERSION),
+            name: Some(self.name.clone()),
+            wheel_radius: Some(self.wheel_radius),
+            module_diameter: Some(self.module_diameter),
+            origin: self.origin,
+            modules: self
+                .modules
+                .iter()
+                .map(|m| ModuleEntry {
+                    id: Some(m.id.clone()),
+                    x: Some(m.x),
+                    y: Some(m.y),
+                    attach: None,
+                    heading: m.heading,
+                })
+                .collect(),
+            docks: Some(
+                self.docks
+                    .iter()
+                    .map(|&(i, j)| [self.modules[i].id.clone(), self.modules[j].id.clone()])
+                    .collect(),
+            ),
+            optimization: self.optimization.clone(),
+            energy_check: self.energy_check.clone(),
+        }
+    }
+
+    /// Pretty JSON of this formation (a result file when `optimization` is set), newline-terminated.
+    pub fn to_json_string(&self) -> String {
+        let mut s =
+            serde_json::to_string_pretty(&self.to_file_model()).expect("formation serializes");
+        s.push('\n');
+        s
+    }
+}
+
+/// Parses formation JSON into the file model, naming the field of any type error.
+pub fn parse_file(text: &str, file: &str) -> Result<FormationFile, FormationError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let parsed: Result<FormationFile, _> = serde_path_to_error::deserialize(&mut de);
+    let raw = match parsed {
+        Ok(raw) => raw,
+        Err(e) => {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            return Err(json_error(file, &path, inner));
+        }
+    };
+    de.end().map_err(|e| json_error(file, ".", e))?;
+    Ok(raw)
+}
+
+fn json_error(file: &str, path: &str, e: serde_json::Error) -> FormationError {
+    use serde_json::error::Category;
+    match e.classify() {
+        Category::Syntax | Category::Eof | Category::Io => FormationError::Syntax {
+            file: file.to_string(),
+            line: e.line(),
+            column: e.column(),
+            message: strip_position(&e.to_string()),
+        },
+        Category::Data => {
+            let field = if path == "." || path.is_empty() {
+                "(top level)".to_string()
+            } else {
+                path.to_string()
+            };
+            field_err(file, field, strip_position(&e.to_string()))
+        }
+    }
+}
+
+fn strip_position(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(k) => msg[..k].to_string(),
+        None => msg.to_string(),
+    }
+}
+
+fn positive(file: &str, field: &str, v: Option<f64>, default: f64) -> Result<f64, FormationError> {
+    match v {
+        None => Ok(default),
+        Some(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Some(v) => Err(field_err(
+            file,
+            field,
+            format!("must be a positive number of metres, got {v}"),
+        )),
+    }
+}
+
+fn finite(file: &str, field: &str, v: f64) -> Result<f64, FormationError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(field_err(
+            file,
+            field,
+            format!("must be a finite number, got {v}"),
+        ))
+    }
+}
+
+fn distance(a: &Module, b: &Module) -> f64 {
+    (a.x - b.x).hypot(a.y - b.y)
+}
+
+/// Center of a module docked on face `face` (every 15° CCW from +x) of a module at (x, y), metres.
+pub fn face_position(x: f64, y: f64, face: i64, diameter: f64) -> (f64, f64) {
+    let a = (face.rem_euclid(FACES) as f64) * std::f64::consts::PI / 12.0;
+    (x + diameter * a.cos(), y + diameter * a.sin())
+}
+
+/// Docks inferred from contact: pairs whose centers are d apart within the dock tolerance.
+pub fn infer_docks(modules: &[Module], diameter: f64) -> Vec<(usize, usize)> {
+    let tol = DOCK_TOLERANCE * diameter;
+    let mut docks = Vec::new();
+    for i in 0..modules.len() {
+        for j in i + 1..modules.len() {
+            if (distance(&modules[i], &modules[j]) - diameter).abs() <= tol {
+                docks.push((i, j));
+            }
+        }
+    }
+    docks
+}
+
+/// First module index not reachable from module 0 through `docks`, if any.
+fn first_unconnected(n: usize, docks: &[(usize, usize)]) -> Option<usize> {
+    let mut adj = vec![Vec::new(); n];
+    for &(i, j) in docks {
+        adj[i].push(j);
+        adj[j].push(i);
+    }
+    let mut seen = vec![false; n];
+    let mut stack = vec![0];
+    seen[0] = true;
+    while let Some(i) = stack.pop() {
+        for &j in &adj[i] {
+            if !seen[j] {
+                seen[j] = true;
+                stack.push(j);
+            }
+        }
+    }
+    seen.iter().position(|s| !s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Formation, FormationError> {
+        Formation::from_json_str(text, "t.json", "t")
+    }
+
+    const TRI: &str =
+        r#"{"modules":[{"x":0,"y":0},{"x":0.1,"y":0},{"x":0.05,"y":0.08660254037844387}]}"#;
+
+    #[test]
+    fn triangle_reads_with_defaults_and_inferred_docks() {
+        let f = parse(TRI).unwrap();
+        assert_eq!(f.len(), 3);
+        assert_eq!(f.name, "t");
+        assert_eq!(f.wheel_radius, DEFAULT_WHEEL_RADIUS);
+        assert_eq!(f.docks, vec![(0, 1), (0, 2), (1, 2)]);
+        let c: [f64; 2] = f
+            .positions()
+            .iter()
+            .fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
+        assert!(c[0].abs() < 1e-15 && c[1].abs() < 1e-15, "centroid origin");
+    }
+
+    #[test]
+    fn attach_places_on_faces() {
+        let f = parse(
+            r#"{"modules":[{"id":"a","x":0,"y":0},{"id":"b","attach":{"to":"a","face":0}},
+                {"id":"c","attach":{"to":"a","face":4}}]}"#,
+        )
+        .unwrap();
+        assert!((f.modules[1].x - 0.1).abs() < 1e-15);
+        let (x, y) = (f.modules[2].x, f.modules[2].y);
+        assert!(
+            (x - 0.05).abs() < 1e-15
+                && (y - 0.1 * (std::f64::consts::PI / 3.0).sin()).abs() < 1e-15
+        );
+    }
+
+    fn field_of(e: FormationError) -> String {
+        match e {
+            FormationError::Field { field, .. } => field,
+            other => panic!("expected a field error, got {other}"),
+        }
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let cases = [
+            (r#"{"modules":[{"x":0,"y":0},{"x":0.1,"y":0}]}"#, "modules"),
+            (
+                r#"{"modules":[{"x":0,"y":0},{"x":0.1,"y":0},{"x":0.2}]}"#,
+                "modules[2].y",
+            ),
+            (
+                r#"{"modules":[{"x":0,"y":0},{"x":0.1,"y":0},{"x":0.2,"y":0,"colour":1}]}"#,
+                "modules[2]",
+            ),
+            (r#"{"wheel_radius":-1,"modules":[]}"#, "wheel_radius"),
+            (
+                r#"{"modules":[{"x":0,"y":0},{"x":0.05,"y":0},{"x":0.2,"y":0}]}"#,
+                "modules[1]",
+            ),
+            (
+                r#"{"modules":[{"x":0,"y":0},{"x":0.1,"y":0},{"x":0.3,"y":0}]}"#,
+                "docks",
+            ),
+            (
+                r#"{"modules":[{"id":"a","x":0,"y":0},{"id":"a","x":0.1,"y":0},{"x":0.2,"y":0}]}"#,
+                "modules[1].id",
+            ),
+        ];
+        for (text, want) in cases {
+            let got = field_of(parse(text).unwrap_err());
+            assert!(
+                got.starts_with(want),
+                "{text}: got field {got}, want {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn malformed_json_is_a_syntax_error() {
+        assert!(matches!(
+            parse("{\"modules\": [").unwrap_err(),
+            FormationError::Syntax { .. }
+        ));
+    }
+
+    #[test]
+    fn round_trip_keeps_everything() {
+        let f = parse(TRI).unwrap().with_headings(&[0.1, 0.2, 0.3]);
+        let g = parse(&f.to_json_string()).unwrap();
+        assert_eq!(
+            f,
+            Formation {
+                docks_declared: false,
+                ..g.clone()
+            }
+        );
+        assert_eq!(g.headings().unwrap(), vec![0.1, 0.2, 0.3]);
+    }
+}

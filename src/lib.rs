@@ -1,0 +1,22 @@
+//! # omniform
+//!
+//! Optimal wheel headings, control and simulation for modular omnidirectional robot structures
+//! built from single-wheeled modules (Wang, Su et al., "Aggregating Single-wheeled Mobile Robots for
+//! Omnidirectional Movements", BIGAI).
+//!
+//! Data flows one way: [`formation`] (file model, validation) → [`kinematics`] (the matrix M) →
+//! [`objective`] (f(θ) = cond(M) + σ_max(M)², rank rule, lower bound) → [`optimize`] (multi-start
+//! Nelder-Mead and particle swarm, structured polish) → [`report`] (result files, checks) →
+//! [`plot`]. SI units throughout: metres, radians, seconds.
+
+pub mod formation;
+pub mod io;
+pub mod kinematics;
+pub mod objective;
+pub mod optimize;
+pub mod plot;
+pub mod report;
+pub mod sweep;
+
+pub use formation::{Formation, FormationError};
+pub use objective::{Evaluation, Objective};

@@ -1,0 +1,427 @@
+//! The heading objective f(θ) = cond(M) + σ_max(M)² (DESIGN.md §4), its rank rule and lower bound.
+//!
+//! Two evaluations agree to 1e-10 relative wherever the fast one is used:
+//! - **fast path**: the 3×3 Gram matrix G = MᵀM = (1/R²) Σ m̂_i m̂_iᵀ accumulated in one pass, its
+//!   eigenvalues λ₁ ≥ λ₂ ≥ λ₃ in closed form, σ_k = √λ_k. Squaring M loses accuracy in σ_min as
+//!   ε·cond², so the fast path is used only when cond < [`FAST_PATH_MAX_COND`];
+//! - **SVD**: faer's singular values of the n × 3 matrix M, used near rank loss and for reports.
+//!
+//! Rank rule: rank M < 3 when σ_min ≤ max(n, 3)·ε·σ_max (the LAPACK/numpy rule); f = ∞ then.
+
+use faer::Mat;
+
+use crate::kinematics;
+
+/// Above this condition number the fast Gram path hands over to the SVD (relative error ≲ 1e-11).
+pub const FAST_PATH_MAX_COND: f64 = 100.0;
+
+/// Finite stand-in for f = ∞ handed to solvers (argmin's Nelder-Mead cannot handle ∞ or NaN).
+pub const RANK_PENALTY: f64 = 1.0e12;
+
+/// How an [`Evaluation`] was computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Closed-form eigenvalues of the 3×3 Gram matrix.
+    Gram,
+    /// faer singular value decomposition of M.
+    Svd,
+}
+
+/// f(θ) and its parts at one heading vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    /// f = cond + σ_max² (σ_max² in 1/m², cond dimensionless); ∞ when rank M < 3.
+    pub objective: f64,
+    /// cond(M) = σ_max/σ_min; ∞ when rank M < 3.
+    pub cond: f64,
+    /// Largest singular value of M, 1/m.
+    pub sigma_max: f64,
+    /// Smallest singular value of M, 1/m.
+    pub sigma_min: f64,
+    /// Numerical rank of M (0..=3) by the rank rule.
+    pub rank: usize,
+    /// Which computation produced the values.
+    pub method: Method,
+}
+
+impl Evaluation {
+    fn from_sigmas(sigma_max: f64, sigma_min: f64, rank: usize, method: Method) -> Evaluation {
+        let cond = if rank < 3 {
+            f64::INFINITY
+        } else {
+            sigma_max / sigma_min
+        };
+        let objective = if rank < 3 {
+            f64::INFINITY
+        } else {
+            cond + sigma_max * sigma_max
+        };
+        Evaluation {
+            objective,
+            cond,
+            sigma_max,
+            sigma_min,
+            rank,
+            method,
+        }
+    }
+}
+
+/// The heading objective for one formation: module positions (metres, structure frame) and R.
+#[derive(Debug, Clone)]
+pub struct Objective {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    wheel_radius: f64,
+    lower_bound: f64,
+}
+
+impl Objective {
+    /// Prepares the objective for modules at `positions` (metres, structure frame), wheel radius R (m).
+    pub fn new(positions: &[[f64; 2]], wheel_radius: f64) -> Objective {
+        let x: Vec<f64> = positions.iter().map(|p| p[0]).collect();
+        let y: Vec<f64> = positions.iter().map(|p| p[1]).collect();
+        let lower_bound = lower_bound(positions, wheel_radius);
+        Objective {
+            x,
+            y,
+            wheel_radius,
+            lower_bound,
+        }
+    }
+
+    /// Number of modules n.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Always false (formations have n ≥ 3).
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Wheel radius R, metres.
+    pub fn wheel_radius(&self) -> f64 {
+        self.wheel_radius
+    }
+
+    /// Module positions (metres, structure frame).
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        self.x.iter().zip(&self.y).map(|(&x, &y)| [x, y]).collect()
+    }
+
+    /// The certified lower bound LB = max(1, √(n / (2 Σ|r_i|²))) + n / (2R²) of DESIGN.md §4.
+    pub fn lower_bound(&self) -> f64 {
+        self.lower_bound
+    }
+
+    /// R² G = Σ m̂_i m̂_iᵀ as [g00, g01, g02, g11, g12, g22] (m̂_i = R·m_i, units 1, 1, m).
+    #[inline]
+    pub fn scaled_gram(&self, theta: &[f64]) -> [f64; 6] {
+        debug_assert_eq!(theta.len(), self.x.len());
+        let (mut g00, mut g01, mut g02, mut g11, mut g12, mut g22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for ((&t, &x), &y) in theta.iter().zip(&self.x).zip(&self.y) {
+            let (s, c) = t.sin_cos();
+            let k = x * s - y * c;
+            g00 += c * c;
+            g01 += c * s;
+            g02 += c * k;
+            g11 += s * s;
+            g12 += s * k;
+            g22 += k * k;
+        }
+        [g00, g01, g02, g11, g12, g22]
+    }
+
+    /// f(θ) and its parts: the fast Gram path, or the SVD when cond ≥ [`FAST_PATH_MAX_COND`].
+    #[inline]
+    pub fn evaluate(&self, theta: &[f64]) -> Evaluation {
+        let [e1, _, e3] = sym3_eigenvalues(self.scaled_gram(theta));
+        if e3 > e1 / (FAST_PATH_MAX_COND * FAST_PATH_MAX_COND) && e3.is_finite() {
+            let inv_r = 1.0 / self.wheel_radius;
+            Evaluation::from_sigmas(e1.sqrt() * inv_r, e3.sqrt() * inv_r, 3, Method::Gram)
+        } else {
+            self.evaluate_svd(theta)
+        }
+    }
+
+    /// f(θ) and its parts from faer's SVD of M (the reference computation).
+    pub fn evaluate_svd(&self, theta: &[f64]) -> Evaluation {
+        let s = self.singular_values(theta);
+        let n = self.x.len();
+        let tol = (n.max(3) as f64) * f64::EPSILON * s[0];
+        let rank = s.iter().filter(|&&v| v > tol).count();
+        Evaluation::from_sigmas(s[0], s[2], rank, Method::Svd)
+    }
+
+    /// The three singular values of M (1/m), descending, from faer; NaN if the SVD fails.
+    pub fn singular_values(&self, theta: &[f64]) -> [f64; 3] {
+        let m = kinematics::matrix(&self.positions(), theta, self.wheel_radius);
+        match m.singular_values() {
+            Ok(s) if s.len() == 3 => [s[0], s[1], s[2]],
+            _ => [f64::NAN; 3],
+        }
+    }
+
+    /// f(θ) with ∞ for rank-deficient M (fast path where valid).
+    #[inline]
+    pub fn value(&self, theta: &[f64]) -> f64 {
+        self.evaluate(theta).objective
+    }
+
+    /// f(θ) for solvers: [`RANK_PENALTY`] instead of ∞ or NaN.
+    #[inline]
+    pub fn penalized(&self, theta: &[f64]) -> f64 {
+        let f = self.value(theta);
+        if f.is_finite() {
+            f.min(RANK_PENALTY)
+        } else {
+            RANK_PENALTY
+        }
+    }
+
+    /// ∇f(θ) (per radian) from the SVD of M, where the singular values are distinct; None otherwise.
+    ///
+    /// ∂σ_k/∂θ_i = u_k[i]·(∂m_i/∂θ_i · v_k) and f = σ₁/σ₃ + σ₁², so
+    /// ∂f = ∂σ₁ (1/σ₃ + 2σ₁) − ∂σ₃ σ₁/σ₃².
+    pub fn gradient(&self, theta: &[f64]) -> Option<Vec<f64>> {
+        let pos = self.positions();
+        let m: Mat<f64> = kinematics::matrix(&pos, theta, self.wheel_radius);
+        let svd = m.thin_svd().ok()?;
+        let (u, v, s) = (svd.U(), svd.V(), svd.S().column_vector());
+        let (s1, s2, s3) = (s[0], s[1], s[2]);
+        let sep = 1e-9 * s1;
+        if s1 - s2 <= sep || s2 - s3 <= sep || s3 <= sep {
+            return None;
+        }
+        let grad = (0..theta.len())
+            .map(|i| {
+                let dm = kinematics::row_derivative(pos[i], theta[i], self.wheel_radius);
+                let ds = |k: usize| {
+                    u[(i, k)] * (dm[0] * v[(0, k)] + dm[1] * v[(1, k)] + dm[2] * v[(2, k)])
+                };
+                let (d1, d3) = (ds(0), ds(2));
+                d1 * (1.0 / s3 + 2.0 * s1) - d3 * s1 / (s3 * s3)
+            })
+            .collect();
+        Some(grad)
+    }
+}
+
+/// LB = max(1, √(n / (2 Σ|r_i|²))) + n / (2R²) for positions in metres (structure frame), R in metres.
+pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
+    let n = positions.len() as f64;
+    let s: f64 = positions.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum();
+    let cond_floor = if s > 0.0 {
+        (n / (2.0 * s)).sqrt().max(1.0)
+    } else {
+        f64::INFINITY
+    };
+    cond_floor + n / (2.0 * wheel_radius * wheel_radius)
+}
+
+/// Eigenvalues λ₁ ≥ λ₂ ≥ λ₃ of the symmetric 3×3 matrix [a00, a01, a02, a11, a12, a22].
+///
+/// The trigonometric (Cardano) solution gives the root that is well separated — λ₁ when the
+/// angle φ = acos(det(B)/2)/3 is below π/6, else λ₃ — to a few ε·‖A‖ (the acos is
+/// ill-conditioned only for the coalescing pair). Its eigenvector v is the largest cross product of
+/// two rows of A − λI; the other two eigenvalues are those of A compressed to v⊥, a 2×2 problem
+/// solved with `hypot`, which keeps them accurate when they coincide (as λ₁ and λ₂ do at the
+/// optimum of f).
+#[inline]
+pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
+    let [a00, a01, a02, a11, a12, a22] = a;
+    let q = (a00 + a11 + a22) / 3.0;
+    let (b00, b11, b22) = (a00 - q, a11 - q, a22 - q);
+    let p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12);
+    if p2 <= (f64::EPSILON * q).powi(2) {
+        return [q, q, q];
+    }
+    let p = (p2 / 6.0).sqrt();
+    let det_b = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+        + a02 * (a01 * a12 - b11 * a02);
+    let r = (det_b / (2.0 * p * p * p)).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let top_isolated = phi < std::f64::consts::FRAC_PI_6;
+    let lam = if top_isolated {
+        q + 2.0 * p * phi.cos()
+    } else {
+        q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos()
+    };
+    // Eigenvector of the isolated root: null vector of A − λI.
+    let r0 = [a00 - lam, a01, a02];
+    let r1 = [a01, a11 - lam, a12];
+    let r2 = [a02, a12, a22 - lam];
+    let mut v = cross(r0, r1);
+    for c in [cross(r0, r2), cross(r1, r2)] {
+        if dot(c, c) > dot(v, v) {
+            v = c;
+        }
+    }
+    let vv = dot(v, v);
+    let (hi, lo) = if vv > 0.0 && vv.is_finite() {
+        let v = scale(v, 1.0 / vv.sqrt());
+        // Orthonormal basis (e, f) of v⊥.
+        let pick = if v[0].abs() < 0.6 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let e = cross(v, pick);
+        let e = scale(e, 1.0 / dot(e, e).sqrt());
+        let f = cross(v, e);
+        let mul = |x: [f64; 3]| {
+            [
+                a00 * x[0] + a01 * x[1] + a02 * x[2],
+                a01 * x[0] + a11 * x[1] + a12 * x[2],
+                a02 * x[0] + a12 * x[1] + a22 * x[2],
+            ]
+        };
+        let (ae, af) = (mul(e), mul(f));
+        let (c00, c01, c11) = (dot(e, ae), dot(e, af), dot(f, af));
+        let mid = 0.5 * (c00 + c11);
+        let rad = (0.5 * (c00 - c11)).hypot(c01);
+        (mid + rad, mid - rad)
+    } else {
+        let e1 = q + 2.0 * p * phi.cos();
+        let e3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+        let e2 = 3.0 * q - e1 - e3;
+        if top_isolated {
+            (e2, e3)
+        } else {
+            (e1, e2)
+        }
+    };
+    if top_isolated {
+        [lam, hi, lo]
+    } else {
+        [hi, lo, lam]
+    }
+}
+
+#[inline]
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline]
+fn scale(a: [f64; 3], k: f64) -> [f64; 3] {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formation::families;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    fn tangential(pos: &[[f64; 2]]) -> Vec<f64> {
+        pos.iter().map(|p| p[1].atan2(p[0]) + FRAC_PI_2).collect()
+    }
+
+    #[test]
+    fn hexagon_ring_with_tangential_headings_meets_the_lower_bound() {
+        let f = families::ring(6).unwrap();
+        let obj = Objective::new(&f.positions(), f.wheel_radius);
+        let e = obj.evaluate_svd(&tangential(&f.positions()));
+        // n = 6, |r| = d = 0.1: LB = √(6/0.12) + 6/(2·0.028²).
+        let lb = 50f64.sqrt() + 3.0 / (0.028 * 0.028);
+        assert!((obj.lower_bound() - lb).abs() < 1e-9);
+        assert!((e.objective - lb).abs() < 1e-9, "{} vs {}", e.objective, lb);
+    }
+
+    #[test]
+    fn fast_path_agrees_with_faer() {
+        let f = families::grid(2, 3).unwrap();
+        let obj = Objective::new(&f.positions(), f.wheel_radius);
+        let mut th = vec![0.0; 6];
+        for k in 0..2000 {
+            for (i, t) in th.iter_mut().enumerate() {
+                *t = ((k * 7 + i * 13) as f64 * 0.618_033_988_7).fract() * PI;
+            }
+            let a = obj.evaluate(&th);
+            let b = obj.evaluate_svd(&th);
+            if a.method == Method::Gram {
+                assert!((a.sigma_max / b.sigma_max - 1.0).abs() < 1e-10);
+                assert!(
+                    (a.sigma_min / b.sigma_min - 1.0).abs() < 1e-10,
+                    "{a:?} {b:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn eigenvalues_are_accurate_for_rotated_double_roots() {
+        // Q diag(λ) Qᵀ with a double top pair and a double bottom pair, rotated off the axes.
+        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+        let (c2, s2) = (1.1f64.cos(), 1.1f64.sin());
+        let q = [[c, -s * c2, s * s2], [s, c * c2, -c * s2], [0.0, s2, c2]];
+        for lam in [
+            [3827.0, 3827.0, 76.5],
+            [3827.0, 76.5, 76.5],
+            [5.0, 5.0 - 1e-7, 1.0],
+        ] {
+            let m = |i: usize, j: usize| (0..3).map(|k| q[i][k] * lam[k] * q[j][k]).sum::<f64>();
+            let e = sym3_eigenvalues([m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)]);
+            for k in 0..3 {
+                assert!((e[k] - lam[k]).abs() < 1e-12 * lam[0], "{e:?} vs {lam:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn eigenvalues_of_diagonal_and_double_cases() {
+        let e = sym3_eigenvalues([3.0, 0.0, 0.0, 3.0, 0.0, 0.5]);
+        assert!(
+            (e[0] - 3.0).abs() < 1e-14 && (e[1] - 3.0).abs() < 1e-14 && (e[2] - 0.5).abs() < 1e-14
+        );
+        let e = sym3_eigenvalues([2.0, 0.0, 0.0, 0.1, 0.0, 0.1]);
+        assert!(
+            (e[0] - 2.0).abs() < 1e-14 && (e[1] - 0.1).abs() < 1e-14 && (e[2] - 0.1).abs() < 1e-14
+        );
+        let e = sym3_eigenvalues([1.0, 0.0, 0.0, 1.0, 0.0, 1.0]);
+        assert_eq!(e, [1.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn rank_deficient_is_infinite_and_penalized_finitely() {
+        // All wheels parallel: M has rank ≤ 2.
+        let f = families::line(4).unwrap();
+        let obj = Objective::new(&f.positions(), f.wheel_radius);
+        let th = vec![0.0; 4];
+        let e = obj.evaluate(&th);
+        assert!(e.rank < 3 && e.objective.is_infinite());
+        assert_eq!(obj.penalized(&th), RANK_PENALTY);
+    }
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let f = families::hexdisc(1).unwrap();
+        let obj = Objective::new(&f.positions(), f.wheel_radius);
+        let th: Vec<f64> = (0..7).map(|i| 0.3 + 0.41 * i as f64).collect();
+        let g = obj.gradient(&th).unwrap();
+        for i in 0..7 {
+            let h = 1e-6;
+            let mut a = th.clone();
+            a[i] += h;
+            let mut b = th.clone();
+            b[i] -= h;
+            let fd = (obj.evaluate_svd(&a).objective - obj.evaluate_svd(&b).objective) / (2.0 * h);
+            assert!(
+                (fd - g[i]).abs() < 1e-4 * (1.0 + fd.abs()),
+                "i={i}: fd {fd} vs {}",
+                g[i]
+            );
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Heading optimization.

@@ -1,0 +1,1 @@
+//! Drawing formations and results (SVG and PNG).

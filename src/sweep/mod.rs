@@ -1,0 +1,1 @@
+//! Batch sweeps over formations.
