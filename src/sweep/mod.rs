@@ -1,1 +1,3 @@
 //! Batch sweeps over formations.
+
+pub mod enumerate;

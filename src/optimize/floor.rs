@@ -1,0 +1,392 @@
+//! The structured polish: f restricted to its energy floor σ_max² = n/(2R²).
+//!
+//! With u_i = 2θ_i, w_i = e^{j u_i} and p_i = x_i + j y_i (structure frame), G = MᵀM satisfies
+//! R²G ≼ (n/2)·I exactly when (DESIGN.md §4: the translation block has trace n)
+//!
+//! ```text
+//! Σ w_i = 0,    Σ p̄_i w_i = Σ p_i,    K = Σ k_i² = ½(Σ|p_i|² − Re Σ p̄_i² w_i) ≤ n/2.
+//! ```
+//!
+//! On that set σ_max² = n/(2R²) and cond = √(n/(2K)), so the optimum on the floor maximizes K:
+//! minimize Re Σ a_i w_i (a_i = p̄_i²) subject to four linear constraints on the unit circle —
+//! a smooth, separable problem ([`FloorProblem`]) solved to machine precision by
+//! [`super::sqp::Sqp`]. When the largest K exceeds n/2 (wide formations), any floor point with
+//! K = n/2 gives G = (n/(2R²))·I and f equals the lower bound: [`FloorProblem::feasibility`].
+//!
+//! The Lagrangian dual, max over (α, β) ∈ ℂ² of −Σ|a_i + α + β p̄_i| − Re(β Σp_i), is concave in
+//! four real variables; [`dual_candidate`] maximizes it by Newton's method and reads the primal
+//! point off as w_i = −conj(g_i)/|g_i|. When that point is feasible it is the global optimum on the
+//! floor (zero duality gap).
+
+// Small dense linear algebra reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
+use super::sqp::{SeparableEval, SeparableProblem, MAX_CONSTRAINTS};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct C {
+    re: f64,
+    im: f64,
+}
+
+impl C {
+    #[inline]
+    fn mul(self, o: C) -> C {
+        C {
+            re: self.re * o.re - self.im * o.im,
+            im: self.re * o.im + self.im * o.re,
+        }
+    }
+    #[inline]
+    fn abs(self) -> f64 {
+        self.re.hypot(self.im)
+    }
+}
+
+/// What the floor problem optimizes.
+#[derive(Debug, Clone)]
+enum Mode {
+    /// Maximize K on the floor (4 constraints).
+    MaxK,
+    /// Find a floor point with K = n/2 nearest (in u) to an anchor (5 constraints).
+    Isotropic { anchor: Vec<f64> },
+}
+
+/// f on its floor as a separable equality-constrained problem in u = 2θ.
+#[derive(Debug, Clone)]
+pub struct FloorProblem {
+    pc: Vec<C>,
+    a: Vec<C>,
+    sum_p: C,
+    sum_rho2: f64,
+    mode: Mode,
+}
+
+impl FloorProblem {
+    /// The max-K problem for modules at `positions` (metres, structure frame).
+    pub fn new(positions: &[[f64; 2]]) -> FloorProblem {
+        let pc: Vec<C> = positions
+            .iter()
+            .map(|p| C {
+                re: p[0],
+                im: -p[1],
+            })
+            .collect();
+        let a = pc.iter().map(|&z| z.mul(z)).collect();
+        let sum_p = positions.iter().fold(C { re: 0.0, im: 0.0 }, |s, p| C {
+            re: s.re + p[0],
+            im: s.im + p[1],
+        });
+        let sum_rho2 = positions.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum();
+        FloorProblem {
+            pc,
+            a,
+            sum_p,
+            sum_rho2,
+            mode: Mode::MaxK,
+        }
+    }
+
+    /// The feasibility problem K = n/2 on the floor, anchored at `anchor_u` (u = 2θ).
+    pub fn feasibility(&self, anchor_u: &[f64]) -> FloorProblem {
+        FloorProblem {
+            mode: Mode::Isotropic {
+                anchor: anchor_u.to_vec(),
+            },
+            ..self.clone()
+        }
+    }
+
+    /// K(u) = Σ k_i² in m² (k_i = r_ix sin θ_i − r_iy cos θ_i).
+    pub fn k_of(&self, u: &[f64]) -> f64 {
+        let re: f64 = self
+            .a
+            .iter()
+            .zip(u)
+            .map(|(a, &ui)| a.re * ui.cos() - a.im * ui.sin())
+            .sum();
+        0.5 * (self.sum_rho2 - re)
+    }
+
+    /// Whether the largest K on the floor can reach n/2, i.e. f can equal the lower bound with cond = 1.
+    pub fn isotropic_target(&self) -> f64 {
+        self.pc.len() as f64 / 2.0
+    }
+}
+
+impl SeparableProblem for FloorProblem {
+    fn dim(&self) -> usize {
+        self.pc.len()
+    }
+
+    fn num_constraints(&self) -> usize {
+        match self.mode {
+            Mode::MaxK => 4,
+            Mode::Isotropic { .. } => 5,
+        }
+    }
+
+    fn eval(&self, u: &[f64], out: &mut SeparableEval) {
+        let n = self.pc.len();
+        let mut c = [0.0; MAX_CONSTRAINTS];
+        c[2] = -self.sum_p.re;
+        c[3] = -self.sum_p.im;
+        c[4] = -(self.sum_rho2 - n as f64);
+        let mut phi = 0.0;
+        for i in 0..n {
+            let (s, co) = u[i].sin_cos();
+            let w = C { re: co, im: s };
+            let pw = self.pc[i].mul(w);
+            let aw = self.a[i].mul(w);
+            c[0] += co;
+            c[1] += s;
+            c[2] += pw.re;
+            c[3] += pw.im;
+            c[4] += aw.re;
+            out.jac[i] = [-s, co, -pw.im, pw.re, -aw.im];
+            out.chess[i] = [-co, -s, -pw.re, -pw.im, -aw.re];
+            match &self.mode {
+                Mode::MaxK => {
+                    phi += aw.re;
+                    out.grad[i] = -aw.im;
+                    out.hess[i] = -aw.re;
+                }
+                Mode::Isotropic { anchor } => {
+                    let d = u[i] - anchor[i];
+                    phi += 0.5 * d * d;
+                    out.grad[i] = d;
+                    out.hess[i] = 1.0;
+                }
+            }
+        }
+        out.phi = phi;
+        out.c = c;
+    }
+
+    fn values(&self, u: &[f64]) -> (f64, [f64; MAX_CONSTRAINTS]) {
+        let n = self.pc.len();
+        let mut c = [0.0; MAX_CONSTRAINTS];
+        c[2] = -self.sum_p.re;
+        c[3] = -self.sum_p.im;
+        c[4] = -(self.sum_rho2 - n as f64);
+        let mut phi = 0.0;
+        for i in 0..n {
+            let (s, co) = u[i].sin_cos();
+            let w = C { re: co, im: s };
+            let pw = self.pc[i].mul(w);
+            let aw = self.a[i].mul(w);
+            c[0] += co;
+            c[1] += s;
+            c[2] += pw.re;
+            c[3] += pw.im;
+            c[4] += aw.re;
+            phi += match &self.mode {
+                Mode::MaxK => aw.re,
+                Mode::Isotropic { anchor } => 0.5 * (u[i] - anchor[i]).powi(2),
+            };
+        }
+        (phi, c)
+    }
+}
+
+/// Maximizes the concave Lagrangian dual of the max-K floor problem; returns u = 2θ read off it.
+///
+/// Returns None when Newton's method meets a non-differentiable point (some g_i = 0), where the
+/// read-off is undefined. `iterations` counts Newton steps.
+pub fn dual_candidate(problem: &FloorProblem, iterations: &mut u64) -> Option<Vec<f64>> {
+    let n = problem.pc.len();
+    let scale = problem.sum_rho2 / n as f64;
+    // y = (Re α, Im α, Re β, Im β); ∂g_i/∂y = (1, j, p̄_i, j p̄_i).
+    let mut y = [0.0137 * scale, 0.0071 * scale, 0.0, 0.0];
+    let dual = |y: &[f64; 4]| -> f64 {
+        let (al, be) = (C { re: y[0], im: y[1] }, C { re: y[2], im: y[3] });
+        let mut s = be.re * problem.sum_p.re - be.im * problem.sum_p.im;
+        for i in 0..n {
+            let g = problem.a[i].mul(C { re: 1.0, im: 0.0 });
+            let g = C {
+                re: g.re + al.re,
+                im: g.im + al.im,
+            };
+            let bp = be.mul(problem.pc[i]);
+            s += C {
+                re: g.re + bp.re,
+                im: g.im + bp.im,
+            }
+            .abs();
+        }
+        s // D(y) = Σ|g_i| + Re(βP), to be minimized
+    };
+    let mut value = dual(&y);
+    for _ in 0..100 {
+        *iterations += 1;
+        let (al, be) = (C { re: y[0], im: y[1] }, C { re: y[2], im: y[3] });
+        let mut grad = [problem.sum_p.re * 0.0; 4];
+        grad[2] = problem.sum_p.re;
+        grad[3] = -problem.sum_p.im;
+        let mut h = [[0.0; 4]; 4];
+        for i in 0..n {
+            let bp = be.mul(problem.pc[i]);
+            let g = C {
+                re: problem.a[i].re + al.re + bp.re,
+                im: problem.a[i].im + al.im + bp.im,
+            };
+            let r = g.abs();
+            if r < 1e-14 * scale {
+                return None;
+            }
+            let pc = problem.pc[i];
+            let dirs = [
+                C { re: 1.0, im: 0.0 },
+                C { re: 0.0, im: 1.0 },
+                pc,
+                C {
+                    re: -pc.im,
+                    im: pc.re,
+                },
+            ];
+            // ∂|g|/∂y_k = Re(ḡ δ_k)/|g|; ∂²|g| = (Re(δ̄_k δ_l) − ∂_k ∂_l |g|²... )/|g|.
+            let mut d1 = [0.0; 4];
+            for k in 0..4 {
+                d1[k] = (g.re * dirs[k].re + g.im * dirs[k].im) / r;
+                grad[k] += d1[k];
+            }
+            for k in 0..4 {
+                for l in 0..4 {
+                    let dd = dirs[k].re * dirs[l].re + dirs[k].im * dirs[l].im;
+                    h[k][l] += (dd - d1[k] * d1[l]) / r;
+                }
+            }
+        }
+        let gnorm = grad.iter().fold(0.0f64, |a, g| a.max(g.abs()));
+        if gnorm < 1e-13 {
+            break;
+        }
+        let tr = h[0][0] + h[1][1] + h[2][2] + h[3][3];
+        for (k, row) in h.iter_mut().enumerate() {
+            row[k] += 1e-12 * tr;
+        }
+        let step = solve4(h, grad.map(|g| -g))?;
+        let slope: f64 = (0..4).map(|k| step[k] * grad[k]).sum();
+        let mut t = 1.0;
+        let mut improved = false;
+        while t > 1e-12 {
+            let trial = [
+                y[0] + t * step[0],
+                y[1] + t * step[1],
+                y[2] + t * step[2],
+                y[3] + t * step[3],
+            ];
+            let v = dual(&trial);
+            if v <= value + 1e-4 * t * slope {
+                y = trial;
+                value = v;
+                improved = true;
+                break;
+            }
+            t *= 0.5;
+        }
+        if !improved {
+            break;
+        }
+    }
+    let (al, be) = (C { re: y[0], im: y[1] }, C { re: y[2], im: y[3] });
+    let u = (0..n)
+        .map(|i| {
+            let bp = be.mul(problem.pc[i]);
+            let g = C {
+                re: problem.a[i].re + al.re + bp.re,
+                im: problem.a[i].im + al.im + bp.im,
+            };
+            // w = −ḡ/|g|  ⇒  arg w = atan2(g.im, −g.re).
+            g.im.atan2(-g.re)
+        })
+        .collect();
+    Some(u)
+}
+
+/// Gaussian elimination with partial pivoting for a 4 × 4 system; None if singular.
+fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
+    for col in 0..4 {
+        let piv = (col..4).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col].abs() < 1e-300 {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for row in col + 1..4 {
+            let f = a[row][col] / a[col][col];
+            for k in col..4 {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 4];
+    for i in (0..4).rev() {
+        let mut v = b[i];
+        for k in i + 1..4 {
+            v -= a[i][k] * x[k];
+        }
+        x[i] = v / a[i][i];
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formation::families;
+    use crate::objective::Objective;
+    use crate::optimize::sqp::Sqp;
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let f = families::grid(2, 3).unwrap();
+        let p = FloorProblem::new(&f.positions());
+        let u: Vec<f64> = (0..6).map(|i| 0.4 + 0.9 * i as f64).collect();
+        for prob in [p.clone(), p.feasibility(&[0.1; 6])] {
+            let mut e = SeparableEval::with_dim(6);
+            prob.eval(&u, &mut e);
+            let h = 1e-6;
+            for i in 0..6 {
+                let (mut a, mut b) = (u.clone(), u.clone());
+                a[i] += h;
+                b[i] -= h;
+                let (pa, ca) = prob.values(&a);
+                let (pb, cb) = prob.values(&b);
+                assert!(((pa - pb) / (2.0 * h) - e.grad[i]).abs() < 1e-7);
+                for k in 0..prob.num_constraints() {
+                    assert!(((ca[k] - cb[k]) / (2.0 * h) - e.jac[i][k]).abs() < 1e-7);
+                }
+                let mut ea = SeparableEval::with_dim(6);
+                prob.eval(&a, &mut ea);
+                let mut eb = SeparableEval::with_dim(6);
+                prob.eval(&b, &mut eb);
+                assert!(((ea.grad[i] - eb.grad[i]) / (2.0 * h) - e.hess[i]).abs() < 1e-6);
+                for k in 0..prob.num_constraints() {
+                    assert!(
+                        ((ea.jac[i][k] - eb.jac[i][k]) / (2.0 * h) - e.chess[i][k]).abs() < 1e-6
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_feasible_floor_point_has_sigma_max_on_the_floor_and_cond_from_k() {
+        let f = families::grid(2, 3).unwrap();
+        let pos = f.positions();
+        let p = FloorProblem::new(&pos);
+        let mut it = 0;
+        let u0 = dual_candidate(&p, &mut it).unwrap();
+        let r = Sqp::default().minimize(&p, &u0);
+        assert!(r.violation < 1e-12, "{r:?}");
+        let theta: Vec<f64> = r.u.iter().map(|u| u / 2.0).collect();
+        let e = Objective::new(&pos, f.wheel_radius).evaluate_svd(&theta);
+        let n = 6.0;
+        let rr = f.wheel_radius * f.wheel_radius;
+        assert!((e.sigma_max * e.sigma_max - n / (2.0 * rr)).abs() < 1e-8);
+        let k = p.k_of(&r.u);
+        assert!((e.cond - (n / (2.0 * k)).sqrt()).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,589 @@
+//! Layout and rendering of a formation drawing on any plotters backend.
+//!
+//! The figure size is chosen from the formation's extent so that one metre is the same number of
+//! pixels along x and y (equal axis scale); the data ranges are then widened to fill the plotting
+//! area exactly.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::FontStyle;
+
+use super::{Caption, PlotError};
+use crate::formation::Formation;
+
+/// Light fill of a module contour.
+const MODULE_FILL: RGBColor = RGBColor(222, 235, 247);
+/// Outline of a module contour.
+const MODULE_EDGE: RGBColor = RGBColor(49, 110, 170);
+/// Dock edges between the centers of docked modules.
+const DOCK: RGBColor = RGBColor(140, 140, 140);
+/// Wheel heading arrows.
+pub(super) const ARROW: RGBColor = RGBColor(217, 72, 1);
+/// Structure origin and its x/y axes.
+const AXES: RGBColor = RGBColor(30, 30, 30);
+
+/// Height of the title band, pixels.
+const TITLE_H: u32 = 44;
+/// Margin around the chart, pixels.
+const MARGIN: u32 = 12;
+/// Height of the x tick-label and axis-label area, pixels.
+const X_LABEL_AREA: u32 = 50;
+/// Width of the y tick-label and axis-label area, pixels.
+const Y_LABEL_AREA: u32 = 74;
+/// Caption line height and font size, pixels.
+const CAPTION_LINE: u32 = 20;
+const CAPTION_FONT: f64 = 14.0;
+/// Largest and smallest plotting area, pixels.
+const PLOT_MAX: (f64, f64) = (720.0, 600.0);
+const PLOT_MIN: (u32, u32) = (320, 240);
+
+/// Number of faces of the module contour.
+const FACES: usize = 24;
+/// Wheel arrow length as a fraction of d.
+const ARROW_LEN: f64 = 0.8;
+/// Structure-axis length as a fraction of d.
+const AXIS_LEN: f64 = 0.4;
+/// Padding around the drawing as a fraction of d.
+const PAD: f64 = 0.15;
+
+/// Maps a plotters error into [`PlotError::Draw`].
+pub(super) fn draw_err<E: std::error::Error + Send + Sync>(
+    e: DrawingAreaErrorKind<E>,
+) -> PlotError {
+    PlotError::Draw(e.to_string())
+}
+
+fn invalid(msg: impl Into<String>) -> PlotError {
+    PlotError::InvalidFormation(msg.into())
+}
+
+/// Everything needed to render one formation drawing, with its layout fixed.
+pub(super) struct Figure {
+    name: String,
+    centers: Vec<[f64; 2]>,
+    ids: Vec<String>,
+    headings: Vec<Option<f64>>,
+    docks: Vec<(usize, usize)>,
+    diameter: f64,
+    origin: [f64; 2],
+    caption_lines: Vec<String>,
+    width: u32,
+    height: u32,
+    /// Pixels per metre, the same along x and y.
+    scale: f64,
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+}
+
+impl Figure {
+    /// Validates the formation and fixes the layout. Needs the bundled font registered.
+    pub(super) fn new(formation: &Formation, caption: &Caption) -> Result<Figure, PlotError> {
+        let n = formation.modules.len();
+        if n == 0 {
+            return Err(invalid("the formation has no modules"));
+        }
+        let d = formation.module_diameter;
+        if !(d.is_finite() && d > 0.0) {
+            return Err(invalid(format!(
+                "module diameter must be a positive number of metres, got {d}"
+            )));
+        }
+        for m in &formation.modules {
+            if !(m.x.is_finite() && m.y.is_finite()) {
+                return Err(invalid(format!(
+                    "module \"{}\" has a non-finite center ({}, {})",
+                    m.id, m.x, m.y
+                )));
+            }
+        }
+        for &(i, j) in &formation.docks {
+            if i >= n || j >= n {
+                return Err(invalid(format!(
+                    "dock ({i}, {j}) refers to a module index ≥ {n}"
+                )));
+            }
+        }
+        let origin = formation.origin_point();
+        if !(origin[0].is_finite() && origin[1].is_finite()) {
+            return Err(invalid("the structure origin is not finite"));
+        }
+        let centers: Vec<[f64; 2]> = formation.modules.iter().map(|m| [m.x, m.y]).collect();
+
+        // Extent of everything drawn, metres.
+        let circumradius = contour_circumradius(d);
+        let axis_reach = (AXIS_LEN + 0.05) * d;
+        let mut lo = [origin[0] - 0.15 * d, origin[1] - 0.15 * d];
+        let mut hi = [origin[0] + axis_reach, origin[1] + axis_reach];
+        for c in &centers {
+            for k in 0..2 {
+                lo[k] = lo[k].min(c[k] - circumradius);
+                hi[k] = hi[k].max(c[k] + circumradius);
+            }
+        }
+        let pad = PAD * d;
+        let (dw, dh) = (hi[0] - lo[0] + 2.0 * pad, hi[1] - lo[1] + 2.0 * pad);
+        let mid = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
+        let scale = (PLOT_MAX.0 / dw).min(PLOT_MAX.1 / dh);
+        if !(scale.is_finite() && scale > 0.0 && mid[0].is_finite() && mid[1].is_finite()) {
+            return Err(invalid(format!(
+                "the formation's extent ({dw} m × {dh} m) cannot be drawn"
+            )));
+        }
+
+        let caption_lines = caption_lines(formation, caption);
+        let caption_font = FontDesc::new(FontFamily::SansSerif, CAPTION_FONT, FontStyle::Normal);
+        let title_font = title_font();
+        let mut text_w = title_font
+            .box_size(&formation.name)
+            .map_err(|e| PlotError::Draw(e.to_string()))?
+            .0
+            + 2 * MARGIN;
+        for line in &caption_lines {
+            let (w, _) = caption_font
+                .box_size(line)
+                .map_err(|e| PlotError::Draw(e.to_string()))?;
+            text_w = text_w.max(w + 2 * MARGIN);
+        }
+
+        let extra_w = 2 * MARGIN + Y_LABEL_AREA;
+        let mut pw = ((dw * scale).round() as u32).max(PLOT_MIN.0);
+        let ph = ((dh * scale).round() as u32).max(PLOT_MIN.1);
+        // Long captions widen the figure; the x range widens with it.
+        pw = pw.max(text_w.saturating_sub(extra_w)).min(4000);
+        let width = pw + extra_w;
+        let height = TITLE_H + ph + 2 * MARGIN + X_LABEL_AREA + caption_height(&caption_lines);
+        let (hx, hy) = (pw as f64 / (2.0 * scale), ph as f64 / (2.0 * scale));
+        Ok(Figure {
+            name: formation.name.clone(),
+            centers,
+            ids: formation.modules.iter().map(|m| m.id.clone()).collect(),
+            headings: formation.modules.iter().map(|m| m.heading).collect(),
+            docks: formation.docks.clone(),
+            diameter: d,
+            origin,
+            caption_lines,
+            width,
+            height,
+            scale,
+            x_range: (mid[0] - hx, mid[0] + hx),
+            y_range: (mid[1] - hy, mid[1] + hy),
+        })
+    }
+
+    /// Figure size in pixels (width, height).
+    pub(super) fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Pixel size of the plotting area (inside the axes).
+    #[cfg(test)]
+    fn plot_area(&self) -> (u32, u32) {
+        (
+            self.width - 2 * MARGIN - Y_LABEL_AREA,
+            self.height - TITLE_H - 2 * MARGIN - X_LABEL_AREA - caption_height(&self.caption_lines),
+        )
+    }
+
+    /// Draws the whole figure onto `root`.
+    pub(super) fn render<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), PlotError> {
+        root.fill(&WHITE).map_err(draw_err)?;
+        let (title_area, rest) = root.split_vertically(TITLE_H);
+        let chart_h = self.height - TITLE_H - caption_height(&self.caption_lines);
+        let (chart_area, caption_area) = rest.split_vertically(chart_h);
+
+        let title_style = TextStyle::from(title_font())
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        title_area
+            .draw(&Text::new(
+                self.name.clone(),
+                ((self.width / 2) as i32, (TITLE_H / 2 + 4) as i32),
+                title_style,
+            ))
+            .map_err(draw_err)?;
+
+        let caption_style = TextStyle::from(FontDesc::new(
+            FontFamily::SansSerif,
+            CAPTION_FONT,
+            FontStyle::Normal,
+        ))
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Top));
+        for (k, line) in self.caption_lines.iter().enumerate() {
+            caption_area
+                .draw(&Text::new(
+                    line.clone(),
+                    (MARGIN as i32, (4 + k as u32 * CAPTION_LINE) as i32),
+                    caption_style.clone(),
+                ))
+                .map_err(draw_err)?;
+        }
+
+        let mut chart = ChartBuilder::on(&chart_area)
+            .margin(MARGIN)
+            .x_label_area_size(X_LABEL_AREA)
+            .y_label_area_size(Y_LABEL_AREA)
+            .build_cartesian_2d(
+                self.x_range.0..self.x_range.1,
+                self.y_range.0..self.y_range.1,
+            )
+            .map_err(draw_err)?;
+
+        let (pw, ph) = chart.plotting_area().dim_in_pixel();
+        let nx = (pw / 90).max(3) as usize;
+        let ny = (ph / 70).max(3) as usize;
+        let dec_x = tick_decimals((self.x_range.1 - self.x_range.0) / nx as f64);
+        let dec_y = tick_decimals((self.y_range.1 - self.y_range.0) / ny as f64);
+        let fmt_x = move |v: &f64| fmt_tick(*v, dec_x);
+        let fmt_y = move |v: &f64| fmt_tick(*v, dec_y);
+        chart
+            .configure_mesh()
+            .x_labels(nx)
+            .y_labels(ny)
+            .x_label_formatter(&fmt_x)
+            .y_label_formatter(&fmt_y)
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .axis_desc_style(("sans-serif", 15))
+            .label_style(("sans-serif", 12))
+            .bold_line_style(RGBColor(220, 220, 220))
+            .light_line_style(RGBColor(242, 242, 242))
+            .draw()
+            .map_err(draw_err)?;
+
+        let d = self.diameter;
+        let module_px = d * self.scale;
+        let thin = ShapeStyle {
+            color: MODULE_EDGE.to_rgba(),
+            filled: false,
+            stroke_width: if module_px > 40.0 { 2 } else { 1 },
+        };
+
+        // Module contours: light fill, then outline.
+        chart
+            .draw_series(
+                self.centers
+                    .iter()
+                    .map(|c| Polygon::new(contour(*c, d), MODULE_FILL.filled())),
+            )
+            .map_err(draw_err)?;
+        chart
+            .draw_series(self.centers.iter().map(|c| {
+                let mut pts = contour(*c, d);
+                pts.push(pts[0]);
+                PathElement::new(pts, thin)
+            }))
+            .map_err(draw_err)?;
+
+        // Dock edges.
+        let dock_style = ShapeStyle {
+            color: DOCK.to_rgba(),
+            filled: false,
+            stroke_width: if module_px > 40.0 { 2 } else { 1 },
+        };
+        chart
+            .draw_series(self.docks.iter().map(|&(i, j)| {
+                let (a, b) = (self.centers[i], self.centers[j]);
+                PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], dock_style)
+            }))
+            .map_err(draw_err)?;
+
+        // Wheel headings: an arrow of length 0.8·d through the module center.
+        let arrow_w = (module_px / 45.0).round().clamp(1.0, 3.0) as u32;
+        let arrow_style = ShapeStyle {
+            color: ARROW.to_rgba(),
+            filled: false,
+            stroke_width: arrow_w,
+        };
+        let half = ARROW_LEN * d / 2.0;
+        for (c, h) in self.centers.iter().zip(&self.headings) {
+            let Some(theta) = h.filter(|t| t.is_finite()) else {
+                continue;
+            };
+            let (shaft, head) = arrow(
+                *c,
+                [theta.cos(), theta.sin()],
+                -half,
+                half,
+                0.17 * d,
+                0.075 * d,
+            );
+            chart
+                .draw_series([PathElement::new(shaft, arrow_style)])
+                .map_err(draw_err)?;
+            chart
+                .draw_series([Polygon::new(head, ARROW.filled())])
+                .map_err(draw_err)?;
+        }
+
+        // Structure origin and its x/y axes, over the arrows; labels beside the tips.
+        let o = self.origin;
+        let axis_style = ShapeStyle {
+            color: AXES.to_rgba(),
+            filled: false,
+            stroke_width: if module_px > 80.0 { 2 } else { 1 },
+        };
+        let axis_font = ("sans-serif", (module_px * 0.15).clamp(10.0, 15.0))
+            .into_font()
+            .color(&AXES)
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        let side = 0.09 * d;
+        for (dir, label, at) in [
+            ([1.0, 0.0], "x", (o[0] + (AXIS_LEN - 0.04) * d, o[1] - side)),
+            ([0.0, 1.0], "y", (o[0] - side, o[1] + (AXIS_LEN - 0.04) * d)),
+        ] {
+            let (shaft, head) = arrow(o, dir, 0.0, AXIS_LEN * d, 0.08 * d, 0.03 * d);
+            chart
+                .draw_series([PathElement::new(shaft, axis_style)])
+                .map_err(draw_err)?;
+            chart
+                .draw_series([Polygon::new(head, AXES.filled())])
+                .map_err(draw_err)?;
+            chart
+                .draw_series([Text::new(label.to_string(), at, axis_font.clone())])
+                .map_err(draw_err)?;
+        }
+        chart
+            .draw_series([Circle::new((o[0], o[1]), 3, AXES.filled())])
+            .map_err(draw_err)?;
+
+        // Module ids at the centers, on a small white disk so the arrow does not hide them.
+        let id_px = (module_px * 0.17).clamp(9.0, 16.0);
+        let id_font = FontDesc::new(FontFamily::SansSerif, id_px, FontStyle::Normal);
+        let id_style = TextStyle::from(id_font.clone())
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        for (c, id) in self.centers.iter().zip(&self.ids) {
+            let (tw, th) = id_font
+                .box_size(id)
+                .map_err(|e| PlotError::Draw(e.to_string()))?;
+            let r = (tw.max(th) / 2 + 3).min((module_px * 0.35) as u32).max(1);
+            chart
+                .draw_series([
+                    Circle::new((c[0], c[1]), r, WHITE.mix(0.85).filled()),
+                    Circle::new((c[0], c[1]), r, MODULE_EDGE.mix(0.5).stroke_width(1)),
+                ])
+                .map_err(draw_err)?;
+            chart
+                .draw_series([Text::new(id.clone(), (c[0], c[1]), id_style.clone())])
+                .map_err(draw_err)?;
+        }
+        Ok(())
+    }
+}
+
+fn title_font() -> FontDesc<'static> {
+    FontDesc::new(FontFamily::SansSerif, 22.0, FontStyle::Bold)
+}
+
+fn caption_height(lines: &[String]) -> u32 {
+    8 + lines.len() as u32 * CAPTION_LINE + 4
+}
+
+/// Circumradius of the module contour: a regular 24-gon with inradius d/2, metres.
+fn contour_circumradius(d: f64) -> f64 {
+    (d / 2.0) / (std::f64::consts::PI / FACES as f64).cos()
+}
+
+/// Vertices of the 24-gon contour around `c`: faces centred every 15°, vertices at 7.5° + 15°·k.
+fn contour(c: [f64; 2], d: f64) -> Vec<(f64, f64)> {
+    let r = contour_circumradius(d);
+    let step = 2.0 * std::f64::consts::PI / FACES as f64;
+    (0..FACES)
+        .map(|k| {
+            let a = step / 2.0 + step * k as f64;
+            (c[0] + r * a.cos(), c[1] + r * a.sin())
+        })
+        .collect()
+}
+
+/// A polyline or polygon in data coordinates, metres.
+type Pts = Vec<(f64, f64)>;
+
+/// An arrow along unit direction `u` from `c + from·u` to `c + to·u` (metres): the shaft, which
+/// stops at the base of the head, and the head triangle of length `head_len` and half-width
+/// `head_half`.
+fn arrow(
+    c: [f64; 2],
+    u: [f64; 2],
+    from: f64,
+    to: f64,
+    head_len: f64,
+    head_half: f64,
+) -> (Pts, Pts) {
+    let at = |s: f64, t: f64| (c[0] + s * u[0] - t * u[1], c[1] + s * u[1] + t * u[0]);
+    let base = to - head_len;
+    let shaft = vec![at(from, 0.0), at(base, 0.0)];
+    let head = vec![at(to, 0.0), at(base, head_half), at(base, -head_half)];
+    (shaft, head)
+}
+
+/// Caption lines: the geometry, the optimization numbers that are given, then `extra`.
+fn caption_lines(f: &Formation, caption: &Caption) -> Vec<String> {
+    let mut lines = vec![format!(
+        "n = {} modules · d = {} m · R = {} m",
+        f.modules.len(),
+        fmt_num(f.module_diameter),
+        fmt_num(f.wheel_radius)
+    )];
+    let mut parts = Vec::new();
+    if let Some(v) = caption.objective {
+        parts.push(format!("objective f = {}", fmt_num(v)));
+    }
+    if let Some(v) = caption.cond {
+        parts.push(format!("cond(M) = {}", fmt_num(v)));
+    }
+    if let Some(v) = caption.sigma_max {
+        parts.push(format!("σmax = {} 1/m", fmt_num(v)));
+    }
+    if let Some(v) = caption.gap {
+        parts.push(format!("gap f − LB = {}", fmt_num(v)));
+    }
+    if !parts.is_empty() {
+        lines.push(parts.join(" · "));
+    }
+    lines.extend(
+        caption
+            .extra
+            .iter()
+            .flat_map(|s| s.lines().map(str::to_string)),
+    );
+    lines
+}
+
+/// A number with about six significant digits; scientific notation when very large or small.
+pub(super) fn fmt_num(v: f64) -> String {
+    if v.is_nan() {
+        return "NaN".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 {
+            "∞".into()
+        } else {
+            "−∞".into()
+        };
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-3..1e6).contains(&a) {
+        return format!("{v:.3e}");
+    }
+    let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Decimals needed to print ticks spaced at least `step` metres apart.
+fn tick_decimals(step: f64) -> usize {
+    if !(step.is_finite() && step > 0.0) {
+        return 2;
+    }
+    (-step.log10()).ceil().clamp(0.0, 9.0) as usize
+}
+
+fn fmt_tick(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formation::families;
+
+    #[test]
+    fn contour_has_inradius_d_over_2_and_faces_every_15_degrees() {
+        let d = 0.1;
+        let pts = contour([1.0, 2.0], d);
+        assert_eq!(pts.len(), 24);
+        for k in 0..24 {
+            let (a, b) = (pts[k], pts[(k + 1) % 24]);
+            let mid = ((a.0 + b.0) / 2.0 - 1.0, (a.1 + b.1) / 2.0 - 2.0);
+            let dist = mid.0.hypot(mid.1);
+            assert!((dist - d / 2.0).abs() < 1e-12, "face {k} at {dist}");
+            let ang = mid.1.atan2(mid.0);
+            let want = (k as f64 * 15.0 + 15.0).to_radians();
+            let off = (ang - want).sin().atan2((ang - want).cos());
+            assert!(off.abs() < 1e-9, "face {k} centred at {ang} rad");
+        }
+        // Face 23 (between vertices 23 and 0) is centred on +x, where a dock at 0° touches.
+        let (a, b) = (pts[23], pts[0]);
+        assert!(((a.1 + b.1) / 2.0 - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn axes_have_equal_scale_and_cover_everything() {
+        super::super::ensure_font().unwrap();
+        for f in [
+            families::grid(2, 3).unwrap(),
+            families::line(12).unwrap(),
+            families::ring(6).unwrap(),
+            families::hexdisc(2).unwrap(),
+        ] {
+            let fig = Figure::new(&f, &Caption::default()).unwrap();
+            let (pw, ph) = fig.plot_area();
+            let sx = pw as f64 / (fig.x_range.1 - fig.x_range.0);
+            let sy = ph as f64 / (fig.y_range.1 - fig.y_range.0);
+            assert!(
+                (sx / sy - 1.0).abs() < 1e-9,
+                "{}: {sx} vs {sy} px/m",
+                f.name
+            );
+            assert!((sx / fig.scale - 1.0).abs() < 1e-9);
+            let r = contour_circumradius(f.module_diameter);
+            for m in &f.modules {
+                assert!(
+                    m.x - r > fig.x_range.0 && m.x + r < fig.x_range.1,
+                    "{}",
+                    f.name
+                );
+                assert!(
+                    m.y - r > fig.y_range.0 && m.y + r < fig.y_range.1,
+                    "{}",
+                    f.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn numbers_are_formatted_compactly() {
+        assert_eq!(fmt_num(22963.47), "22963.5");
+        assert_eq!(fmt_num(1.5), "1.5");
+        assert_eq!(fmt_num(0.012), "0.012");
+        assert_eq!(fmt_num(0.0), "0");
+        assert_eq!(fmt_num(2.5e-9), "2.500e-9");
+        assert_eq!(fmt_num(f64::INFINITY), "∞");
+        assert_eq!(fmt_tick(-0.0001, 2), "0.00");
+        assert_eq!(fmt_tick(-0.25, 2), "-0.25");
+        assert_eq!(tick_decimals(0.05), 2);
+        assert_eq!(tick_decimals(0.2), 1);
+    }
+
+    #[test]
+    fn caption_skips_missing_numbers() {
+        let f = families::ring(6).unwrap();
+        let c = Caption {
+            cond: Some(1.0),
+            extra: vec!["a\nb".into()],
+            ..Caption::default()
+        };
+        let lines = caption_lines(&f, &c);
+        assert_eq!(lines.len(), 4, "{lines:?}");
+        assert_eq!(lines[1], "cond(M) = 1");
+        assert_eq!(&lines[2..], ["a", "b"]);
+    }
+}
