@@ -190,8 +190,8 @@ impl Objective {
         let svd = m.thin_svd().ok()?;
         let (u, v, s) = (svd.U(), svd.V(), svd.S().column_vector());
         let (s1, s2, s3) = (s[0], s[1], s[2]);
-        let sep = 1e-9 * s1;
-        if s1 - s2 <= sep || s2 - s3 <= sep || s3 <= sep {
+        let sep = 1e-12 * s1;
+        if s1 - s2 <= sep || s3 <= sep {
             return None;
         }
         let grad = (0..theta.len())

@@ -30,6 +30,19 @@ use problem::HeadingCost;
 use sqp::Sqp;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+/// Random floor-polish starts per requested start (they are cheap: O(n) per SQP iteration).
+const FLOOR_STARTS_PER_START: u64 = 8;
+
+/// Distinct local optima refined off the floor after the polish: small formations have many
+/// optima just off the floor, large ones are cheap to certify on it.
+fn refined_candidates(n: usize) -> usize {
+    if n <= 8 {
+        6
+    } else {
+        3
+    }
+}
+
 /// Default seed (the paper's arXiv number).
 pub const DEFAULT_SEED: u64 = 2308_03328;
 
@@ -60,7 +73,7 @@ impl SolverChoice {
 pub struct Options {
     /// Global search solver(s).
     pub solver: SolverChoice,
-    /// Number of random starts (Nelder-Mead starts; floor-polish starts; PSO swarms = ⌈starts/8⌉).
+    /// Number of random starts: Nelder-Mead starts; 8× as many floor-polish starts; ⌈starts/8⌉ swarms.
     pub starts: usize,
     /// Seed of every random choice.
     pub seed: u64,
@@ -146,6 +159,8 @@ enum Task {
 
 #[derive(Debug, Clone)]
 struct Candidate {
+    /// The unpolished end point and its value (NM/PSO), a seed for the off-floor refinement.
+    raw: Option<(Vec<f64>, f64)>,
     theta: Vec<f64>,
     value: f64,
     origin: Origin,
@@ -172,7 +187,7 @@ pub fn optimize(objective: &Objective, options: &Options) -> Solution {
         tasks.extend((0..starts.div_ceil(8)).map(Task::Pso));
     }
     if options.polish {
-        tasks.extend((0..starts).map(Task::FloorStart));
+        tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
     }
     let run = |task: &Task| run_task(objective, &floor, options, *task);
     let candidates: Vec<Candidate> = if options.threads <= 1 {
@@ -199,14 +214,34 @@ pub fn optimize(objective: &Objective, options: &Options) -> Solution {
         .find(|c| c.origin == Origin::Dual && c.dual_feasible)
         .map(|c| c.value);
     let mut theta = best.theta.clone();
+    let mut best_value = best.value;
     let mut origin = best.origin;
     if options.polish {
-        let (t, v, evals) = refine(objective, &theta, best.value);
-        evaluations += evals;
-        if v < best.value {
-            theta = t;
-            if origin == Origin::Dual {
-                origin = Origin::Dual;
+        // Refine the few best distinct local optima: the true optimum can sit just off the floor.
+        let mut points: Vec<(&[f64], f64, Origin)> = Vec::new();
+        for c in &candidates {
+            points.push((&c.theta, c.value, c.origin));
+            if let Some((t, v)) = &c.raw {
+                points.push((t, *v, c.origin));
+            }
+        }
+        // Stable sort: ties keep task order, so the choice is deterministic.
+        points.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let mut picked: Vec<f64> = Vec::new();
+        for &(t0, v0, o) in &points {
+            if picked.len() >= refined_candidates(n) {
+                break;
+            }
+            if picked.iter().any(|&v| (v - v0).abs() <= 1e-9 * v.abs()) {
+                continue;
+            }
+            picked.push(v0);
+            let (t, v, evals) = refine(objective, t0, v0);
+            evaluations += evals;
+            if v < best_value {
+                theta = t;
+                best_value = v;
+                origin = o;
             }
         }
     }
@@ -218,7 +253,6 @@ pub fn optimize(objective: &Objective, options: &Options) -> Solution {
     let objective_value = evaluation.objective.max(lower_bound);
     let dual_certified =
         dual_value.is_some_and(|v| (v - evaluation.objective).abs() <= 1e-9 * v.abs().max(1.0));
-    let _ = n;
     Solution {
         headings: theta,
         evaluation,
@@ -267,12 +301,12 @@ fn run_task(
         Task::NelderMead(k) => {
             let mut rng = StdRng::seed_from_u64(start_seed(options.seed, 1, k));
             let x0 = random_theta(&mut rng, n);
-            let (t, e) = nelder_mead(objective, &x0, 0.5, 60 * n as u64 + 100);
+            let (t, e) = nelder_mead(objective, &x0, 0.5, 30 * n as u64 + 60);
             (t, Origin::NelderMead, e)
         }
         Task::Pso(k) => {
             let rng = StdRng::seed_from_u64(start_seed(options.seed, 2, k));
-            let (t, e) = pso(objective, rng, 20 + 2 * n, 100);
+            let (t, e) = pso(objective, rng, 20 + n, 60);
             (t, Origin::Pso, e)
         }
         Task::FloorStart(k) => {
@@ -306,6 +340,7 @@ fn polish_candidate(
 ) -> Candidate {
     let raw_value = objective.penalized(&theta);
     let mut best = Candidate {
+        raw: None,
         theta,
         value: raw_value,
         origin,
@@ -340,7 +375,10 @@ fn polish_candidate(
         best.dual_feasible = true;
     }
     if value <= best.value {
-        best.theta = theta;
+        let raw = std::mem::replace(&mut best.theta, theta);
+        if matches!(origin, Origin::NelderMead | Origin::Pso) {
+            best.raw = Some((raw, best.value));
+        }
         best.value = value;
     }
     best
@@ -408,7 +446,9 @@ fn refine(objective: &Objective, theta: &[f64], value: f64) -> (Vec<f64>, f64, u
     let mut best_value = value;
     let mut evaluations = 0;
     let mut step = 1e-2;
-    while step > 1e-9 {
+    let mut rounds = 0;
+    while step > 1e-7 && rounds < 12 {
+        rounds += 1;
         let (t, e) = nelder_mead(objective, &best, step, 20 * n + 50);
         evaluations += e;
         let v = objective.penalized(&t);
@@ -420,7 +460,84 @@ fn refine(objective: &Objective, theta: &[f64], value: f64) -> (Vec<f64>, f64, u
             step *= 0.1;
         }
     }
-    (best, best_value, evaluations)
+    let (t, v, e) = bfgs(objective, &best, best_value);
+    (t, v, evaluations + e)
+}
+
+/// BFGS on f with the analytic gradient (DESIGN.md §4) and an Armijo line search.
+///
+/// Off the floor the top singular value is simple and f is smooth, so this converges fast to the
+/// optimum that the derivative-free solvers only approach. Stops where the gradient is undefined.
+fn bfgs(objective: &Objective, theta: &[f64], value: f64) -> (Vec<f64>, f64, u64) {
+    let n = theta.len();
+    let mut x = theta.to_vec();
+    let mut fx = value;
+    let mut evaluations = 0;
+    let Some(mut g) = objective.gradient(&x) else {
+        return (x, fx, evaluations);
+    };
+    let gscale = g.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1.0);
+    let mut h = vec![vec![0.0; n]; n];
+    for (i, row) in h.iter_mut().enumerate() {
+        row[i] = 1e-2 / gscale;
+    }
+    let mut trial = vec![0.0; n];
+    for _ in 0..200 {
+        let d: Vec<f64> = (0..n)
+            .map(|i| -(0..n).map(|j| h[i][j] * g[j]).sum::<f64>())
+            .collect();
+        let slope: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
+        if slope >= 0.0 || slope.abs() < 1e-18 {
+            break;
+        }
+        let mut t = 1.0;
+        let mut accepted = None;
+        while t > 1e-12 {
+            for i in 0..n {
+                trial[i] = x[i] + t * d[i];
+            }
+            let ft = objective.penalized(&trial);
+            evaluations += 1;
+            if ft <= fx + 1e-4 * t * slope {
+                accepted = Some(ft);
+                break;
+            }
+            t *= 0.5;
+        }
+        let Some(ft) = accepted else { break };
+        let Some(gt) = objective.gradient(&trial) else {
+            if ft < fx {
+                x.copy_from_slice(&trial);
+                fx = ft;
+            }
+            break;
+        };
+        let sv: Vec<f64> = (0..n).map(|i| trial[i] - x[i]).collect();
+        let yv: Vec<f64> = (0..n).map(|i| gt[i] - g[i]).collect();
+        let sy: f64 = sv.iter().zip(&yv).map(|(a, b)| a * b).sum();
+        let improvement = fx - ft;
+        x.copy_from_slice(&trial);
+        fx = ft;
+        g = gt;
+        if sy > 1e-300 {
+            // H ← (I − ρ s yᵀ) H (I − ρ y sᵀ) + ρ s sᵀ
+            let rho = 1.0 / sy;
+            let hy: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| h[i][j] * yv[j]).sum())
+                .collect();
+            let yhy: f64 = yv.iter().zip(&hy).map(|(a, b)| a * b).sum();
+            for i in 0..n {
+                for j in 0..n {
+                    h[i][j] += -rho * (hy[i] * sv[j] + sv[i] * hy[j])
+                        + (rho * rho * yhy + rho) * sv[i] * sv[j];
+                }
+            }
+        }
+        if improvement <= 1e-13 * fx.abs() {
+            break;
+        }
+    }
+    (x, fx, evaluations)
 }
 
 #[cfg(test)]

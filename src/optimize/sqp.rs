@@ -211,8 +211,9 @@ impl Sqp {
     }
 }
 
-/// Solves the full (n + m) KKT system [[H, Aᵀ], [A, 0]] [d; λ] = −[g; c] with the exact diagonal
-/// Lagrangian Hessian H at multipliers `lam`; writes d and returns the new λ (None if singular).
+/// Solves the (n + m) KKT system [[H, Aᵀ], [A, 0]] [d; λ] = −[g; c] with the exact diagonal
+/// Lagrangian Hessian H at multipliers `lam`, through the m × m Schur complement A H⁻¹ Aᵀ
+/// (H may be indefinite); writes d and returns the new λ (None if H or the complement is singular).
 fn exact_kkt_step(
     ev: &SeparableEval,
     lam: &[f64; MAX_CONSTRAINTS],
@@ -220,34 +221,78 @@ fn exact_kkt_step(
     m: usize,
     d: &mut [f64],
 ) -> Option<[f64; MAX_CONSTRAINTS]> {
-    let size = n + m;
-    let mut kkt = nalgebra::DMatrix::<f64>::zeros(size, size);
-    let mut rhs = nalgebra::DVector::<f64>::zeros(size);
+    let mut hinv = [0.0; 64];
+    if n > hinv.len() {
+        return None;
+    }
+    let hmax = (0..n).fold(0.0f64, |a, i| a.max(ev.hess[i].abs()));
+    let mut s = [[0.0; MAX_CONSTRAINTS]; MAX_CONSTRAINTS];
+    let mut rhs = [0.0; MAX_CONSTRAINTS];
+    rhs[..m].copy_from_slice(&ev.c[..m]);
     for i in 0..n {
         let mut h = ev.hess[i];
         for k in 0..m {
             h += lam[k] * ev.chess[i][k];
-            kkt[(i, n + k)] = ev.jac[i][k];
-            kkt[(n + k, i)] = ev.jac[i][k];
         }
-        kkt[(i, i)] = h;
-        rhs[i] = -ev.grad[i];
+        if h.abs() <= 1e-10 * hmax.max(1e-300) {
+            return None;
+        }
+        hinv[i] = 1.0 / h;
+        let a = &ev.jac[i];
+        for k in 0..m {
+            rhs[k] -= a[k] * hinv[i] * ev.grad[i];
+            for l in 0..m {
+                s[k][l] += a[k] * hinv[i] * a[l];
+            }
+        }
     }
-    for k in 0..m {
-        rhs[n + k] = -ev.c[k];
-    }
-    let x = kkt.lu().solve(&rhs)?;
-    if !x.iter().all(|v| v.is_finite()) {
-        return None;
-    }
-    let mut out = [0.0; MAX_CONSTRAINTS];
+    let new_lam = solve_small(s, rhs, m)?;
     for i in 0..n {
-        d[i] = x[i];
+        let mut r = ev.grad[i];
+        for k in 0..m {
+            r += ev.jac[i][k] * new_lam[k];
+        }
+        d[i] = -r * hinv[i];
+        if !d[i].is_finite() {
+            return None;
+        }
     }
-    for k in 0..m {
-        out[k] = x[n + k];
+    Some(new_lam)
+}
+
+/// Gaussian elimination with partial pivoting for an m × m system (m ≤ 5); None if singular.
+fn solve_small(
+    mut a: [[f64; MAX_CONSTRAINTS]; MAX_CONSTRAINTS],
+    mut b: [f64; MAX_CONSTRAINTS],
+    m: usize,
+) -> Option<[f64; MAX_CONSTRAINTS]> {
+    let scale = (0..m)
+        .fold(0.0f64, |acc, i| acc.max(a[i][i].abs()))
+        .max(1e-300);
+    for col in 0..m {
+        let piv = (col..m).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col].abs() <= 1e-14 * scale {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for row in col + 1..m {
+            let f = a[row][col] / a[col][col];
+            for k in col..m {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
     }
-    Some(out)
+    let mut x = [0.0; MAX_CONSTRAINTS];
+    for i in (0..m).rev() {
+        let mut v = b[i];
+        for k in i + 1..m {
+            v -= a[i][k] * x[k];
+        }
+        x[i] = v / a[i][i];
+    }
+    Some(x)
 }
 
 /// Solves the symmetric positive (semi)definite m × m system S x = b by Cholesky with a tiny ridge.
