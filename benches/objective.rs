@@ -1,1 +1,63 @@
-fn main() {}
+//! Criterion benchmarks of one objective evaluation: the fast Gram path (`evaluate`) and faer's
+//! SVD (`evaluate_svd`), for the 2×3 rectangle (n = 6) and a compact 50-module disc.
+
+use std::f64::consts::PI;
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use omniform::formation::families::{grid, hexdisc};
+use omniform::objective::Method;
+use omniform::{Formation, Objective};
+
+/// The 50 sites of hexdisc(4) nearest its centre (ties broken by angle): hexdisc(3) plus 13
+/// edge-middle sites of the outer ring, each docked to the inner disc.
+fn disc50() -> Formation {
+    let disc = hexdisc(4).expect("hexdisc(4) is valid");
+    let mut p = disc.positions();
+    let key = |q: &[f64; 2]| ((q[0].hypot(q[1]) * 1e9).round() as i64, q[1].atan2(q[0]));
+    p.sort_by(|a, b| {
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
+    p.truncate(50);
+    Formation::from_centers("disc-50", &p).expect("the 50 nearest sites form a valid formation")
+}
+
+/// Deterministic headings in general position (golden-ratio sequence over [0, π)).
+fn headings(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| ((i as f64 + 1.0) * 0.618_033_988_749_895).fract() * PI)
+        .collect()
+}
+
+fn objective_benches(c: &mut Criterion) {
+    let cases = [
+        ("n6", grid(2, 3).expect("grid(2, 3) is valid")),
+        ("n50", disc50()),
+    ];
+    for (label, formation) in &cases {
+        let obj = Objective::new(&formation.positions(), formation.wheel_radius);
+        let theta = headings(formation.len());
+        let e = obj.evaluate(&theta);
+        assert_eq!(
+            e.method,
+            Method::Gram,
+            "{label}: benchmark headings must take the fast path ({e:?})"
+        );
+
+        let mut fast = c.benchmark_group("objective/fast");
+        fast.bench_function(*label, |b| {
+            b.iter(|| black_box(&obj).evaluate(black_box(&theta)))
+        });
+        fast.finish();
+
+        let mut svd = c.benchmark_group("objective/svd");
+        svd.bench_function(*label, |b| {
+            b.iter(|| black_box(&obj).evaluate_svd(black_box(&theta)))
+        });
+        svd.finish();
+    }
+}
+
+criterion_group!(benches, objective_benches);
+criterion_main!(benches);

@@ -1,1 +1,77 @@
-fn main() {}
+//! Criterion benchmarks of the full default optimization: the 2×3 rectangle, a compact
+//! 50-module disc, and a sweep over every free polyhex of 3..=6 modules.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use omniform::formation::families::{grid, hexdisc};
+use omniform::optimize::{optimize, Options};
+use omniform::sweep::enumerate::{centers, free_shapes, Lattice};
+use omniform::{Formation, Objective};
+
+/// The 50 sites of hexdisc(4) nearest its centre (ties broken by angle).
+fn disc50() -> Formation {
+    let disc = hexdisc(4).expect("hexdisc(4) is valid");
+    let mut p = disc.positions();
+    let key = |q: &[f64; 2]| ((q[0].hypot(q[1]) * 1e9).round() as i64, q[1].atan2(q[0]));
+    p.sort_by(|a, b| {
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
+    p.truncate(50);
+    Formation::from_centers("disc-50", &p).expect("the 50 nearest sites form a valid formation")
+}
+
+fn objective_of(f: &Formation) -> Objective {
+    Objective::new(&f.positions(), f.wheel_radius)
+}
+
+fn optimize_benches(c: &mut Criterion) {
+    let options = Options::default();
+
+    let mut group = c.benchmark_group("optimize");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(5));
+    let rect = objective_of(&grid(2, 3).expect("grid(2, 3) is valid"));
+    group.bench_function("grid-2x3", |b| {
+        b.iter(|| optimize(black_box(&rect), &options))
+    });
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(20));
+    let disc = objective_of(&disc50());
+    group.bench_function("disc-50", |b| {
+        b.iter(|| optimize(black_box(&disc), &options))
+    });
+    group.finish();
+
+    // Formations are built once; the timed loop optimizes all of them in order.
+    let shapes: Vec<Objective> = (3..=6)
+        .flat_map(|n| free_shapes(Lattice::Triangular, n))
+        .map(|cells| {
+            let f = Formation::from_centers("polyhex", &centers(Lattice::Triangular, &cells, 0.1))
+                .expect("every polyhex is a valid formation");
+            objective_of(&f)
+        })
+        .collect();
+    let mut sweep = c.benchmark_group("sweep");
+    sweep
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(15));
+    sweep.bench_function(format!("polyhex-n3..6 ({} shapes)", shapes.len()), |b| {
+        b.iter(|| {
+            shapes
+                .iter()
+                .map(|o| optimize(black_box(o), &options).objective)
+                .sum::<f64>()
+        })
+    });
+    sweep.finish();
+}
+
+criterion_group!(benches, optimize_benches);
+criterion_main!(benches);

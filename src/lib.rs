@@ -9,6 +9,7 @@
 //! Nelder-Mead and particle swarm, structured polish) → [`report`] (result files, checks) →
 //! [`plot`]. SI units throughout: metres, radians, seconds.
 
+pub mod cli;
 pub mod formation;
 pub mod io;
 pub mod kinematics;

@@ -1,1 +1,219 @@
-//! Result files and checks.
+//! Result files, the full-rank check, and exports (JUnit XML, ROS 2 parameters).
+
+use serde_json::{json, Map, Value};
+
+use crate::formation::Formation;
+use crate::objective::{Evaluation, Objective};
+use crate::optimize::{Options, Solution};
+
+/// The `optimization` object of a result file (angles in radians, `headings_deg` in degrees).
+pub fn optimization_report(solution: &Solution, options: &Options) -> Map<String, Value> {
+    let e = &solution.evaluation;
+    let v = json!({
+        "objective": solution.objective,
+        "cond": e.cond,
+        "sigma_max": e.sigma_max,
+        "sigma_min": e.sigma_min,
+        "sigma_max_squared": e.sigma_max * e.sigma_max,
+        "rank": e.rank,
+        "lower_bound": solution.lower_bound,
+        "gap": solution.gap,
+        "dual_certified": solution.dual_certified,
+        "solver": options.solver.name(),
+        "found_by": solution.origin.name(),
+        "starts": options.starts,
+        "seed": options.seed,
+        "evaluations": solution.evaluations,
+        "polish_iterations": solution.polish_iterations,
+        "elapsed_s": solution.elapsed_s,
+        "headings_deg": solution.headings.iter().map(|t| t.to_degrees()).collect::<Vec<f64>>(),
+    });
+    match v {
+        Value::Object(m) => m,
+        _ => unreachable!("json! object"),
+    }
+}
+
+/// The result formation: `formation` with the optimal headings and the `optimization` report.
+pub fn result_formation(
+    formation: &Formation,
+    solution: &Solution,
+    options: &Options,
+) -> Formation {
+    let mut f = formation.with_headings(&solution.headings);
+    f.optimization = Some(optimization_report(solution, options));
+    f
+}
+
+/// Verdict of the full-rank check for one formation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckRow {
+    /// File the formation came from.
+    pub file: String,
+    /// Formation name.
+    pub name: String,
+    /// Number of modules.
+    pub n: usize,
+    /// f, cond and singular values of M from faer's SVD.
+    pub evaluation: Evaluation,
+    /// Whether a recorded `energy_check` says its bound held (None when the file has none).
+    pub bound_holds: Option<bool>,
+    /// None when the check passes, else why it fails.
+    pub failure: Option<String>,
+}
+
+/// Checks that M is full rank (and cond ≤ `max_cond` when given) at the given headings (radians).
+pub fn check(
+    file: &str,
+    formation: &Formation,
+    headings: &[f64],
+    max_cond: Option<f64>,
+) -> CheckRow {
+    let objective = Objective::new(&formation.positions(), formation.wheel_radius);
+    let evaluation = objective.evaluate_svd(headings);
+    let bound_holds = formation
+        .energy_check
+        .as_ref()
+        .and_then(|m| m.get("bound_holds"))
+        .and_then(Value::as_bool);
+    let failure = if evaluation.rank < 3 {
+        Some(format!(
+            "M has rank {} < 3: the structure cannot follow an arbitrary 3-DoF twist",
+            evaluation.rank
+        ))
+    } else if let Some(limit) = max_cond.filter(|&c| evaluation.cond > c) {
+        Some(format!(
+            "cond(M) = {:.4} exceeds --max-cond {limit}",
+            evaluation.cond
+        ))
+    } else if bound_holds == Some(false) {
+        Some("the recorded energy check failed (bound_holds = false)".to_string())
+    } else {
+        None
+    };
+    CheckRow {
+        file: file.to_string(),
+        name: formation.name.clone(),
+        n: formation.len(),
+        evaluation,
+        bound_holds,
+        failure,
+    }
+}
+
+/// JSON value of a check row.
+pub fn check_row_json(row: &CheckRow) -> Value {
+    let e = &row.evaluation;
+    json!({
+        "file": row.file,
+        "name": row.name,
+        "n": row.n,
+        "rank": e.rank,
+        "cond": finite_or_null(e.cond),
+        "sigma_min": e.sigma_min,
+        "sigma_max": e.sigma_max,
+        "objective": finite_or_null(e.objective),
+        "bound_holds": row.bound_holds,
+        "verdict": if row.failure.is_none() { "pass" } else { "fail" },
+        "reason": row.failure,
+    })
+}
+
+fn finite_or_null(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// JUnit XML for check rows: one test case per formation, failures with their reason.
+pub fn junit_xml(rows: &[CheckRow]) -> String {
+    let failures = rows.iter().filter(|r| r.failure.is_some()).count();
+    let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    s += &format!(
+        "<testsuites name=\"omniform check\" tests=\"{}\" failures=\"{failures}\">\n  <testsuite name=\"omniform check\" tests=\"{}\" failures=\"{failures}\">\n",
+        rows.len(),
+        rows.len()
+    );
+    for r in rows {
+        let e = &r.evaluation;
+        s += &format!(
+            "    <testcase classname=\"omniform.check\" name=\"{}\" file=\"{}\">\n      <system-out>rank={} cond={:.6} sigma_min={:.6} sigma_max={:.6}</system-out>\n",
+            xml_escape(&r.name),
+            xml_escape(&r.file),
+            e.rank,
+            e.cond,
+            e.sigma_min,
+            e.sigma_max
+        );
+        if let Some(why) = &r.failure {
+            s += &format!("      <failure message=\"{}\"/>\n", xml_escape(why));
+        }
+        s += "    </testcase>\n";
+    }
+    s += "  </testsuite>\n</testsuites>\n";
+    s
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
+}
+
+/// ROS 2 parameter YAML for a robot controller: module ids, wheel headings (rad), wheel radius (m).
+pub fn ros_params_yaml(node: &str, formation: &Formation, headings: &[f64]) -> String {
+    let ids: Vec<String> = formation
+        .modules
+        .iter()
+        .map(|m| json!(m.id).to_string())
+        .collect();
+    let th: Vec<String> = headings.iter().map(|t| format!("{t:?}")).collect();
+    format!(
+        "{node}:\n  ros__parameters:\n    module_ids: [{}]\n    wheel_headings: [{}]\n    wheel_radius: {:?}\n",
+        ids.join(", "),
+        th.join(", "),
+        formation.wheel_radius
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formation::families;
+
+    #[test]
+    fn check_fails_parallel_wheels_and_passes_tangential() {
+        let f = families::ring(6).unwrap();
+        let bad = check("r.json", &f, &[0.0; 6], None);
+        assert_eq!(bad.evaluation.rank, 2);
+        assert!(bad.failure.is_some());
+        let t = crate::optimize::tangential(&Objective::new(&f.positions(), f.wheel_radius));
+        let good = check("r.json", &f, &t, None);
+        assert!(good.failure.is_none(), "{good:?}");
+        let strict = check("r.json", &f, &t, Some(2.0));
+        assert!(strict.failure.unwrap().contains("max-cond"));
+    }
+
+    #[test]
+    fn junit_has_one_case_per_row_and_escapes() {
+        let f = families::ring(6).unwrap();
+        let rows = vec![check("a<b>.json", &f, &[0.0; 6], None)];
+        let x = junit_xml(&rows);
+        assert_eq!(x.matches("<testcase").count(), 1);
+        assert!(x.contains("a&lt;b&gt;.json") && x.contains("<failure"));
+    }
+
+    #[test]
+    fn ros_yaml_lists_ids_and_headings() {
+        let f = families::line(3).unwrap();
+        let y = ros_params_yaml("omni", &f, &[0.5, 1.0, 1.5]);
+        assert!(y.starts_with("omni:\n  ros__parameters:\n"));
+        assert!(y.contains("module_ids: [\"0\", \"1\", \"2\"]"));
+        assert!(y.contains("wheel_headings: [0.5, 1.0, 1.5]"));
+        assert!(y.contains("wheel_radius: 0.028"));
+    }
+}

@@ -1,0 +1,132 @@
+//! `omniform optimize`: formation → optimal headings, result file, plot, ROS parameters.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::ValueEnum;
+
+use super::{read_formation, write_output, Failure};
+use crate::optimize::{self, Options, SolverChoice, DEFAULT_SEED};
+use crate::{plot, report, Objective};
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Solver {
+    Both,
+    NelderMead,
+    Pso,
+}
+
+const EXAMPLES: &str = "\
+Examples:
+  omniform optimize formations/rectangle-2x3.json
+  omniform optimize formations/hexagon-cage.json --out cage.result.json --plot cage.png
+  omniform optimize formations/ring-12.json --seed 7 --starts 32 --threads 2
+  omniform optimize formations/rectangle-2x3.json --ros-params wheels.yaml --ros-node omni_structure
+  cat my.json | omniform optimize -
+
+The result (stdout or --out) is the formation with every heading filled in (radians, in [0, π))
+plus an `optimization` report: objective, cond, sigma_max, sigma_min, rank, lower_bound, gap, ...
+A gap of 0 certifies the global optimum. Exit status: 0 ok, 2 bad input.";
+
+/// Optimize the wheel headings of a formation (minimize cond(M) + σmax(M)²).
+#[derive(Debug, clap::Args)]
+#[command(after_help = EXAMPLES)]
+pub struct Args {
+    /// Formation file (JSON, schema v1); `-` reads stdin.
+    formation: PathBuf,
+    /// Write the result file here instead of stdout.
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Also draw the result (.svg or .png).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Seed of every random choice (same seed, same result, any thread count).
+    #[arg(long, default_value_t = DEFAULT_SEED)]
+    seed: u64,
+    /// Number of random starts.
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    starts: u64,
+    /// Global search solver(s) before the polish.
+    #[arg(long, value_enum, default_value_t = Solver::Both)]
+    solver: Solver,
+    /// Worker threads (default: all cores; never changes the result).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Also write the headings as a ROS 2 parameter YAML file.
+    #[arg(long)]
+    ros_params: Option<PathBuf>,
+    /// Node name used in the ROS 2 parameter file.
+    #[arg(long, default_value = "omniform_structure")]
+    ros_node: String,
+}
+
+pub(super) fn run(args: Args) -> Result<(), Failure> {
+    let formation = read_formation(&args.formation)?;
+    let threads = args
+        .threads
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1);
+    let options = Options {
+        solver: match args.solver {
+            Solver::Both => SolverChoice::Both,
+            Solver::NelderMead => SolverChoice::NelderMead,
+            Solver::Pso => SolverChoice::Pso,
+        },
+        starts: args.starts as usize,
+        seed: args.seed,
+        threads,
+        polish: true,
+    };
+    let objective = Objective::new(&formation.positions(), formation.wheel_radius);
+    let solution = optimize::optimize(&objective, &options);
+    let result = report::result_formation(&formation, &solution, &options);
+    if let Some(p) = &args.plot {
+        let e = &solution.evaluation;
+        let caption = plot::Caption {
+            objective: Some(solution.objective),
+            cond: Some(e.cond),
+            sigma_max: Some(e.sigma_max),
+            gap: Some(solution.gap),
+            extra: vec![],
+        };
+        plot::draw_formation(&result, &caption, p)
+            .with_context(|| format!("cannot draw {}", p.display()))?;
+    }
+    if let Some(p) = &args.ros_params {
+        let yaml = report::ros_params_yaml(&args.ros_node, &result, &solution.headings);
+        crate::io::write_atomic(p, yaml.as_bytes())
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    write_output(args.out.as_ref(), &result.to_json_string())?;
+    let e = &solution.evaluation;
+    let degs: Vec<String> = solution
+        .headings
+        .iter()
+        .map(|t| format!("{:.2}", t.to_degrees()))
+        .collect();
+    eprintln!(
+        "{}: {} modules, objective f = {:.6} (cond {:.4} + σmax² {:.4} 1/m²), lower bound {:.6}, gap {:.3e}{}; \
+         rank {}, σmin {:.4} 1/m; headings_deg [{}]; {} evaluations in {:.1} ms (seed {}, {} starts, found by {}).",
+        result.name,
+        result.len(),
+        solution.objective,
+        e.cond,
+        e.sigma_max * e.sigma_max,
+        solution.lower_bound,
+        solution.gap,
+        if solution.gap <= 1e-9 { " (certified global optimum)" } else if solution.dual_certified { " (dual-certified on the floor)" } else { "" },
+        e.rank,
+        e.sigma_min,
+        degs.join(", "),
+        solution.evaluations,
+        solution.elapsed_s * 1e3,
+        options.seed,
+        options.starts,
+        solution.origin.name(),
+    );
+    Ok(())
+}
