@@ -473,8 +473,19 @@ fn bfgs(objective: &Objective, theta: &[f64], value: f64) -> (Vec<f64>, f64, u64
     let mut x = theta.to_vec();
     let mut fx = value;
     let mut evaluations = 0;
+    if objective.gradient(&x).is_none() {
+        // On the floor the top singular value is double: step off it (deterministically) first.
+        for (i, t) in x.iter_mut().enumerate() {
+            *t += 1e-5
+                * (0.618_033_988_749_895 * (i + 1) as f64)
+                    .fract()
+                    .mul_add(2.0, -1.0);
+        }
+        fx = objective.penalized(&x);
+        evaluations += 1;
+    }
     let Some(mut g) = objective.gradient(&x) else {
-        return (x, fx, evaluations);
+        return (theta.to_vec(), value, evaluations);
     };
     let gscale = g.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1.0);
     let mut h = vec![vec![0.0; n]; n];
@@ -537,7 +548,11 @@ fn bfgs(objective: &Objective, theta: &[f64], value: f64) -> (Vec<f64>, f64, u64
             break;
         }
     }
-    (x, fx, evaluations)
+    if fx < value {
+        (x, fx, evaluations)
+    } else {
+        (theta.to_vec(), value, evaluations)
+    }
 }
 
 #[cfg(test)]
