@@ -127,65 +127,81 @@ impl SeparableProblem for FloorProblem {
     }
 
     fn eval(&self, u: &[f64], out: &mut SeparableEval) {
-        let n = self.pc.len();
-        let mut c = [0.0; MAX_CONSTRAINTS];
-        c[2] = -self.sum_p.re;
-        c[3] = -self.sum_p.im;
-        c[4] = -(self.sum_rho2 - n as f64);
+        let mut c = self.constraint_offsets();
         let mut phi = 0.0;
-        for i in 0..n {
-            let (s, co) = u[i].sin_cos();
-            let w = C { re: co, im: s };
-            let pw = self.pc[i].mul(w);
-            let aw = self.a[i].mul(w);
-            c[0] += co;
-            c[1] += s;
-            c[2] += pw.re;
-            c[3] += pw.im;
-            c[4] += aw.re;
-            out.jac[i] = [-s, co, -pw.im, pw.re, -aw.im];
-            out.chess[i] = [-co, -s, -pw.re, -pw.im, -aw.re];
-            match &self.mode {
-                Mode::MaxK => {
-                    phi += aw.re;
-                    out.grad[i] = -aw.im;
-                    out.hess[i] = -aw.re;
-                }
-                Mode::Isotropic { anchor } => {
-                    let d = u[i] - anchor[i];
-                    phi += 0.5 * d * d;
-                    out.grad[i] = d;
-                    out.hess[i] = 1.0;
-                }
+        for i in 0..self.pc.len() {
+            let t = self.term(i, u[i]);
+            phi += t.phi;
+            for k in 0..MAX_CONSTRAINTS {
+                c[k] += t.c[k];
             }
+            out.grad[i] = t.grad;
+            out.hess[i] = t.hess;
+            out.jac[i] = t.jac;
+            out.chess[i] = t.chess;
         }
         out.phi = phi;
         out.c = c;
     }
 
     fn values(&self, u: &[f64]) -> (f64, [f64; MAX_CONSTRAINTS]) {
-        let n = self.pc.len();
-        let mut c = [0.0; MAX_CONSTRAINTS];
-        c[2] = -self.sum_p.re;
-        c[3] = -self.sum_p.im;
-        c[4] = -(self.sum_rho2 - n as f64);
+        let mut c = self.constraint_offsets();
         let mut phi = 0.0;
-        for i in 0..n {
-            let (s, co) = u[i].sin_cos();
-            let w = C { re: co, im: s };
-            let pw = self.pc[i].mul(w);
-            let aw = self.a[i].mul(w);
-            c[0] += co;
-            c[1] += s;
-            c[2] += pw.re;
-            c[3] += pw.im;
-            c[4] += aw.re;
-            phi += match &self.mode {
-                Mode::MaxK => aw.re,
-                Mode::Isotropic { anchor } => 0.5 * (u[i] - anchor[i]).powi(2),
-            };
+        for i in 0..self.pc.len() {
+            let t = self.term(i, u[i]);
+            phi += t.phi;
+            for k in 0..MAX_CONSTRAINTS {
+                c[k] += t.c[k];
+            }
         }
         (phi, c)
+    }
+}
+
+/// Module i's contribution to φ and the constraints, with derivatives in u_i.
+struct Term {
+    phi: f64,
+    grad: f64,
+    hess: f64,
+    c: [f64; MAX_CONSTRAINTS],
+    jac: [f64; MAX_CONSTRAINTS],
+    chess: [f64; MAX_CONSTRAINTS],
+}
+
+impl FloorProblem {
+    /// Constant parts of the constraints: −Σp (2 entries) and −(Σ|p|² − n).
+    fn constraint_offsets(&self) -> [f64; MAX_CONSTRAINTS] {
+        let n = self.pc.len() as f64;
+        [
+            0.0,
+            0.0,
+            -self.sum_p.re,
+            -self.sum_p.im,
+            -(self.sum_rho2 - n),
+        ]
+    }
+
+    #[inline]
+    fn term(&self, i: usize, ui: f64) -> Term {
+        let (s, co) = ui.sin_cos();
+        let w = C { re: co, im: s };
+        let pw = self.pc[i].mul(w);
+        let aw = self.a[i].mul(w);
+        let (phi, grad, hess) = match &self.mode {
+            Mode::MaxK => (aw.re, -aw.im, -aw.re),
+            Mode::Isotropic { anchor } => {
+                let d = ui - anchor[i];
+                (0.5 * d * d, d, 1.0)
+            }
+        };
+        Term {
+            phi,
+            grad,
+            hess,
+            c: [co, s, pw.re, pw.im, aw.re],
+            jac: [-s, co, -pw.im, pw.re, -aw.im],
+            chess: [-co, -s, -pw.re, -pw.im, -aw.re],
+        }
     }
 }
 
