@@ -28,7 +28,7 @@ pub const FACES: i64 = 24;
 #[derive(Debug, thiserror::Error)]
 pub enum FormationError {
     /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read")]
     Io {
         /// File name as given (`-` for stdin).
         file: String,
@@ -472,19 +472,67 @@ impl Formation {
 }
 
 /// Parses formation JSON into the file model, naming the field of any type error.
+///
+/// Two phases: the text is parsed as JSON (syntax errors carry line and column), then the
+/// shape is checked (objects where the schema has objects: serde would otherwise accept a
+/// positional array for a struct) and the value is deserialized with the path of any error.
 pub fn parse_file(text: &str, file: &str) -> Result<FormationFile, FormationError> {
-    let mut de = serde_json::Deserializer::from_str(text);
-    let parsed: Result<FormationFile, _> = serde_path_to_error::deserialize(&mut de);
-    let raw = match parsed {
-        Ok(raw) => raw,
-        Err(e) => {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            return Err(json_error(file, &path, inner));
-        }
+    let value: Value = serde_json::from_str(text).map_err(|e| json_error(file, ".", e))?;
+    require_objects(&value, file)?;
+    serde_path_to_error::deserialize(&value).map_err(|e| {
+        let path = e.path().to_string();
+        json_error(file, &path, e.into_inner())
+    })
+}
+
+/// The schema's objects must be JSON objects: the top level, each module and each `attach`.
+fn require_objects(value: &Value, file: &str) -> Result<(), FormationError> {
+    let kind = |v: &Value| match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
     };
-    de.end().map_err(|e| json_error(file, ".", e))?;
-    Ok(raw)
+    let Value::Object(top) = value else {
+        return Err(field_err(
+            file,
+            "(top level)",
+            format!("a formation must be a JSON object, found {}", kind(value)),
+        ));
+    };
+    if let Some(Value::Array(modules)) = top.get("modules") {
+        for (i, m) in modules.iter().enumerate() {
+            match m {
+                Value::Object(fields) => {
+                    if let Some(a) = fields.get("attach") {
+                        if !a.is_object() {
+                            return Err(field_err(
+                                file,
+                                format!("modules[{i}].attach"),
+                                format!(
+                                    "must be an object {{\"to\": id, \"face\": k}}, found {}",
+                                    kind(a)
+                                ),
+                            ));
+                        }
+                    }
+                }
+                other => {
+                    return Err(field_err(
+                        file,
+                        format!("modules[{i}]"),
+                        format!(
+                            "a module must be an object with `x`, `y` (or `attach`), found {}",
+                            kind(other)
+                        ),
+                    ))
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn json_error(file: &str, path: &str, e: serde_json::Error) -> FormationError {

@@ -48,7 +48,7 @@ pub enum PlotError {
     #[error("drawing failed: {0}")]
     Draw(String),
     /// The figure could not be written.
-    #[error("{}: cannot write figure: {source}", path.display())]
+    #[error("{}: cannot write figure", path.display())]
     Io {
         /// The output path.
         path: PathBuf,
