@@ -4,7 +4,7 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use omniform::formation::families::{grid, hexdisc};
 use omniform::optimize::{optimize, Options};
 use omniform::sweep::enumerate::{centers, free_shapes, Lattice};
@@ -39,9 +39,12 @@ fn optimize_benches(c: &mut Criterion) {
     group.bench_function("grid-2x3", |b| {
         b.iter(|| optimize(black_box(&rect), &options))
     });
+    // Slow cases use flat sampling: the same iteration count in every sample (linear sampling
+    // would run 1 + 2 + … + 10 = 55 iterations at least).
     group
         .sample_size(10)
-        .measurement_time(Duration::from_secs(20));
+        .sampling_mode(SamplingMode::Flat)
+        .measurement_time(Duration::from_secs(5));
     let disc = objective_of(&disc50());
     group.bench_function("disc-50", |b| {
         b.iter(|| optimize(black_box(&disc), &options))
@@ -57,12 +60,15 @@ fn optimize_benches(c: &mut Criterion) {
             objective_of(&f)
         })
         .collect();
+    eprintln!("sweep/polyhex-n3..6: {} free polyhexes", shapes.len());
     let mut sweep = c.benchmark_group("sweep");
     sweep
         .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
         .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(15));
-    sweep.bench_function(format!("polyhex-n3..6 ({} shapes)", shapes.len()), |b| {
+        // One sweep (~2 s) per sample; criterion may note that 10 samples need a little more.
+        .measurement_time(Duration::from_secs(10));
+    sweep.bench_function("polyhex-n3..6", |b| {
         b.iter(|| {
             shapes
                 .iter()
