@@ -5,22 +5,14 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
-use omniform::formation::families::{grid, hexdisc};
+use omniform::formation::families::{compact_disc, grid};
 use omniform::optimize::{optimize, Options};
 use omniform::sweep::enumerate::{centers, free_shapes, Lattice};
 use omniform::{Formation, Objective};
 
-/// The 50 sites of hexdisc(4) nearest its centre (ties broken by angle).
+/// A compact 50-module disc (hexdisc(3) plus 13 sites of the next ring).
 fn disc50() -> Formation {
-    let disc = hexdisc(4).expect("hexdisc(4) is valid");
-    let mut p = disc.positions();
-    let key = |q: &[f64; 2]| ((q[0].hypot(q[1]) * 1e9).round() as i64, q[1].atan2(q[0]));
-    p.sort_by(|a, b| {
-        let (ka, kb) = (key(a), key(b));
-        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-    });
-    p.truncate(50);
-    Formation::from_centers("disc-50", &p).expect("the 50 nearest sites form a valid formation")
+    compact_disc(50).expect("the 50 nearest sites form a valid formation")
 }
 
 fn objective_of(f: &Formation) -> Objective {

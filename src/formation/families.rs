@@ -47,6 +47,22 @@ pub fn hexdisc(radius: usize) -> Result<Formation, FormationError> {
     Formation::from_centers(&format!("hexdisc-{radius}"), &centers)
 }
 
+/// The n triangular-lattice sites nearest a center module (ties broken by angle): a compact disc.
+pub fn compact_disc(n: usize) -> Result<Formation, FormationError> {
+    let mut radius = 0;
+    while 3 * radius * (radius + 1) + 1 < n {
+        radius += 1;
+    }
+    let mut p = hexdisc(radius)?.positions();
+    let key = |q: &[f64; 2]| ((q[0].hypot(q[1]) * 1e9).round() as i64, q[1].atan2(q[0]));
+    p.sort_by(|a, b| {
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
+    p.truncate(n);
+    Formation::from_centers(&format!("disc-{n}"), &p)
+}
+
 /// Center of triangular-lattice site (q, r) in axial coordinates, metres: q·(d, 0) + r·(d/2, d√3/2).
 pub fn axial_to_xy(q: i64, r: i64) -> [f64; 2] {
     let (q, r) = (q as f64, r as f64);
@@ -67,5 +83,6 @@ mod tests {
         let h = hexdisc(1).unwrap();
         assert_eq!((h.len(), h.docks.len()), (7, 12));
         assert_eq!(hexdisc(3).unwrap().len(), 37);
+        assert_eq!(compact_disc(50).unwrap().len(), 50);
     }
 }
