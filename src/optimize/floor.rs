@@ -21,7 +21,7 @@
 // Small dense linear algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
-use super::sqp::{SeparableEval, SeparableProblem, MAX_CONSTRAINTS};
+use super::sqp::{solve_small, SeparableEval, SeparableProblem, MAX_CONSTRAINTS};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct C {
@@ -108,7 +108,7 @@ impl FloorProblem {
         0.5 * (self.sum_rho2 - re)
     }
 
-    /// Whether the largest K on the floor can reach n/2, i.e. f can equal the lower bound with cond = 1.
+    /// n/2 (m²): the K above which the floor optimum is replaced by the isotropic point K = n/2 (f = LB).
     pub fn isotropic_target(&self) -> f64 {
         self.pc.len() as f64 / 2.0
     }
@@ -127,34 +127,18 @@ impl SeparableProblem for FloorProblem {
     }
 
     fn eval(&self, u: &[f64], out: &mut SeparableEval) {
-        let mut c = self.constraint_offsets();
-        let mut phi = 0.0;
-        for i in 0..self.pc.len() {
-            let t = self.term(i, u[i]);
-            phi += t.phi;
-            for k in 0..MAX_CONSTRAINTS {
-                c[k] += t.c[k];
-            }
+        let (phi, c) = self.accumulate(u, |i, t| {
             out.grad[i] = t.grad;
             out.hess[i] = t.hess;
             out.jac[i] = t.jac;
             out.chess[i] = t.chess;
-        }
+        });
         out.phi = phi;
         out.c = c;
     }
 
     fn values(&self, u: &[f64]) -> (f64, [f64; MAX_CONSTRAINTS]) {
-        let mut c = self.constraint_offsets();
-        let mut phi = 0.0;
-        for i in 0..self.pc.len() {
-            let t = self.term(i, u[i]);
-            phi += t.phi;
-            for k in 0..MAX_CONSTRAINTS {
-                c[k] += t.c[k];
-            }
-        }
-        (phi, c)
+        self.accumulate(u, |_, _| {})
     }
 }
 
@@ -169,6 +153,36 @@ struct Term {
 }
 
 impl FloorProblem {
+    /// Sums φ and c over the modules, handing each module's term (with derivatives) to `each`.
+    #[inline]
+    fn accumulate(
+        &self,
+        u: &[f64],
+        mut each: impl FnMut(usize, &Term),
+    ) -> (f64, [f64; MAX_CONSTRAINTS]) {
+        let mut c = self.constraint_offsets();
+        let mut phi = 0.0;
+        for i in 0..self.pc.len() {
+            let t = self.term(i, u[i]);
+            phi += t.phi;
+            for k in 0..MAX_CONSTRAINTS {
+                c[k] += t.c[k];
+            }
+            each(i, &t);
+        }
+        (phi, c)
+    }
+
+    /// g_i = a_i + α + β p̄_i for dual variables y = (Re α, Im α, Re β, Im β).
+    #[inline]
+    fn dual_g(&self, i: usize, y: &[f64; 4]) -> C {
+        let bp = C { re: y[2], im: y[3] }.mul(self.pc[i]);
+        C {
+            re: self.a[i].re + y[0] + bp.re,
+            im: self.a[i].im + y[1] + bp.im,
+        }
+    }
+
     /// Constant parts of the constraints: −Σp (2 entries) and −(Σ|p|² − n).
     fn constraint_offsets(&self) -> [f64; MAX_CONSTRAINTS] {
         let n = self.pc.len() as f64;
@@ -214,38 +228,18 @@ pub fn dual_candidate(problem: &FloorProblem, iterations: &mut u64) -> Option<Ve
     let scale = problem.sum_rho2 / n as f64;
     // y = (Re α, Im α, Re β, Im β); ∂g_i/∂y = (1, j, p̄_i, j p̄_i).
     let mut y = [0.0137 * scale, 0.0071 * scale, 0.0, 0.0];
+    // D(y) = Σ|g_i| + Re(βP), to be minimized (the negated dual function).
     let dual = |y: &[f64; 4]| -> f64 {
-        let (al, be) = (C { re: y[0], im: y[1] }, C { re: y[2], im: y[3] });
-        let mut s = be.re * problem.sum_p.re - be.im * problem.sum_p.im;
-        for i in 0..n {
-            let g = problem.a[i].mul(C { re: 1.0, im: 0.0 });
-            let g = C {
-                re: g.re + al.re,
-                im: g.im + al.im,
-            };
-            let bp = be.mul(problem.pc[i]);
-            s += C {
-                re: g.re + bp.re,
-                im: g.im + bp.im,
-            }
-            .abs();
-        }
-        s // D(y) = Σ|g_i| + Re(βP), to be minimized
+        let re_beta_p = y[2] * problem.sum_p.re - y[3] * problem.sum_p.im;
+        re_beta_p + (0..n).map(|i| problem.dual_g(i, y).abs()).sum::<f64>()
     };
     let mut value = dual(&y);
     for _ in 0..100 {
         *iterations += 1;
-        let (al, be) = (C { re: y[0], im: y[1] }, C { re: y[2], im: y[3] });
-        let mut grad = [problem.sum_p.re * 0.0; 4];
-        grad[2] = problem.sum_p.re;
-        grad[3] = -problem.sum_p.im;
-        let mut h = [[0.0; 4]; 4];
+        let mut grad = [0.0, 0.0, problem.sum_p.re, -problem.sum_p.im];
+        let mut h = [[0.0; MAX_CONSTRAINTS]; MAX_CONSTRAINTS];
         for i in 0..n {
-            let bp = be.mul(problem.pc[i]);
-            let g = C {
-                re: problem.a[i].re + al.re + bp.re,
-                im: problem.a[i].im + al.im + bp.im,
-            };
+            let g = problem.dual_g(i, &y);
             let r = g.abs();
             if r < 1e-14 * scale {
                 return None;
@@ -260,7 +254,7 @@ pub fn dual_candidate(problem: &FloorProblem, iterations: &mut u64) -> Option<Ve
                     im: pc.re,
                 },
             ];
-            // ∂|g|/∂y_k = Re(ḡ δ_k)/|g|; ∂²|g| = (Re(δ̄_k δ_l) − ∂_k ∂_l |g|²... )/|g|.
+            // ∂|g|/∂y_k = Re(ḡ δ_k)/|g|;  ∂²|g|/∂y_k∂y_l = (Re(δ̄_k δ_l) − ∂_k|g| ∂_l|g|)/|g|.
             let mut d1 = [0.0; 4];
             for k in 0..4 {
                 d1[k] = (g.re * dirs[k].re + g.im * dirs[k].im) / r;
@@ -278,10 +272,11 @@ pub fn dual_candidate(problem: &FloorProblem, iterations: &mut u64) -> Option<Ve
             break;
         }
         let tr = h[0][0] + h[1][1] + h[2][2] + h[3][3];
-        for (k, row) in h.iter_mut().enumerate() {
+        for (k, row) in h.iter_mut().enumerate().take(4) {
             row[k] += 1e-12 * tr;
         }
-        let step = solve4(h, grad.map(|g| -g))?;
+        let neg = [-grad[0], -grad[1], -grad[2], -grad[3], 0.0];
+        let step = solve_small(h, neg, 4)?;
         let slope: f64 = (0..4).map(|k| step[k] * grad[k]).sum();
         let mut t = 1.0;
         let mut improved = false;
@@ -305,47 +300,14 @@ pub fn dual_candidate(problem: &FloorProblem, iterations: &mut u64) -> Option<Ve
             break;
         }
     }
-    let (al, be) = (C { re: y[0], im: y[1] }, C { re: y[2], im: y[3] });
+    // w = −ḡ/|g|  ⇒  arg w = atan2(Im g, −Re g).
     let u = (0..n)
         .map(|i| {
-            let bp = be.mul(problem.pc[i]);
-            let g = C {
-                re: problem.a[i].re + al.re + bp.re,
-                im: problem.a[i].im + al.im + bp.im,
-            };
-            // w = −ḡ/|g|  ⇒  arg w = atan2(g.im, −g.re).
+            let g = problem.dual_g(i, &y);
             g.im.atan2(-g.re)
         })
         .collect();
     Some(u)
-}
-
-/// Gaussian elimination with partial pivoting for a 4 × 4 system; None if singular.
-fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
-    for col in 0..4 {
-        let piv = (col..4).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[piv][col].abs() < 1e-300 {
-            return None;
-        }
-        a.swap(col, piv);
-        b.swap(col, piv);
-        for row in col + 1..4 {
-            let f = a[row][col] / a[col][col];
-            for k in col..4 {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = [0.0; 4];
-    for i in (0..4).rev() {
-        let mut v = b[i];
-        for k in i + 1..4 {
-            v -= a[i][k] * x[k];
-        }
-        x[i] = v / a[i][i];
-    }
-    Some(x)
 }
 
 #[cfg(test)]

@@ -297,7 +297,7 @@ fn run_task(
     task: Task,
 ) -> Candidate {
     let n = objective.len();
-    let (theta, origin, mut evaluations) = match task {
+    let (theta, origin, evaluations) = match task {
         Task::NelderMead(k) => {
             let mut rng = StdRng::seed_from_u64(start_seed(options.seed, 1, k));
             let x0 = random_theta(&mut rng, n);
@@ -325,7 +325,6 @@ fn run_task(
         }
         Task::Tangential => (tangential(objective), Origin::Tangential, 0),
     };
-    evaluations += 0;
     polish_candidate(objective, floor, theta, origin, evaluations, options.polish)
 }
 

@@ -261,7 +261,7 @@ fn exact_kkt_step(
 }
 
 /// Gaussian elimination with partial pivoting for an m × m system (m ≤ 5); None if singular.
-fn solve_small(
+pub(crate) fn solve_small(
     mut a: [[f64; MAX_CONSTRAINTS]; MAX_CONSTRAINTS],
     mut b: [f64; MAX_CONSTRAINTS],
     m: usize,
