@@ -11,6 +11,7 @@
 //! reduced in start order, so the outcome is bit-identical for any thread count.
 
 pub mod floor;
+pub mod kink;
 pub mod problem;
 pub mod sqp;
 
@@ -32,6 +33,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Random floor-polish starts per requested start (they are cheap: O(n) per SQP iteration).
 const FLOOR_STARTS_PER_START: u64 = 8;
+
+/// Formations up to this size get the kink polish on every start (it costs O(n²) per iteration).
+const KINK_PER_START_MAX_N: usize = 16;
 
 /// Distinct local optima refined off the floor after the polish: small formations have many
 /// optima just off the floor, large ones are cheap to certify on it.
@@ -350,37 +354,61 @@ fn polish_candidate(
     if !polish {
         return best;
     }
-    let u0: Vec<f64> = best.theta.iter().map(|t| 2.0 * t).collect();
+    let raw_theta = best.theta.clone();
+    if let Some((theta, value, iterations)) = floor_polish(objective, floor, &raw_theta) {
+        best.polish_iterations += iterations;
+        best.evaluations += 1;
+        best.dual_feasible = origin == Origin::Dual;
+        if value <= best.value {
+            best.theta = theta;
+            best.value = value;
+            if matches!(origin, Origin::NelderMead | Origin::Pso) {
+                best.raw = Some((raw_theta.clone(), raw_value));
+            }
+        }
+    }
+    if objective.len() <= KINK_PER_START_MAX_N {
+        // Small formations often have their optimum on a kink above the floor: polish every start.
+        let floor_point = best.theta.clone();
+        for start in [&raw_theta, &floor_point] {
+            if let Some((t, v)) = kink::polish(objective, start) {
+                best.evaluations += 1;
+                if v < best.value {
+                    best.theta = t;
+                    best.value = v;
+                }
+            }
+        }
+    }
+    best
+}
+
+/// SQP on the floor from θ (then the isotropic point for wide formations); θ, f and iterations.
+fn floor_polish(
+    objective: &Objective,
+    floor: &FloorProblem,
+    theta: &[f64],
+) -> Option<(Vec<f64>, f64, u64)> {
+    let u0: Vec<f64> = theta.iter().map(|t| 2.0 * t).collect();
     let sqp = Sqp::default();
     let r = sqp.minimize(floor, &u0);
-    best.polish_iterations += r.iterations as u64;
+    let mut iterations = r.iterations as u64;
     if r.violation > 1e-9 {
-        return best;
+        return None;
     }
     let mut u = r.u;
     if floor.k_of(&u) > floor.isotropic_target() {
         // Wide formation: K can reach n/2, which makes MᵀM isotropic and f = LB.
         let feas = floor.feasibility(&u);
         let r2 = sqp.minimize(&feas, &u);
-        best.polish_iterations += r2.iterations as u64;
+        iterations += r2.iterations as u64;
         if r2.violation <= 1e-9 {
             u = r2.u;
         }
     }
     let theta: Vec<f64> = u.iter().map(|u| 0.5 * u).collect();
     let value = objective.penalized(&theta);
-    best.evaluations += 1;
-    if origin == Origin::Dual {
-        best.dual_feasible = true;
-    }
-    if value <= best.value {
-        let raw = std::mem::replace(&mut best.theta, theta);
-        if matches!(origin, Origin::NelderMead | Origin::Pso) {
-            best.raw = Some((raw, best.value));
-        }
-        best.value = value;
-    }
-    best
+    Some((theta, value, iterations))
 }
 
 /// Tangential headings θ_i = atan2(r_iy, r_ix) + π/2 (0 for a module on the origin).
@@ -459,8 +487,19 @@ fn refine(objective: &Objective, theta: &[f64], value: f64) -> (Vec<f64>, f64, u
             step *= 0.1;
         }
     }
-    let (t, v, e) = bfgs(objective, &best, best_value);
-    (t, v, evaluations + e)
+    let (mut best, mut best_value, e) = bfgs(objective, &best, best_value);
+    evaluations += e;
+    // The optimum may sit on a kink above the floor (λ₁ = λ₂): polish onto it from both ends.
+    for start in [theta, &best.clone()] {
+        if let Some((t, v)) = kink::polish(objective, start) {
+            evaluations += 1;
+            if v < best_value {
+                best = t;
+                best_value = v;
+            }
+        }
+    }
+    (best, best_value, evaluations)
 }
 
 /// BFGS on f with the analytic gradient (DESIGN.md §4) and an Armijo line search.
