@@ -368,7 +368,6 @@ proptest! {
     /// (e) Rotating the formation by α gives the same optimum, and the rotated optimum's headings
     /// minus α are optimal for the original formation.
     #[test]
-    #[ignore = "known defect (issue 2 stays open): on small irregular formations the optimum lies just off the floor on a kink (λ1 = λ2 > n/(2R²)) and the default search misses it by 1e-6..2e-4; run with --ignored"]
     fn rotated_formation_has_the_same_optimum(s in shape(), alpha in rotation_angle()) {
         let obj = s.objective();
         let sol = solve(&obj);
@@ -394,7 +393,6 @@ proptest! {
 
     /// (f) Permuting the modules permutes the optimal headings.
     #[test]
-    #[ignore = "known defect (issue 2 stays open): on small irregular formations the optimum lies just off the floor on a kink (λ1 = λ2 > n/(2R²)) and the default search misses it by 1e-6..2e-4; run with --ignored"]
     fn permuting_modules_permutes_the_optimal_headings(
         (s, perm) in shape().prop_flat_map(|s| {
             let n = s.len();

@@ -10,9 +10,10 @@
 //!
 //! is smooth. Rank 1 is written as the vanishing 2×2 Schur complement of B = Ĝ − μ̂I on a pivot
 //! j (the largest |B_jj|, i.e. the largest entry of the λ₃ eigenvector): three smooth equations
-//! B_kl B_jj − B_kj B_lj = 0. The problem is solved by SQP on the n + 1 variables with the exact
-//! constraint Jacobian, a finite-difference Hessian of the Lagrangian (O(n²) per iteration), a
-//! dense KKT solve and an ℓ₁ merit line search.
+//! B_kl B_jj − B_kj B_lj = 0. Everything is a function of the seven numbers h = (Ĝ, μ̂), so
+//! gradients and the exact Hessian of the Lagrangian follow by the chain rule through h
+//! (O(n²) to assemble); the SQP step is a dense KKT solve with an ℓ₁ merit line search and a
+//! second-order correction.
 
 // Small dense linear algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
@@ -29,15 +30,42 @@ struct Kink<'a> {
     x: &'a [f64],
     y: &'a [f64],
     inv_r2: f64,
-    pivot: usize,
+    /// The linear forms (e_kl, e_jj, e_kj, e_lj) of the three constraints
+    /// c = (e_kl·h)(e_jj·h) − (e_kj·h)(e_lj·h), for the pivot j.
+    forms: [[Hub; 4]; 3],
 }
 
-/// Value, gradient, constraints and Jacobian at (θ, μ̂).
+/// Everything about (θ, μ̂) goes through the hub h = (ĝ00, ĝ01, ĝ02, ĝ11, ĝ12, ĝ22, μ̂).
+type Hub = [f64; 7];
+
+/// Value, gradient, constraints and Jacobian at z = (θ, μ̂), plus the hub quantities the
+/// Hessian needs.
 struct Local {
     f: f64,
     grad: Vec<f64>,
     c: [f64; 3],
     jac: [Vec<f64>; 3],
+    /// ∂h/∂θ_i per module.
+    dh: Vec<Hub>,
+    /// ∂²h/∂θ_i² per module.
+    d2h: Vec<Hub>,
+    /// ∇_h F and ∇_h c_r.
+    hub_grad: [Hub; 4],
+    h: Hub,
+}
+
+fn dot7(a: &Hub, b: &Hub) -> f64 {
+    (0..7).map(|k| a[k] * b[k]).sum()
+}
+
+/// Coefficients of b(a, c) = ĝ_ac − μ̂ δ_ac as a linear form in the hub.
+fn form(a: usize, c: usize) -> Hub {
+    let mut v = [0.0; 7];
+    v[IDX[a][c]] = 1.0;
+    if a == c {
+        v[6] = -1.0;
+    }
+    v
 }
 
 impl Kink<'_> {
@@ -45,7 +73,7 @@ impl Kink<'_> {
         self.x.len()
     }
 
-    /// m̂_i and ∂m̂_i/∂θ_i.
+    /// m̂_i and ∂m̂_i/∂θ_i (∂²m̂_i/∂θ_i² = −m̂_i).
     #[inline]
     fn rows(&self, i: usize, t: f64) -> ([f64; 3], [f64; 3]) {
         let (s, c) = t.sin_cos();
@@ -66,78 +94,159 @@ impl Kink<'_> {
         g
     }
 
-    /// The other two indices than the pivot.
-    fn others(&self) -> (usize, usize) {
-        match self.pivot {
+    /// The constraint forms for pivot j (the other two indices k, l ∈ {p, q}).
+    fn forms_for(j: usize) -> [[Hub; 4]; 3] {
+        let (p, q) = match j {
             0 => (1, 2),
             1 => (0, 2),
             _ => (0, 1),
-        }
+        };
+        [(p, p), (p, q), (q, q)].map(|(k, l)| [form(k, l), form(j, j), form(k, j), form(l, j)])
     }
 
-    fn objective_value(&self, g: &[f64; 6], mu: f64) -> f64 {
-        let l3 = g[0] + g[3] + g[5] - 2.0 * mu;
-        if !(l3 > 0.0 && mu > 0.0) {
-            return f64::INFINITY;
-        }
-        mu * self.inv_r2 + (mu / l3).sqrt()
+    fn hub_values(&self, h: &Hub) -> (f64, [f64; 3]) {
+        let (t, mu) = (h[0] + h[3] + h[5], h[6]);
+        let d = t - 2.0 * mu;
+        // The pair must be the top one (λ̂₃ = D ≤ μ̂); elsewhere the model is not f.
+        let f = if d > 0.0 && mu > 0.0 && d <= mu {
+            mu * self.inv_r2 + (mu / d).sqrt()
+        } else {
+            f64::INFINITY
+        };
+        let c = self
+            .forms
+            .map(|[kl, jj, kj, lj]| dot7(&kl, h) * dot7(&jj, h) - dot7(&kj, h) * dot7(&lj, h));
+        (f, c)
     }
 
-    fn constraints(&self, g: &[f64; 6], mu: f64) -> [f64; 3] {
-        let b = |a: usize, c: usize| g[IDX[a][c]] - if a == c { mu } else { 0.0 };
-        let (p, q, j) = (self.others().0, self.others().1, self.pivot);
-        let bjj = b(j, j);
-        [
-            b(p, p) * bjj - b(p, j) * b(p, j),
-            b(p, q) * bjj - b(p, j) * b(q, j),
-            b(q, q) * bjj - b(q, j) * b(q, j),
-        ]
+    fn hub_of(&self, z: &[f64]) -> Hub {
+        let n = self.n();
+        let g = self.gram(&z[..n]);
+        [g[0], g[1], g[2], g[3], g[4], g[5], z[n]]
     }
 
     fn values(&self, z: &[f64]) -> (f64, [f64; 3]) {
-        let n = self.n();
-        let g = self.gram(&z[..n]);
-        (self.objective_value(&g, z[n]), self.constraints(&g, z[n]))
+        self.hub_values(&self.hub_of(z))
+    }
+
+    /// s = √(μ/D), D = T − 2μ, and its first and second partials in (T, μ).
+    fn root_partials(h: &Hub) -> (f64, [f64; 2], [f64; 3]) {
+        let (t, mu) = (h[0] + h[3] + h[5], h[6]);
+        let d = t - 2.0 * mu;
+        let s = (mu / d).sqrt();
+        let q = 0.5 / mu + 1.0 / d;
+        let s_t = -s / (2.0 * d);
+        let s_m = s * q;
+        let s_tt = 3.0 * s / (4.0 * d * d);
+        let s_tm = -s_m / (2.0 * d) - s / (d * d);
+        let s_mm = s_m * q + s * (-0.5 / (mu * mu) + 2.0 / (d * d));
+        (s, [s_t, s_m], [s_tt, s_tm, s_mm])
     }
 
     fn local(&self, z: &[f64]) -> Local {
         let n = self.n();
-        let (theta, mu) = (&z[..n], z[n]);
-        let g = self.gram(theta);
-        let f = self.objective_value(&g, mu);
-        let c = self.constraints(&g, mu);
-        let tr = g[0] + g[3] + g[5];
-        let l3 = tr - 2.0 * mu;
-        let root = (mu / l3).sqrt();
-        // ∂√(μ/l3) = ½√(l3/μ)·(dμ/l3 − μ dl3/l3²).
-        let half = 0.5 / root.max(1e-300);
-        let df_dl3 = -half * mu / (l3 * l3);
-        let df_dmu = self.inv_r2 + half / l3 + df_dl3 * (-2.0);
-        let b = |a: usize, cc: usize| g[IDX[a][cc]] - if a == cc { mu } else { 0.0 };
-        let (p, q, j) = (self.others().0, self.others().1, self.pivot);
-        let pairs = [(p, p), (p, q), (q, q)];
-        let mut grad = vec![0.0; n + 1];
-        let mut jac = [vec![0.0; n + 1], vec![0.0; n + 1], vec![0.0; n + 1]];
+        let mut h = [0.0; 7];
+        let mut dh = vec![[0.0; 7]; n];
+        let mut d2h = vec![[0.0; 7]; n];
         for i in 0..n {
-            let (m, dm) = self.rows(i, theta[i]);
-            let db = |a: usize, cc: usize| dm[a] * m[cc] + m[a] * dm[cc];
-            let dtr = 2.0 * (m[0] * dm[0] + m[1] * dm[1] + m[2] * dm[2]);
-            grad[i] = df_dl3 * dtr;
-            for (r, &(k, l)) in pairs.iter().enumerate() {
-                jac[r][i] = db(k, l) * b(j, j) + b(k, l) * db(j, j)
-                    - db(k, j) * b(l, j)
-                    - b(k, j) * db(l, j);
+            let (m, dm) = self.rows(i, z[i]);
+            for a in 0..3 {
+                for b in a..3 {
+                    let k = IDX[a][b];
+                    h[k] += m[a] * m[b];
+                    dh[i][k] = dm[a] * m[b] + m[a] * dm[b];
+                    d2h[i][k] = 2.0 * (dm[a] * dm[b] - m[a] * m[b]);
+                }
             }
         }
-        grad[n] = df_dmu;
-        for (r, &(k, l)) in pairs.iter().enumerate() {
-            // ∂B/∂μ̂ = −I.
-            let dkl = if k == l { -1.0 } else { 0.0 };
-            let dkj = if k == j { -1.0 } else { 0.0 };
-            let dlj = if l == j { -1.0 } else { 0.0 };
-            jac[r][n] = dkl * b(j, j) - b(k, l) - dkj * b(l, j) - b(k, j) * dlj;
+        h[6] = z[n];
+        let (f, c) = self.hub_values(&h);
+        let mut hub_grad = [[0.0; 7]; 4];
+        if f.is_finite() {
+            let (_, [s_t, s_m], _) = Self::root_partials(&h);
+            for k in [0, 3, 5] {
+                hub_grad[0][k] = s_t;
+            }
+            hub_grad[0][6] = self.inv_r2 + s_m;
         }
-        Local { f, grad, c, jac }
+        for (r, [kl, jj, kj, lj]) in self.forms.iter().enumerate() {
+            let (vkl, vjj, vkj, vlj) = (dot7(kl, &h), dot7(jj, &h), dot7(kj, &h), dot7(lj, &h));
+            for k in 0..7 {
+                hub_grad[r + 1][k] = kl[k] * vjj + jj[k] * vkl - kj[k] * vlj - lj[k] * vkj;
+            }
+        }
+        let chain = |g: &Hub| -> Vec<f64> {
+            (0..n)
+                .map(|i| dot7(&dh[i], g))
+                .chain(std::iter::once(g[6]))
+                .collect()
+        };
+        let grad = chain(&hub_grad[0]);
+        let jac = [
+            chain(&hub_grad[1]),
+            chain(&hub_grad[2]),
+            chain(&hub_grad[3]),
+        ];
+        Local {
+            f,
+            grad,
+            c,
+            jac,
+            dh,
+            d2h,
+            hub_grad,
+            h,
+        }
+    }
+
+    /// Exact Hessian of the Lagrangian F + λᵀc in z = (θ, μ̂), through the hub.
+    fn hessian(&self, loc: &Local, lam: &[f64; 3]) -> DMatrix<f64> {
+        let n = self.n();
+        // Hub Hessian of the Lagrangian.
+        let mut hh = [[0.0; 7]; 7];
+        let (_, _, [s_tt, s_tm, s_mm]) = Self::root_partials(&loc.h);
+        let tv: Hub = [1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+        for a in 0..7 {
+            for b in 0..7 {
+                let (ta, tb) = (tv[a], tv[b]);
+                let (ma, mb) = ((a == 6) as u8 as f64, (b == 6) as u8 as f64);
+                hh[a][b] = s_tt * ta * tb + s_tm * (ta * mb + ma * tb) + s_mm * ma * mb;
+            }
+        }
+        for (r, [kl, jj, kj, lj]) in self.forms.iter().enumerate() {
+            for a in 0..7 {
+                for b in 0..7 {
+                    hh[a][b] +=
+                        lam[r] * (kl[a] * jj[b] + jj[a] * kl[b] - kj[a] * lj[b] - lj[a] * kj[b]);
+                }
+            }
+        }
+        let mut lg = [0.0; 7];
+        for k in 0..7 {
+            lg[k] =
+                loc.hub_grad[0][k] + (0..3).map(|r| lam[r] * loc.hub_grad[r + 1][k]).sum::<f64>();
+        }
+        // Columns of ∂h/∂z: dh_i for θ_i, e₆ for μ̂.
+        let mut e6 = [0.0; 7];
+        e6[6] = 1.0;
+        let col = |i: usize| if i < n { &loc.dh[i] } else { &e6 };
+        let hcol: Vec<Hub> = (0..=n)
+            .map(|i| {
+                let c = col(i);
+                let mut v = [0.0; 7];
+                for a in 0..7 {
+                    v[a] = (0..7).map(|b| hh[a][b] * c[b]).sum();
+                }
+                v
+            })
+            .collect();
+        DMatrix::from_fn(n + 1, n + 1, |i, j| {
+            let mut v = dot7(col(i), &hcol[j]);
+            if i == j && i < n {
+                v += dot7(&loc.d2h[i], &lg);
+            }
+            v
+        })
     }
 }
 
@@ -152,7 +261,7 @@ pub fn polish(objective: &Objective, theta: &[f64]) -> Option<(Vec<f64>, f64)> {
         x: &x,
         y: &y,
         inv_r2: 1.0 / (r * r),
-        pivot: 0,
+        forms: Kink::forms_for(0),
     };
     let g = kink.gram(theta);
     let [e1, e2, e3] = sym3_eigenvalues(g);
@@ -162,9 +271,10 @@ pub fn polish(objective: &Objective, theta: &[f64]) -> Option<(Vec<f64>, f64)> {
     let mu0 = 0.5 * (e1 + e2);
     // Pivot: largest diagonal of B = Ĝ − μ̂I ≈ (λ̂₃ − μ̂) v vᵀ.
     let diag = [g[0] - mu0, g[3] - mu0, g[5] - mu0];
-    kink.pivot = (0..3)
+    let pivot = (0..3)
         .max_by(|&a, &b| diag[a].abs().total_cmp(&diag[b].abs()))
         .unwrap_or(0);
+    kink.forms = Kink::forms_for(pivot);
     let mut z: Vec<f64> = theta.iter().copied().chain(std::iter::once(mu0)).collect();
     let mut lam = [0.0; 3];
     let mut nu = 0.0f64;
@@ -175,28 +285,7 @@ pub fn polish(objective: &Objective, theta: &[f64]) -> Option<(Vec<f64>, f64)> {
         if !loc.f.is_finite() {
             return None;
         }
-        // Hessian of the Lagrangian by central differences of its gradient.
-        let lag_grad = |l: &Local, lam: &[f64; 3]| -> Vec<f64> {
-            (0..dim)
-                .map(|i| l.grad[i] + (0..3).map(|k| lam[k] * l.jac[k][i]).sum::<f64>())
-                .collect()
-        };
-        let mut h = DMatrix::<f64>::zeros(dim, dim);
-        for i in 0..dim {
-            let step = 1e-6 * (1.0 + z[i].abs());
-            let mut zp = z.clone();
-            zp[i] += step;
-            let mut zm = z.clone();
-            zm[i] -= step;
-            let (gp, gm) = (
-                lag_grad(&kink.local(&zp), &lam),
-                lag_grad(&kink.local(&zm), &lam),
-            );
-            for k in 0..dim {
-                h[(k, i)] = (gp[k] - gm[k]) / (2.0 * step);
-            }
-        }
-        let h = (&h + h.transpose()) * 0.5;
+        let h = convexify(kink.hessian(&loc, &lam), &loc.jac);
         let mut kkt = DMatrix::<f64>::zeros(dim + 3, dim + 3);
         kkt.view_mut((0, 0), (dim, dim)).copy_from(&h);
         let mut rhs = DVector::<f64>::zeros(dim + 3);
@@ -226,38 +315,20 @@ pub fn polish(objective: &Objective, theta: &[f64]) -> Option<(Vec<f64>, f64)> {
             f + nu * c.iter().map(|c| c.abs()).sum::<f64>()
         };
         let accept = |m: f64, t: f64| m.is_finite() && m <= merit0 + 1e-4 * t * slope.min(0.0);
-        let mut trial: Vec<f64> = (0..dim).map(|i| z[i] + d[i]).collect();
+        // Step, then pull back onto the curved constraint set (Gauss-Newton projection), then
+        // the ℓ₁-merit Armijo test; halve the step when it fails.
         let mut t = 1.0;
-        if !accept(merit_of(&trial), 1.0) {
-            // Second-order correction against the Maratos effect: d_c = −Aᵀ(AAᵀ)⁻¹ c(z + d).
-            let (_, c1) = kink.values(&trial);
-            let mut aat = [[0.0; 5]; 5];
-            for k in 0..3 {
-                for l in 0..3 {
-                    aat[k][l] = (0..dim).map(|i| loc.jac[k][i] * loc.jac[l][i]).sum();
-                }
+        let trial = loop {
+            let step: Vec<f64> = (0..dim).map(|i| z[i] + t * d[i]).collect();
+            let projected = project(&kink, step);
+            if let Some(p) = projected.filter(|p| accept(merit_of(p), t)) {
+                break p;
             }
-            let corrected = solve_small(aat, [-c1[0], -c1[1], -c1[2], 0.0, 0.0], 3).map(|w| {
-                (0..dim)
-                    .map(|i| trial[i] + (0..3).map(|k| loc.jac[k][i] * w[k]).sum::<f64>())
-                    .collect::<Vec<f64>>()
-            });
-            match corrected {
-                Some(zc) if accept(merit_of(&zc), 1.0) => trial = zc,
-                _ => loop {
-                    t *= 0.5;
-                    if t < 1e-10 {
-                        return None;
-                    }
-                    for i in 0..dim {
-                        trial[i] = z[i] + t * d[i];
-                    }
-                    if accept(merit_of(&trial), t) {
-                        break;
-                    }
-                },
+            t *= 0.5;
+            if t < 1e-10 {
+                return None;
             }
-        }
+        };
         z = trial;
         lam = new_lam;
         if t * dmax < 1e-13 && viol < 1e-12 {
@@ -274,6 +345,55 @@ pub fn polish(objective: &Objective, theta: &[f64]) -> Option<(Vec<f64>, f64)> {
     f.is_finite().then_some((theta, f))
 }
 
+/// Gauss-Newton projection z ← z − Aᵀ(AAᵀ)⁻¹c(z) onto the constraint set (a few iterations).
+fn project(kink: &Kink, mut z: Vec<f64>) -> Option<Vec<f64>> {
+    let dim = z.len();
+    for _ in 0..6 {
+        let loc = kink.local(&z);
+        let viol = loc.c.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        if viol < 1e-15 || !loc.f.is_finite() {
+            break;
+        }
+        let mut aat = [[0.0; 5]; 5];
+        for k in 0..3 {
+            for l in 0..3 {
+                aat[k][l] = (0..dim).map(|i| loc.jac[k][i] * loc.jac[l][i]).sum();
+            }
+        }
+        let w = solve_small(aat, [loc.c[0], loc.c[1], loc.c[2], 0.0, 0.0], 3)?;
+        for i in 0..dim {
+            z[i] -= (0..3).map(|k| loc.jac[k][i] * w[k]).sum::<f64>();
+        }
+    }
+    Some(z)
+}
+
+/// Adds τI to the Lagrangian Hessian H until it is positive definite on the null space of the
+/// constraint Jacobian A (so the SQP step is a descent step; τ = 0 near a strict local minimum).
+fn convexify(h: DMatrix<f64>, jac: &[Vec<f64>; 3]) -> DMatrix<f64> {
+    let dim = h.nrows();
+    let a = DMatrix::from_fn(3, dim, |r, i| jac[r][i]);
+    let scale = h.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-12);
+    let aat = &a * a.transpose();
+    let Some(aat_inv) = aat.clone().try_inverse() else {
+        return h;
+    };
+    // P = I − Aᵀ(AAᵀ)⁻¹A projects onto the null space; PHP + s·AᵀA is PD iff ZᵀHZ is.
+    let p = DMatrix::<f64>::identity(dim, dim) - a.transpose() * aat_inv * &a;
+    let ata = a.transpose() * &a;
+    let s = scale / aat.diagonal().max().max(1e-300);
+    let mut tau = 0.0;
+    for _ in 0..40 {
+        let ht = &h + DMatrix::<f64>::identity(dim, dim) * tau;
+        let m = &p * &ht * &p + &ata * s;
+        if m.cholesky().is_some() {
+            return ht;
+        }
+        tau = if tau == 0.0 { 1e-8 * scale } else { tau * 4.0 };
+    }
+    &h + DMatrix::<f64>::identity(dim, dim) * tau
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -288,7 +408,7 @@ mod tests {
                 x: &xs,
                 y: &ys,
                 inv_r2: 1.0 / 0.028f64.powi(2),
-                pivot,
+                forms: Kink::forms_for(pivot),
             };
             let z = [0.3, 1.2, 2.0, -0.5, 0.9, 1.7];
             let loc = k.local(&z);
@@ -309,6 +429,44 @@ mod tests {
                     assert!(
                         (fd - loc.jac[r][i]).abs() < 1e-6 * (1.0 + fd.abs()),
                         "jac {r},{i}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn hessian_matches_finite_differences_of_the_lagrangian_gradient() {
+        let xs = [0.1, -0.2, 0.05, 0.0, 0.15];
+        let ys = [0.0, 0.1, -0.1, 0.2, 0.05];
+        let lam = [0.7, -1.3, 2.1];
+        for pivot in 0..3 {
+            let k = Kink {
+                x: &xs,
+                y: &ys,
+                inv_r2: 1.0 / 0.028f64.powi(2),
+                forms: Kink::forms_for(pivot),
+            };
+            let z = [0.3, 1.2, 2.0, -0.5, 0.9, 1.7];
+            let h = k.hessian(&k.local(&z), &lam);
+            let lag = |z: &[f64; 6]| {
+                let l = k.local(z);
+                (0..6)
+                    .map(|i| l.grad[i] + (0..3).map(|r| lam[r] * l.jac[r][i]).sum::<f64>())
+                    .collect::<Vec<f64>>()
+            };
+            for j in 0..6 {
+                let e = 1e-6;
+                let (mut a, mut b) = (z, z);
+                a[j] += e;
+                b[j] -= e;
+                let (ga, gb) = (lag(&a), lag(&b));
+                for i in 0..6 {
+                    let fd = (ga[i] - gb[i]) / (2.0 * e);
+                    assert!(
+                        (fd - h[(i, j)]).abs() < 1e-5 * (1.0 + fd.abs()),
+                        "H[{i},{j}] {fd} vs {}",
+                        h[(i, j)]
                     );
                 }
             }

@@ -4,8 +4,9 @@
 //! f has a kink at its optimum (the top two eigenvalues of MᵀM meet on the floor n/(2R²)), where
 //! derivative-free solvers stall. So every start is polished on the floor
 //! ([`floor::FloorProblem`], a smooth problem solved by [`sqp::Sqp`] to machine precision), the
-//! floor's Lagrangian dual supplies a global candidate, and a final Nelder-Mead refinement with
-//! shrinking simplices catches the rare optimum off the floor.
+//! floor's Lagrangian dual supplies a global candidate, and [`kink::polish`] finds optima where
+//! λ₁ = λ₂ sits above the floor (common for small irregular formations): on every start for
+//! n ≤ 16, on the best distinct candidates otherwise.
 //!
 //! Determinism: every start draws from its own RNG seeded by (seed, start index), results are
 //! reduced in start order, so the outcome is bit-identical for any thread count.
@@ -34,18 +35,15 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// Random floor-polish starts per requested start (they are cheap: O(n) per SQP iteration).
 const FLOOR_STARTS_PER_START: u64 = 8;
 
-/// Formations up to this size get the kink polish on every start (it costs O(n²) per iteration).
-const KINK_PER_START_MAX_N: usize = 16;
+/// Candidates within this much (in f) of the best one get the kink polish: the kink optimum
+/// lies a little below a floor optimum (≲ 1e-2 in the cases seen).
+const KINK_MARGIN: f64 = 2.0;
 
-/// Distinct local optima refined off the floor after the polish: small formations have many
-/// optima just off the floor, large ones are cheap to certify on it.
-fn refined_candidates(n: usize) -> usize {
-    if n <= 8 {
-        6
-    } else {
-        3
-    }
-}
+/// At most this many distinct candidates get the kink polish.
+const KINK_MAX_CANDIDATES: usize = 32;
+
+/// Random kink-polish starts per requested start (small formations have optima only on kinks).
+const KINK_STARTS_PER_START: u64 = 2;
 
 /// Default seed (the paper's arXiv number).
 pub const DEFAULT_SEED: u64 = 2308_03328;
@@ -108,6 +106,8 @@ pub enum Origin {
     Pso,
     /// A random start of the floor polish.
     FloorStart,
+    /// A random start of the kink polish.
+    KinkStart,
     /// The floor's Lagrangian dual.
     Dual,
     /// Tangential headings θ_i = atan2(r_iy, r_ix) + π/2.
@@ -121,6 +121,7 @@ impl Origin {
             Origin::NelderMead => "nelder-mead",
             Origin::Pso => "pso",
             Origin::FloorStart => "floor-start",
+            Origin::KinkStart => "kink-start",
             Origin::Dual => "dual",
             Origin::Tangential => "tangential",
         }
@@ -157,6 +158,7 @@ enum Task {
     NelderMead(u64),
     Pso(u64),
     FloorStart(u64),
+    KinkStart(u64),
     Dual,
     Tangential,
 }
@@ -176,7 +178,6 @@ struct Candidate {
 /// Finds optimal wheel headings for `objective` (see the module docs for the method).
 pub fn optimize(objective: &Objective, options: &Options) -> Solution {
     let start = Instant::now();
-    let n = objective.len();
     let floor = FloorProblem::new(&objective.positions());
     let mut tasks = Vec::new();
     if options.polish {
@@ -192,60 +193,62 @@ pub fn optimize(objective: &Objective, options: &Options) -> Solution {
     }
     if options.polish {
         tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
+        tasks.extend((0..KINK_STARTS_PER_START * starts).map(Task::KinkStart));
     }
-    let run = |task: &Task| run_task(objective, &floor, options, *task);
-    let candidates: Vec<Candidate> = if options.threads <= 1 {
-        tasks.iter().map(run).collect()
-    } else {
-        match rayon::ThreadPoolBuilder::new()
+    let pool = if options.threads > 1 {
+        rayon::ThreadPoolBuilder::new()
             .num_threads(options.threads)
             .build()
-        {
-            Ok(pool) => pool.install(|| tasks.par_iter().map(run).collect()),
-            Err(_) => tasks.iter().map(run).collect(),
-        }
+            .ok()
+    } else {
+        None
     };
+    let candidates: Vec<Candidate> = par_map(pool.as_ref(), &tasks, |task| {
+        run_task(objective, &floor, options, *task)
+    });
     let mut evaluations: u64 = candidates.iter().map(|c| c.evaluations).sum();
     let polish_iterations: u64 = candidates.iter().map(|c| c.polish_iterations).sum();
-    let best = candidates
-        .iter()
-        .enumerate()
-        .min_by(|(i, a), (j, b)| a.value.total_cmp(&b.value).then(i.cmp(j)))
-        .map(|(_, c)| c.clone())
-        .expect("at least one task");
     let dual_value = candidates
         .iter()
         .find(|c| c.origin == Origin::Dual && c.dual_feasible)
         .map(|c| c.value);
-    let mut theta = best.theta.clone();
-    let mut best_value = best.value;
-    let mut origin = best.origin;
-    if options.polish {
-        // Refine the few best distinct local optima: the true optimum can sit just off the floor.
-        let mut points: Vec<(&[f64], f64, Origin)> = Vec::new();
-        for c in &candidates {
-            points.push((&c.theta, c.value, c.origin));
-            if let Some((t, v)) = &c.raw {
-                points.push((t, *v, c.origin));
-            }
+    // Every end point, polished and raw; a stable sort keeps task order among ties.
+    let mut points: Vec<(&[f64], f64, Origin)> = Vec::new();
+    for c in &candidates {
+        points.push((&c.theta, c.value, c.origin));
+        if let Some((t, v)) = &c.raw {
+            points.push((t, *v, c.origin));
         }
-        // Stable sort: ties keep task order, so the choice is deterministic.
-        points.sort_by(|a, b| a.1.total_cmp(&b.1));
-        let mut picked: Vec<f64> = Vec::new();
-        for &(t0, v0, o) in &points {
-            if picked.len() >= refined_candidates(n) {
+    }
+    points.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let (mut theta, mut best_value, mut origin) = (points[0].0.to_vec(), points[0].1, points[0].2);
+    if options.polish {
+        // The optimum can sit on a kink just above the floor: polish the best distinct candidates.
+        // Distinct polished candidates near the best, and every raw Nelder-Mead/PSO end point
+        // (each stands for its own basin).
+        let mut picked: Vec<(&[f64], f64, Origin)> = Vec::new();
+        for &p in &points {
+            if picked.len() >= KINK_MAX_CANDIDATES || p.1 > best_value + KINK_MARGIN {
                 break;
             }
-            if picked.iter().any(|&v| (v - v0).abs() <= 1e-9 * v.abs()) {
-                continue;
+            if !picked.iter().any(|q| (q.1 - p.1).abs() <= 1e-9 * p.1.abs()) {
+                picked.push(p);
             }
-            picked.push(v0);
-            let (t, v, evals) = refine(objective, t0, v0);
+        }
+        picked.extend(
+            candidates
+                .iter()
+                .filter_map(|c| c.raw.as_ref().map(|(t, v)| (t.as_slice(), *v, c.origin))),
+        );
+        let polished = par_map(pool.as_ref(), &picked, |&(t0, v0, _)| {
+            refine(objective, t0, v0)
+        });
+        for ((t, v, evals), p) in polished.into_iter().zip(&picked) {
             evaluations += evals;
             if v < best_value {
                 theta = t;
                 best_value = v;
-                origin = o;
+                origin = p.2;
             }
         }
     }
@@ -268,6 +271,18 @@ pub fn optimize(objective: &Objective, options: &Options) -> Solution {
         evaluations,
         polish_iterations,
         elapsed_s: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// Maps `f` over `items` on `pool` (or on the caller's thread), results in item order.
+fn par_map<T: Sync, R: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    items: &[T],
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    match pool {
+        Some(pool) => pool.install(|| items.par_iter().map(&f).collect()),
+        None => items.iter().map(f).collect(),
     }
 }
 
@@ -328,6 +343,23 @@ fn run_task(
             return c;
         }
         Task::Tangential => (tangential(objective), Origin::Tangential, 0),
+        Task::KinkStart(k) => {
+            let mut rng = StdRng::seed_from_u64(start_seed(options.seed, 4, k));
+            let theta = random_theta(&mut rng, n);
+            let value = objective.penalized(&theta);
+            let (theta, value) = kink::polish(objective, &theta)
+                .filter(|p| p.1 < value)
+                .unwrap_or((theta, value));
+            return Candidate {
+                raw: None,
+                theta,
+                value,
+                origin: Origin::KinkStart,
+                evaluations: 2,
+                polish_iterations: 0,
+                dual_feasible: false,
+            };
+        }
     };
     polish_candidate(objective, floor, theta, origin, evaluations, options.polish)
 }
@@ -362,23 +394,10 @@ fn polish_candidate(
         if value <= best.value {
             best.theta = theta;
             best.value = value;
-            if matches!(origin, Origin::NelderMead | Origin::Pso) {
-                best.raw = Some((raw_theta.clone(), raw_value));
-            }
         }
     }
-    if objective.len() <= KINK_PER_START_MAX_N {
-        // Small formations often have their optimum on a kink above the floor: polish every start.
-        let floor_point = best.theta.clone();
-        for start in [&raw_theta, &floor_point] {
-            if let Some((t, v)) = kink::polish(objective, start) {
-                best.evaluations += 1;
-                if v < best.value {
-                    best.theta = t;
-                    best.value = v;
-                }
-            }
-        }
+    if matches!(origin, Origin::NelderMead | Origin::Pso) {
+        best.raw = Some((raw_theta, raw_value));
     }
     best
 }
@@ -466,130 +485,11 @@ fn pso(objective: &Objective, rng: StdRng, particles: usize, iters: u64) -> (Vec
     (best, counter.load(Ordering::Relaxed))
 }
 
-/// Nelder-Mead restarts around θ with shrinking simplices; returns the best point, value, evaluations.
+/// Polishes θ onto the nearest optimum on a kink λ₁ = λ₂ (which includes the floor); θ, f, evaluations.
 fn refine(objective: &Objective, theta: &[f64], value: f64) -> (Vec<f64>, f64, u64) {
-    let n = objective.len() as u64;
-    let mut best = theta.to_vec();
-    let mut best_value = value;
-    let mut evaluations = 0;
-    let mut step = 1e-2;
-    let mut rounds = 0;
-    while step > 1e-7 && rounds < 12 {
-        rounds += 1;
-        let (t, e) = nelder_mead(objective, &best, step, 20 * n + 50);
-        evaluations += e;
-        let v = objective.penalized(&t);
-        evaluations += 1;
-        if v < best_value - 1e-12 * best_value.abs() {
-            best = t;
-            best_value = v;
-        } else {
-            step *= 0.1;
-        }
-    }
-    let (mut best, mut best_value, e) = bfgs(objective, &best, best_value);
-    evaluations += e;
-    // The optimum may sit on a kink above the floor (λ₁ = λ₂): polish onto it from both ends.
-    for start in [theta, &best.clone()] {
-        if let Some((t, v)) = kink::polish(objective, start) {
-            evaluations += 1;
-            if v < best_value {
-                best = t;
-                best_value = v;
-            }
-        }
-    }
-    (best, best_value, evaluations)
-}
-
-/// BFGS on f with the analytic gradient (DESIGN.md §4) and an Armijo line search.
-///
-/// Off the floor the top singular value is simple and f is smooth, so this converges fast to the
-/// optimum that the derivative-free solvers only approach. Stops where the gradient is undefined.
-fn bfgs(objective: &Objective, theta: &[f64], value: f64) -> (Vec<f64>, f64, u64) {
-    let n = theta.len();
-    let mut x = theta.to_vec();
-    let mut fx = value;
-    let mut evaluations = 0;
-    if objective.gradient(&x).is_none() {
-        // On the floor the top singular value is double: step off it (deterministically) first.
-        for (i, t) in x.iter_mut().enumerate() {
-            *t += 1e-5
-                * (0.618_033_988_749_895 * (i + 1) as f64)
-                    .fract()
-                    .mul_add(2.0, -1.0);
-        }
-        fx = objective.penalized(&x);
-        evaluations += 1;
-    }
-    let Some(mut g) = objective.gradient(&x) else {
-        return (theta.to_vec(), value, evaluations);
-    };
-    let gscale = g.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1.0);
-    let mut h = vec![vec![0.0; n]; n];
-    for (i, row) in h.iter_mut().enumerate() {
-        row[i] = 1e-2 / gscale;
-    }
-    let mut trial = vec![0.0; n];
-    for _ in 0..200 {
-        let d: Vec<f64> = (0..n)
-            .map(|i| -(0..n).map(|j| h[i][j] * g[j]).sum::<f64>())
-            .collect();
-        let slope: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
-        if slope >= 0.0 || slope.abs() < 1e-18 {
-            break;
-        }
-        let mut t = 1.0;
-        let mut accepted = None;
-        while t > 1e-12 {
-            for i in 0..n {
-                trial[i] = x[i] + t * d[i];
-            }
-            let ft = objective.penalized(&trial);
-            evaluations += 1;
-            if ft <= fx + 1e-4 * t * slope {
-                accepted = Some(ft);
-                break;
-            }
-            t *= 0.5;
-        }
-        let Some(ft) = accepted else { break };
-        let Some(gt) = objective.gradient(&trial) else {
-            if ft < fx {
-                x.copy_from_slice(&trial);
-                fx = ft;
-            }
-            break;
-        };
-        let sv: Vec<f64> = (0..n).map(|i| trial[i] - x[i]).collect();
-        let yv: Vec<f64> = (0..n).map(|i| gt[i] - g[i]).collect();
-        let sy: f64 = sv.iter().zip(&yv).map(|(a, b)| a * b).sum();
-        let improvement = fx - ft;
-        x.copy_from_slice(&trial);
-        fx = ft;
-        g = gt;
-        if sy > 1e-300 {
-            // H ← (I − ρ s yᵀ) H (I − ρ y sᵀ) + ρ s sᵀ
-            let rho = 1.0 / sy;
-            let hy: Vec<f64> = (0..n)
-                .map(|i| (0..n).map(|j| h[i][j] * yv[j]).sum())
-                .collect();
-            let yhy: f64 = yv.iter().zip(&hy).map(|(a, b)| a * b).sum();
-            for i in 0..n {
-                for j in 0..n {
-                    h[i][j] += -rho * (hy[i] * sv[j] + sv[i] * hy[j])
-                        + (rho * rho * yhy + rho) * sv[i] * sv[j];
-                }
-            }
-        }
-        if improvement <= 1e-13 * fx.abs() {
-            break;
-        }
-    }
-    if fx < value {
-        (x, fx, evaluations)
-    } else {
-        (theta.to_vec(), value, evaluations)
+    match kink::polish(objective, theta) {
+        Some((t, v)) if v < value => (t, v, 1),
+        _ => (theta.to_vec(), value, 1),
     }
 }
 
