@@ -72,8 +72,54 @@ fn irregular_formations_match_a_much_longer_search() {
         families::hexdisc(1).unwrap(),
         families::line(4).unwrap(),
     ];
-    for (n, seed) in [(8, 1), (9, 2), (12, 3), (16, 4), (20, 5), (35, 6)] {
+    for (n, seed) in [
+        (5, 7),
+        (6, 8),
+        (7, 9),
+        (8, 1),
+        (9, 2),
+        (12, 3),
+        (16, 4),
+        (20, 5),
+        (35, 6),
+    ] {
         forms.push(grown_polyhex(n, seed));
+    }
+    // Small shapes whose optimum sits on a kink above the energy floor (λ₁ = λ₂ > n/(2R²)).
+    let s3 = 0.1 * 3f64.sqrt() / 2.0;
+    for (name, c) in [
+        (
+            "pentomino-a",
+            vec![[0.0, 0.0], [0.1, 0.0], [-0.1, 0.0], [0.0, 0.1], [0.1, -0.1]],
+        ),
+        (
+            "pentomino-b",
+            vec![[0.0, 0.0], [0.0, 0.1], [0.0, -0.1], [0.0, 0.2], [-0.1, 0.2]],
+        ),
+        (
+            "pentomino-u",
+            vec![
+                [0.0, 0.0],
+                [0.1, 0.0],
+                [-0.1, 0.0],
+                [0.1, -0.1],
+                [-0.1, -0.1],
+            ],
+        ),
+        (
+            "hexomino-e6",
+            vec![
+                [0.0, 0.0],
+                [-0.1, 0.0],
+                [-0.2, 0.0],
+                [-0.25, -s3],
+                [-0.3, 0.0],
+                [-0.35, s3],
+            ],
+        ),
+        ("line-3", vec![[0.0, 0.0], [0.1, 0.0], [0.2, 0.0]]),
+    ] {
+        forms.push(Formation::from_centers(name, &c).unwrap());
     }
     for f in &forms {
         let obj = objective_of(f);

@@ -348,12 +348,13 @@ pub fn polish(objective: &Objective, theta: &[f64]) -> Option<(Vec<f64>, f64)> {
 /// Gauss-Newton projection z ← z − Aᵀ(AAᵀ)⁻¹c(z) onto the constraint set (a few iterations).
 fn project(kink: &Kink, mut z: Vec<f64>) -> Option<Vec<f64>> {
     let dim = z.len();
-    for _ in 0..6 {
-        let loc = kink.local(&z);
-        let viol = loc.c.iter().fold(0.0f64, |m, c| m.max(c.abs()));
-        if viol < 1e-15 || !loc.f.is_finite() {
+    let tol = 1e-14 * (dim * dim) as f64;
+    for _ in 0..4 {
+        let (f, c) = kink.values(&z);
+        if c.iter().all(|c| c.abs() < tol) || !f.is_finite() {
             break;
         }
+        let loc = kink.local(&z);
         let mut aat = [[0.0; 5]; 5];
         for k in 0..3 {
             for l in 0..3 {
@@ -375,23 +376,31 @@ fn convexify(h: DMatrix<f64>, jac: &[Vec<f64>; 3]) -> DMatrix<f64> {
     let a = DMatrix::from_fn(3, dim, |r, i| jac[r][i]);
     let scale = h.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-12);
     let aat = &a * a.transpose();
-    let Some(aat_inv) = aat.clone().try_inverse() else {
+    let Some(w) = aat.clone().try_inverse() else {
         return h;
     };
-    // P = I − Aᵀ(AAᵀ)⁻¹A projects onto the null space; PHP + s·AᵀA is PD iff ZᵀHZ is.
-    let p = DMatrix::<f64>::identity(dim, dim) - a.transpose() * aat_inv * &a;
-    let ata = a.transpose() * &a;
+    // With P = I − AᵀWA (W = (AAᵀ)⁻¹, the null-space projector), PHP + s·AᵀA is PD iff ZᵀHZ
+    // is. PHP = H − AᵀWY ᵀ − YWA + AᵀW(AY)WA with Y = HAᵀ: rank-3 updates, O(n²).
+    let y = &h * a.transpose();
+    let wa = &w * &a;
+    let ay = &a * &y;
+    let php = &h - a.transpose() * (&w * y.transpose()) - &y * &wa + wa.transpose() * (&ay * &wa);
     let s = scale / aat.diagonal().max().max(1e-300);
+    let base = php + a.transpose() * &a * s;
+    let p = DMatrix::<f64>::identity(dim, dim) - a.transpose() * &wa;
     let mut tau = 0.0;
     for _ in 0..40 {
-        let ht = &h + DMatrix::<f64>::identity(dim, dim) * tau;
-        let m = &p * &ht * &p + &ata * s;
-        if m.cholesky().is_some() {
-            return ht;
+        // P(H + τI)P = PHP + τP.
+        if (&base + &p * tau).cholesky().is_some() {
+            break;
         }
         tau = if tau == 0.0 { 1e-8 * scale } else { tau * 4.0 };
     }
-    &h + DMatrix::<f64>::identity(dim, dim) * tau
+    if tau == 0.0 {
+        h
+    } else {
+        h + DMatrix::<f64>::identity(dim, dim) * tau
+    }
 }
 
 #[cfg(test)]

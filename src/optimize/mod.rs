@@ -33,17 +33,17 @@ use sqp::Sqp;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Random floor-polish starts per requested start (they are cheap: O(n) per SQP iteration).
-const FLOOR_STARTS_PER_START: u64 = 8;
+const FLOOR_STARTS_PER_START: u64 = 2;
 
 /// Candidates within this much (in f) of the best one get the kink polish: the kink optimum
 /// lies a little below a floor optimum (≲ 1e-2 in the cases seen).
 const KINK_MARGIN: f64 = 2.0;
 
 /// At most this many distinct candidates get the kink polish.
-const KINK_MAX_CANDIDATES: usize = 32;
+const KINK_MAX_CANDIDATES: usize = 6;
 
 /// Random kink-polish starts per requested start (small formations have optima only on kinks).
-const KINK_STARTS_PER_START: u64 = 2;
+const KINK_STARTS_PER_START: u64 = 1;
 
 /// Default seed (the paper's arXiv number).
 pub const DEFAULT_SEED: u64 = 2308_03328;
@@ -75,7 +75,8 @@ impl SolverChoice {
 pub struct Options {
     /// Global search solver(s).
     pub solver: SolverChoice,
-    /// Number of random starts: Nelder-Mead starts; 8× as many floor-polish starts; ⌈starts/8⌉ swarms.
+    /// Number of random starts: Nelder-Mead starts; 2× as many floor-polish starts; as many kink-polish
+    /// starts; ⌈starts/8⌉ swarms.
     pub starts: usize,
     /// Seed of every random choice.
     pub seed: u64,
@@ -320,12 +321,12 @@ fn run_task(
         Task::NelderMead(k) => {
             let mut rng = StdRng::seed_from_u64(start_seed(options.seed, 1, k));
             let x0 = random_theta(&mut rng, n);
-            let (t, e) = nelder_mead(objective, &x0, 0.5, 30 * n as u64 + 60);
+            let (t, e) = nelder_mead(objective, &x0, 0.5, 15 * n as u64 + 30);
             (t, Origin::NelderMead, e)
         }
         Task::Pso(k) => {
             let rng = StdRng::seed_from_u64(start_seed(options.seed, 2, k));
-            let (t, e) = pso(objective, rng, 20 + n, 60);
+            let (t, e) = pso(objective, rng, 20 + n, 40);
             (t, Origin::Pso, e)
         }
         Task::FloorStart(k) => {
