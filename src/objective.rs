@@ -222,7 +222,7 @@ pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
 
 /// Eigenvalues λ₁ ≥ λ₂ ≥ λ₃ of the symmetric 3×3 matrix [a00, a01, a02, a11, a12, a22].
 ///
-/// The trigonometric (Cardano) solution gives the root that is well separated — λ₁ when the
+/// The trigonometric (Cardano) form gives the root that is well separated — λ₁ when the
 /// angle φ = acos(det(B)/2)/3 is below π/6, else λ₃ — to a few ε·‖A‖ (the acos is
 /// ill-conditioned only for the coalescing pair). Its eigenvector v is the largest cross product of
 /// two rows of A − λI; the other two eigenvalues are those of A compressed to v⊥, a 2×2 problem
@@ -241,12 +241,20 @@ pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
     let det_b = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
         + a02 * (a01 * a12 - b11 * a02);
     let r = (det_b / (2.0 * p * p * p)).clamp(-1.0, 1.0);
-    let phi = r.acos() / 3.0;
-    let top_isolated = phi < std::f64::consts::FRAC_PI_6;
+    // The roots are q + 2p·c with 4c³ − 3c = r (c = cos φ, cos(φ ± 2π/3)). The isolated one is the
+    // largest when r ≥ 0 (φ < π/6), else the smallest; by symmetry c(−r) = −c(r), so solve for
+    // |r| on [√3/2, 1], where the cubic is convex and increasing: Newton from a chord estimate
+    // (error < 0.02) gains 1e-16 in four steps, cheaper than acos and cos.
+    let top_isolated = r >= 0.0;
+    let ar = r.abs();
+    let mut c = 0.866_025_403_784_438_6 + 0.133_974_596_215_561_4 * ar;
+    for _ in 0..4 {
+        c -= (c * (4.0 * c * c - 3.0) - ar) / (12.0 * c * c - 3.0);
+    }
     let lam = if top_isolated {
-        q + 2.0 * p * phi.cos()
+        q + 2.0 * p * c
     } else {
-        q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos()
+        q - 2.0 * p * c
     };
     // Eigenvector of the isolated root: null vector of A − λI.
     let r0 = [a00 - lam, a01, a02];
@@ -280,17 +288,13 @@ pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
         let (ae, af) = (mul(e), mul(f));
         let (c00, c01, c11) = (dot(e, ae), dot(e, af), dot(f, af));
         let mid = 0.5 * (c00 + c11);
-        let rad = (0.5 * (c00 - c11)).hypot(c01);
+        let h = 0.5 * (c00 - c11);
+        let rad = (h * h + c01 * c01).sqrt();
         (mid + rad, mid - rad)
     } else {
-        let e1 = q + 2.0 * p * phi.cos();
-        let e3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
-        let e2 = 3.0 * q - e1 - e3;
-        if top_isolated {
-            (e2, e3)
-        } else {
-            (e1, e2)
-        }
+        // A − λI has rank ≤ 1: the other two eigenvalues coincide.
+        let other = 0.5 * (3.0 * q - lam);
+        (other, other)
     };
     if top_isolated {
         [lam, hi, lo]
