@@ -2,7 +2,9 @@
 //! formations the default run matches a much longer search (10× the starts, other seeds) to 1e-6.
 
 use omniform::formation::{families, Formation};
-use omniform::optimize::{optimize, Options};
+use omniform::optimize::floor::FloorProblem;
+use omniform::optimize::sqp::Sqp;
+use omniform::optimize::{kink, optimize, Options};
 use omniform::Objective;
 
 /// A connected polyhex of n modules grown from `seed` by a fixed linear congruential sequence.
@@ -136,6 +138,33 @@ fn irregular_formations_match_a_much_longer_search() {
                 },
             );
             long = long.min(s.objective);
+        }
+        // A second search of another design: plain random multi-start of the two local polishes
+        // (no Nelder-Mead, no swarm, no dual), from a fixed pseudo-random sequence.
+        let floor = FloorProblem::new(&f.positions());
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..150 {
+            let theta: Vec<f64> = (0..f.len())
+                .map(|_| uniform() * std::f64::consts::PI)
+                .collect();
+            if let Some((_, v)) = kink::polish(&obj, &theta) {
+                long = long.min(v);
+            }
+            let u: Vec<f64> = theta.iter().map(|t| 2.0 * t).collect();
+            let r = Sqp::default().minimize(&floor, &u);
+            if r.violation < 1e-12 {
+                let t: Vec<f64> = r.u.iter().map(|u| u / 2.0).collect();
+                long = long.min(obj.evaluate_svd(&t).objective);
+                if let Some((_, v)) = kink::polish(&obj, &t) {
+                    long = long.min(v);
+                }
+            }
         }
         assert!(
             default.objective <= long + 1e-6,

@@ -35,8 +35,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// Random floor-polish starts per requested start (they are cheap: O(n) per SQP iteration).
 const FLOOR_STARTS_PER_START: u64 = 2;
 
-/// Candidates within this much (in f) of the best one get the kink polish: the kink optimum
-/// lies a little below a floor optimum (≲ 1e-2 in the cases seen).
+/// Candidates within this much (in f) of the best one get the kink polish: a kink optimum lies a
+/// little below a floor optimum (≲ 1e-2 in the cases seen), and raw Nelder-Mead end points stall
+/// 1–2 above theirs.
 const KINK_MARGIN: f64 = 2.0;
 
 /// At most this many distinct candidates get the kink polish.
@@ -166,7 +167,7 @@ enum Task {
 
 #[derive(Debug, Clone)]
 struct Candidate {
-    /// The unpolished end point and its value (NM/PSO), a seed for the off-floor refinement.
+    /// The unpolished end point and its value (NM/PSO), a start for the kink polish.
     raw: Option<(Vec<f64>, f64)>,
     theta: Vec<f64>,
     value: f64,
@@ -224,9 +225,8 @@ pub fn optimize(objective: &Objective, options: &Options) -> Solution {
     points.sort_by(|a, b| a.1.total_cmp(&b.1));
     let (mut theta, mut best_value, mut origin) = (points[0].0.to_vec(), points[0].1, points[0].2);
     if options.polish {
-        // The optimum can sit on a kink just above the floor: polish the best distinct candidates.
-        // Distinct polished candidates near the best, and every raw Nelder-Mead/PSO end point
-        // (each stands for its own basin).
+        // The optimum can sit on a kink just above the floor: kink-polish the distinct candidates
+        // near the best, and every raw Nelder-Mead/PSO end point (each stands for its own basin).
         let mut picked: Vec<(&[f64], f64, Origin)> = Vec::new();
         for &p in &points {
             if picked.len() >= KINK_MAX_CANDIDATES || p.1 > best_value + KINK_MARGIN {
@@ -236,11 +236,13 @@ pub fn optimize(objective: &Objective, options: &Options) -> Solution {
                 picked.push(p);
             }
         }
-        picked.extend(
-            candidates
-                .iter()
-                .filter_map(|c| c.raw.as_ref().map(|(t, v)| (t.as_slice(), *v, c.origin))),
-        );
+        for c in &candidates {
+            if let Some((t, v)) = &c.raw {
+                if !picked.iter().any(|q| q.1 == *v) {
+                    picked.push((t.as_slice(), *v, c.origin));
+                }
+            }
+        }
         let polished = par_map(pool.as_ref(), &picked, |&(t0, v0, _)| {
             refine(objective, t0, v0)
         });
