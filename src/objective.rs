@@ -73,6 +73,7 @@ pub struct Objective {
     x: Vec<f64>,
     y: Vec<f64>,
     wheel_radius: f64,
+    inv_wheel_radius: f64,
     lower_bound: f64,
 }
 
@@ -86,6 +87,7 @@ impl Objective {
             x,
             y,
             wheel_radius,
+            inv_wheel_radius: 1.0 / wheel_radius,
             lower_bound,
         }
     }
@@ -119,26 +121,33 @@ impl Objective {
     #[inline]
     pub fn scaled_gram(&self, theta: &[f64]) -> [f64; 6] {
         debug_assert_eq!(theta.len(), self.x.len());
-        let (mut g00, mut g01, mut g02, mut g11, mut g12, mut g22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for ((&t, &x), &y) in theta.iter().zip(&self.x).zip(&self.y) {
-            let (s, c) = t.sin_cos();
-            let k = x * s - y * c;
-            g00 += c * c;
-            g01 += c * s;
-            g02 += c * k;
-            g11 += s * s;
-            g12 += s * k;
-            g22 += k * k;
+        let mut g = [0.0; 6];
+        // Sines and cosines a block at a time (a loop without reductions, which vectorizes),
+        // then the sums in module order (so every code path rounds identically).
+        let (mut sb, mut cb) = ([0.0; BLOCK], [0.0; BLOCK]);
+        for (start, chunk) in (0..theta.len()).step_by(BLOCK).zip(theta.chunks(BLOCK)) {
+            sin_cos_block(chunk, &mut sb[..chunk.len()], &mut cb[..chunk.len()]);
+            for j in 0..chunk.len() {
+                let (s, c) = (sb[j], cb[j]);
+                let (x, y) = (self.x[start + j], self.y[start + j]);
+                let k = x * s - y * c;
+                g[0] += c * c;
+                g[1] += c * s;
+                g[2] += c * k;
+                g[3] += s * s;
+                g[4] += s * k;
+                g[5] += k * k;
+            }
         }
-        [g00, g01, g02, g11, g12, g22]
+        g
     }
 
     /// f(θ) and its parts: the fast Gram path, or the SVD when cond ≥ [`FAST_PATH_MAX_COND`].
     #[inline]
     pub fn evaluate(&self, theta: &[f64]) -> Evaluation {
         let [e1, _, e3] = sym3_eigenvalues(self.scaled_gram(theta));
-        if e3 > e1 / (FAST_PATH_MAX_COND * FAST_PATH_MAX_COND) && e3.is_finite() {
-            let inv_r = 1.0 / self.wheel_radius;
+        if e3 * (FAST_PATH_MAX_COND * FAST_PATH_MAX_COND) > e1 && e3.is_finite() {
+            let inv_r = self.inv_wheel_radius;
             Evaluation::from_sigmas(e1.sqrt() * inv_r, e3.sqrt() * inv_r, 3, Method::Gram)
         } else {
             self.evaluate_svd(theta)
@@ -208,6 +217,88 @@ impl Objective {
     }
 }
 
+/// Angles per block of [`sin_cos_block`].
+const BLOCK: usize = 16;
+
+/// sin and cos of each angle in `theta` into `s` and `c`: the polynomial [`sin_cos`] where every
+/// |θ| < 1e5 (with AVX2 when the CPU has it; the operations and so the results are the same),
+/// the standard library otherwise.
+#[inline]
+fn sin_cos_block(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
+    if !theta.iter().all(|t| t.abs() < 1e5) {
+        for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
+            (*s, *c) = t.sin_cos();
+        }
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { sin_cos_block_avx2(theta, s, c) };
+            return;
+        }
+    }
+    sin_cos_block_portable(theta, s, c);
+}
+
+#[inline(always)]
+fn sin_cos_block_portable(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
+    for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
+        (*s, *c) = sin_cos(*t);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sin_cos_block_avx2(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
+    sin_cos_block_portable(theta, s, c);
+}
+
+/// (sin x, cos x) for |x| < 1e5 to within a few ulp, without branches (so loops of it vectorize).
+///
+/// x = kπ/2 + r with |r| ≤ π/4 (k rounded by the 1.5·2⁵² trick, π/2 split in two parts with the
+/// first exact in 33 bits), Taylor polynomials of degree 15 and 16 in r (truncation < 1e-16), and
+/// the quadrant k mod 4 chosen by exact multiplications with 0 and 1.
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²: (y + ROUND) − ROUND rounds y
+    const P1: f64 = 1.570_796_326_734_125_6;
+    const P1T: f64 = 6.077_100_506_506_192e-11;
+    let k = (x * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
+    let r = (x - k * P1) - k * P1T;
+    let r2 = r * r;
+    let sp = 1.0
+        + r2 * (-1.0 / 6.0
+            + r2 * (1.0 / 120.0
+                + r2 * (-1.0 / 5040.0
+                    + r2 * (1.0 / 362_880.0
+                        + r2 * (-1.0 / 39_916_800.0
+                            + r2 * (1.0 / 6_227_020_800.0 + r2 * (-1.0 / 1_307_674_368_000.0)))))));
+    let sn = r * sp;
+    let cs = 1.0
+        + r2 * (-0.5
+            + r2 * (1.0 / 24.0
+                + r2 * (-1.0 / 720.0
+                    + r2 * (1.0 / 40_320.0
+                        + r2 * (-1.0 / 3_628_800.0
+                            + r2 * (1.0 / 479_001_600.0
+                                + r2 * (-1.0 / 87_178_291_200.0
+                                    + r2 * (1.0 / 20_922_789_888_000.0))))))));
+    // q = k mod 4 as a float: k = 4m + q with m = round((k − 1.5)/4).
+    let m = ((k - 1.5) * 0.25 + ROUND) - ROUND;
+    let q = k - 4.0 * m;
+    let half = ((q - 0.5) * 0.5 + ROUND) - ROUND; // 0, 0, 1, 1
+    let swap = q - 2.0 * half; // 0, 1, 0, 1
+    let g = ((q + 0.5) * 0.5 + ROUND) - ROUND; // 0, 1, 1, 2
+    let flip_c = g - 2.0 * (((g - 0.5) * 0.5 + ROUND) - ROUND); // 0, 1, 1, 0
+    let (sign_s, sign_c) = (1.0 - 2.0 * half, 1.0 - 2.0 * flip_c);
+    (
+        sign_s * (sn * (1.0 - swap) + cs * swap),
+        sign_c * (cs * (1.0 - swap) + sn * swap),
+    )
+}
+
 /// LB = max(1, √(n / (2 Σ|r_i|²))) + n / (2R²) for positions in metres (structure frame), R in metres.
 pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
     let n = positions.len() as f64;
@@ -226,7 +317,7 @@ pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
 /// angle φ = acos(det(B)/2)/3 is below π/6, else λ₃ — to a few ε·‖A‖ (the acos is
 /// ill-conditioned only for the coalescing pair). Its eigenvector v is the largest cross product of
 /// two rows of A − λI; the other two eigenvalues are those of A compressed to v⊥, a 2×2 problem
-/// solved with `hypot`, which keeps them accurate when they coincide (as λ₁ and λ₂ do at the
+/// whose half-difference √(h² + c01²) stays accurate when they coincide (as λ₁ and λ₂ do at the
 /// optimum of f).
 #[inline]
 pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
@@ -243,14 +334,18 @@ pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
     let r = (det_b / (2.0 * p * p * p)).clamp(-1.0, 1.0);
     // The roots are q + 2p·c with 4c³ − 3c = r (c = cos φ, cos(φ ± 2π/3)). The isolated one is the
     // largest when r ≥ 0 (φ < π/6), else the smallest; by symmetry c(−r) = −c(r), so solve for
-    // |r| on [√3/2, 1], where the cubic is convex and increasing: Newton from a chord estimate
-    // (error < 0.02) gains 1e-16 in four steps, cheaper than acos and cos.
+    // |r| on [√3/2, 1]: a degree-5 least-squares fit of c(|r|) (error < 6e-7) and one Halley step
+    // (cubic convergence, to rounding), cheaper than acos and cos.
     let top_isolated = r >= 0.0;
     let ar = r.abs();
-    let mut c = 0.866_025_403_784_438_6 + 0.133_974_596_215_561_4 * ar;
-    for _ in 0..4 {
-        c -= (c * (4.0 * c * c - 3.0) - ar) / (12.0 * c * c - 3.0);
-    }
+    let mut c = 0.866_025_975_118_050_2
+        + ar * (0.166_622_688_717_669_1
+            + ar * (-0.047_554_202_376_050_105
+                + ar * (0.021_978_823_880_043_387
+                    + ar * (-0.009_054_930_881_651_118 + ar * 0.001_982_080_980_308_356_4))));
+    let f = c * (4.0 * c * c - 3.0) - ar;
+    let fp = 12.0 * c * c - 3.0;
+    c -= 2.0 * f * fp / (2.0 * fp * fp - f * 24.0 * c);
     let lam = if top_isolated {
         q + 2.0 * p * c
     } else {
@@ -268,15 +363,15 @@ pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
     }
     let vv = dot(v, v);
     let (hi, lo) = if vv > 0.0 && vv.is_finite() {
-        let v = scale(v, 1.0 / vv.sqrt());
-        // Orthonormal basis (e, f) of v⊥.
-        let pick = if v[0].abs() < 0.6 {
+        // Orthogonal basis (e, f) of v⊥, unnormalized: e = v × k̂ (k̂ a unit axis not close to v),
+        // f = v × e, so |f|² = |v|²|e|². The 2×2 compression of A has entries eᵀAe/|e|²,
+        // eᵀAf/(|e||f|), fᵀAf/|f|², and its eigenvalues are mid ± rad with mid = (tr A − λ)/2.
+        let pick = if v[0] * v[0] < 0.36 * vv {
             [1.0, 0.0, 0.0]
         } else {
             [0.0, 1.0, 0.0]
         };
         let e = cross(v, pick);
-        let e = scale(e, 1.0 / dot(e, e).sqrt());
         let f = cross(v, e);
         let mul = |x: [f64; 3]| {
             [
@@ -286,10 +381,11 @@ pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
             ]
         };
         let (ae, af) = (mul(e), mul(f));
-        let (c00, c01, c11) = (dot(e, ae), dot(e, af), dot(f, af));
-        let mid = 0.5 * (c00 + c11);
-        let h = 0.5 * (c00 - c11);
-        let rad = (h * h + c01 * c01).sqrt();
+        let (eae, eaf, faf) = (dot(e, ae), dot(e, af), dot(f, af));
+        let inv_vv = 1.0 / vv;
+        let h = 0.5 * (eae - faf * inv_vv);
+        let rad = (h * h + eaf * eaf * inv_vv).sqrt() / dot(e, e);
+        let mid = 0.5 * (3.0 * q - lam);
         (mid + rad, mid - rad)
     } else {
         // A − λI has rank ≤ 1: the other two eigenvalues coincide.
@@ -315,11 +411,6 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 #[inline]
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn scale(a: [f64; 3], k: f64) -> [f64; 3] {
-    [a[0] * k, a[1] * k, a[2] * k]
 }
 
 #[cfg(test)]
@@ -361,6 +452,37 @@ mod tests {
                     "{a:?} {b:?}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn polynomial_sin_cos_matches_the_standard_library() {
+        let mut worst = 0.0f64;
+        for k in -250_000..250_000 {
+            let x = k as f64 * 0.3999 + 1e-9 * (k % 7) as f64;
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        }
+        assert!(worst < 4.0 * f64::EPSILON, "worst {worst:e}");
+        // Quadrant boundaries and the block path (including the large-angle fallback).
+        let theta = [
+            0.0,
+            std::f64::consts::FRAC_PI_4,
+            -std::f64::consts::FRAC_PI_4,
+            2.356,
+            -2.356,
+            3.9,
+            1e6,
+        ];
+        let (mut s, mut c) = ([0.0; 7], [0.0; 7]);
+        sin_cos_block(&theta, &mut s, &mut c);
+        for i in 0..7 {
+            let (s0, c0) = theta[i].sin_cos();
+            assert!(
+                (s[i] - s0).abs() < 4.0 * f64::EPSILON && (c[i] - c0).abs() < 4.0 * f64::EPSILON,
+                "{i}"
+            );
         }
     }
 
