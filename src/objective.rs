@@ -382,9 +382,9 @@ pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
         };
         let (ae, af) = (mul(e), mul(f));
         let (eae, eaf, faf) = (dot(e, ae), dot(e, af), dot(f, af));
-        let inv_vv = 1.0 / vv;
-        let h = 0.5 * (eae - faf * inv_vv);
-        let rad = (h * h + eaf * eaf * inv_vv).sqrt() / dot(e, e);
+        // rad = √(h² + c01²) with h = (eᵀAe/|e|² − fᵀAf/|f|²)/2, c01 = eᵀAf/(|e||f|), |f|² = |v|²|e|².
+        let h = 0.5 * (eae * vv - faf);
+        let rad = (h * h + eaf * eaf * vv).sqrt() / (vv * dot(e, e));
         let mid = 0.5 * (3.0 * q - lam);
         (mid + rad, mid - rad)
     } else {
