@@ -125,11 +125,14 @@ impl Objective {
         // Sines and cosines a block at a time (a loop without reductions, which vectorizes),
         // then the sums in module order (so every code path rounds identically).
         let (mut sb, mut cb) = ([0.0; BLOCK], [0.0; BLOCK]);
-        for (start, chunk) in (0..theta.len()).step_by(BLOCK).zip(theta.chunks(BLOCK)) {
-            sin_cos_block(chunk, &mut sb[..chunk.len()], &mut cb[..chunk.len()]);
-            for j in 0..chunk.len() {
-                let (s, c) = (sb[j], cb[j]);
-                let (x, y) = (self.x[start + j], self.y[start + j]);
+        let blocks = theta
+            .chunks(BLOCK)
+            .zip(self.x.chunks(BLOCK))
+            .zip(self.y.chunks(BLOCK));
+        for ((chunk, xs), ys) in blocks {
+            let (sb, cb) = (&mut sb[..chunk.len()], &mut cb[..chunk.len()]);
+            sin_cos_block(chunk, sb, cb);
+            for (((&s, &c), &x), &y) in sb.iter().zip(cb.iter()).zip(xs).zip(ys) {
                 let k = x * s - y * c;
                 g[0] += c * c;
                 g[1] += c * s;
