@@ -317,18 +317,20 @@ pub fn polish(objective: &Objective, theta: &[f64]) -> Option<(Vec<f64>, f64)> {
         let accept = |m: f64, t: f64| m.is_finite() && m <= merit0 + 1e-4 * t * slope.min(0.0);
         // Step, then pull back onto the curved constraint set (Gauss-Newton projection), then
         // the ℓ₁-merit Armijo test; halve the step when it fails.
+        // No acceptable step at all means rounding level: keep z (checked for feasibility below).
         let mut t = 1.0;
         let trial = loop {
             let step: Vec<f64> = (0..dim).map(|i| z[i] + t * d[i]).collect();
             let projected = project(&kink, step);
             if let Some(p) = projected.filter(|p| accept(merit_of(p), t)) {
-                break p;
+                break Some(p);
             }
             t *= 0.5;
             if t < 1e-10 {
-                return None;
+                break None;
             }
         };
+        let Some(trial) = trial else { break };
         z = trial;
         lam = new_lam;
         if t * dmax < 1e-13 && viol < 1e-12 {
