@@ -5,6 +5,7 @@
 mod check;
 mod optimize;
 mod plot;
+mod sweep;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -41,6 +42,7 @@ enum Command {
     Optimize(optimize::Args),
     Check(check::Args),
     Plot(plot::Args),
+    Sweep(sweep::Args),
 }
 
 /// An error that maps to an exit status.
@@ -71,6 +73,7 @@ pub fn main() -> ExitCode {
         Command::Optimize(a) => optimize::run(a),
         Command::Check(a) => check::run(a),
         Command::Plot(a) => plot::run(a),
+        Command::Sweep(a) => sweep::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

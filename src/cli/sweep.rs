@@ -1,0 +1,577 @@
+//! `omniform sweep`: optimize many formations (files, directories, generated families) in parallel,
+//! streaming one row per formation; resumable and shardable.
+
+use std::collections::HashSet;
+use std::io::{Read, Seek, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{anyhow, bail, Context};
+use rayon::prelude::*;
+
+use super::Failure;
+use crate::formation::Formation;
+use crate::optimize::{self, Options, DEFAULT_SEED};
+use crate::sweep::row::{self, csv_header, Format, Row, Summary};
+use crate::sweep::spec::{looks_like_spec, Spec};
+use crate::{report, Objective};
+
+const EXAMPLES: &str = "\
+Inputs are any mix of formation files, directories (searched recursively for *.json, in sorted
+path order) and generated family specs:
+  ring:n=3..24   line:n=3..10   grid:2x3   grid:rows=1..4,cols=1..6   hexdisc:radius=1..3
+  polyhex:n=3..10     every free polyhex (triangular lattice, 60° docks), OEIS A000228
+  polyomino:n=3..10   every free polyomino (square grid, 90° docks), OEIS A000105
+Generated shapes are named like polyhex-5-0007 (shape number within n, from 1).
+
+Output: one row per formation, in input order whatever --threads is, written as whole lines and
+flushed as each batch finishes. Columns (CSV header / JSONL keys):
+  name,n,objective,cond,sigma_max,sigma_min,lower_bound,gap,rank,headings,evaluations,elapsed_s
+headings in radians ([0, π); space-separated in CSV, an array in JSONL); format by the --out
+extension (.csv or .jsonl), stdout is CSV. A summary (per n: best and worst shape, gap min/mean/max)
+goes to stderr, and to --summary FILE.json.
+
+Examples:
+  omniform sweep polyhex:n=3..8 --out polyhex.csv --summary polyhex.summary.json
+  omniform sweep formations/ my-shapes/ ring:n=3..12 --out all.jsonl --results results/
+  omniform sweep polyhex:n=3..10 --out ph.csv --resume      # restart a killed run: nothing lost
+
+Long runs and clusters:
+  --resume reads the existing --out file, drops a trailing partial line, skips every formation whose
+  name already has a row and appends the rest (same arguments as the first run).
+  --shard K/N processes only inputs number i (from 0, over all inputs in order) with i % N == K-1,
+  so the same command runs as a job array. With Slurm:
+    #SBATCH --array=1-8
+    omniform sweep polyhex:n=3..10 --shard ${SLURM_ARRAY_TASK_ID}/8 \\
+        --out ph.${SLURM_ARRAY_TASK_ID}.csv --resume
+  Merge the shards: same inputs, then --merge with the shard outputs (nothing is optimized; rows
+  are re-ordered into input order, one CSV header; equal to one unsharded run except elapsed_s):
+    omniform sweep polyhex:n=3..10 --merge ph.*.csv --out ph.csv
+  (`cat` also works for the rows, but keeps each shard's header and the shards' interleaving.)
+
+Exit status: 0 ok, 1 some formation failed (bad file in a directory; each is reported on stderr
+with its reason, the others are still swept), 2 bad usage (bad spec, bad --shard, ...).";
+
+/// Optimize many formations: files, directories and generated families (polyhex, polyomino, ...).
+#[derive(Debug, clap::Args)]
+#[command(after_help = EXAMPLES)]
+pub struct Args {
+    /// Formation files, directories (recursive *.json) and family specs (e.g. polyhex:n=3..8).
+    #[arg(required = true)]
+    inputs: Vec<String>,
+    /// Write rows here (.csv or .jsonl) instead of stdout (CSV).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Also write each result file (as `optimize` does) into this directory, as NAME.result.json.
+    #[arg(long)]
+    results: Option<PathBuf>,
+    /// Write the summary as JSON here.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// Draw objective − n/(2R²) against n, best per n highlighted (.svg or .png); also writes
+    /// FILE-best.svg/.png: the best shape of each n with its wheel headings.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Seed of every random choice (per formation; same seed, same rows).
+    #[arg(long, default_value_t = DEFAULT_SEED)]
+    seed: u64,
+    /// Random starts per formation (half of `optimize`'s 8: on all 1,895 polyhexes n = 3..8 and
+    /// 763 sampled n = 10 ones, 4 starts found the same optimum as 8, to 1e-6).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    starts: u64,
+    /// Worker threads (default: all cores; never changes the rows).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=4096))]
+    threads: Option<u64>,
+    /// Continue an interrupted run: keep the rows already in --out, append the missing ones.
+    #[arg(long)]
+    resume: bool,
+    /// Process only shard K of N (K in 1..=N): inputs i with i % N == K-1.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Merge earlier outputs (e.g. shards) into --out in input order instead of optimizing.
+    #[arg(long, num_args = 1.., value_name = "FILES")]
+    merge: Vec<PathBuf>,
+}
+
+/// Parses `K/N` with 1 <= K <= N.
+fn parse_shard(s: &str) -> anyhow::Result<(usize, usize)> {
+    let bad = || anyhow!("bad --shard \"{s}\": expected K/N with 1 <= K <= N, e.g. --shard 3/8");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let k: usize = k.trim().parse().map_err(|_| bad())?;
+    let n: usize = n.trim().parse().map_err(|_| bad())?;
+    if n == 0 || k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+fn format_of(path: Option<&PathBuf>) -> anyhow::Result<Format> {
+    match path {
+        Some(p) if p.as_os_str() != "-" => {
+            match p
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase)
+            {
+                Some(e) if e == "csv" => Ok(Format::Csv),
+                Some(e) if e == "jsonl" => Ok(Format::Jsonl),
+                _ => bail!(
+                    "{}: unsupported output format (the file name must end in .csv or .jsonl)",
+                    p.display()
+                ),
+            }
+        }
+        _ => Ok(Format::Csv),
+    }
+}
+
+/// All `*.json` files under `dir`, recursively, sorted by path.
+fn json_files(dir: &Path, out: &mut Vec<PathBuf>) -> anyhow::Result<()> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read directory {}", dir.display()))?
+        .map(|e| e.map(|e| e.path()))
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("cannot read directory {}", dir.display()))?;
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            json_files(&p, out)?;
+        } else if p
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// Where an input comes from, before loading.
+enum Source {
+    File(PathBuf),
+    Generated(Box<Formation>),
+}
+
+/// Resolves the command-line inputs in order. Bad specs and missing paths are usage errors.
+fn collect_sources(inputs: &[String]) -> anyhow::Result<Vec<Source>> {
+    let mut out = Vec::new();
+    for input in inputs {
+        let path = Path::new(input);
+        if path.is_dir() {
+            let mut files = Vec::new();
+            json_files(path, &mut files)?;
+            out.extend(files.into_iter().map(Source::File));
+        } else if path.exists() || input == "-" {
+            out.push(Source::File(path.to_path_buf()));
+        } else if looks_like_spec(input) {
+            let spec = Spec::parse(input)?;
+            spec.expand(|f| out.push(Source::Generated(Box::new(f))))
+                .with_context(|| format!("cannot generate {input}"))?;
+        } else {
+            bail!(
+                "{input}: no such file or directory, and not a family spec (e.g. polyhex:n=3..8)"
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// Reads the rows of an existing output; with `truncate`, first cuts a trailing partial line off
+/// the file. Returns the rows and whether a CSV header is present.
+fn read_rows(path: &Path, format: Format, truncate: bool) -> anyhow::Result<(Vec<Row>, bool)> {
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(truncate)
+        .open(path)
+        .with_context(|| format!("cannot open {}", path.display()))?;
+    let mut bytes = Vec::new();
+    file.read_to_end(&mut bytes)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    if truncate && keep < bytes.len() {
+        file.set_len(keep as u64)
+            .with_context(|| format!("cannot truncate {}", path.display()))?;
+        file.seek(std::io::SeekFrom::End(0))?;
+        eprintln!(
+            "sweep: {}: dropped a trailing partial line ({} bytes)",
+            path.display(),
+            bytes.len() - keep
+        );
+    }
+    let text = std::str::from_utf8(&bytes[..keep])
+        .with_context(|| format!("{} is not UTF-8 text", path.display()))?;
+    let mut rows = Vec::new();
+    let mut header = false;
+    for (i, line) in text.lines().enumerate() {
+        if line.is_empty() {
+            continue;
+        }
+        if i == 0 && format == Format::Csv && line == csv_header().trim_end() {
+            header = true;
+            continue;
+        }
+        let r = Row::parse(line, format).map_err(|e| {
+            anyhow!(
+                "{} line {}: not a sweep row ({e}); is this the right file?",
+                path.display(),
+                i + 1
+            )
+        })?;
+        rows.push(r);
+    }
+    Ok((rows, header))
+}
+
+fn file_name_for(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("{s}.result.json")
+}
+
+pub(super) fn run(args: Args) -> Result<(), Failure> {
+    let format = format_of(args.out.as_ref())?;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    if args.resume && args.out.as_ref().is_none_or(|p| p.as_os_str() == "-") {
+        return Err(anyhow!("--resume needs --out FILE (the output to continue)").into());
+    }
+    if let Some(p) = &args.plot {
+        let ext = p
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if !matches!(ext.as_deref(), Some("svg") | Some("png")) {
+            return Err(anyhow!(
+                "{}: unsupported figure format (the file name must end in .svg or .png)",
+                p.display()
+            )
+            .into());
+        }
+    }
+    let threads = args
+        .threads
+        .map(|t| t as usize)
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the worker threads")?;
+
+    let sources = collect_sources(&args.inputs)?;
+    // Shard by index over all inputs, then load the files (in parallel, order kept).
+    let sources: Vec<Source> = sources
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| shard.is_none_or(|(k, n)| i % n == k - 1))
+        .map(|(_, s)| s)
+        .collect();
+    let items: Vec<Result<Formation, row::Failure>> = pool.install(|| {
+        sources
+            .into_par_iter()
+            .map(|s| match s {
+                Source::Generated(f) => Ok(*f),
+                Source::File(p) => Formation::from_path(&p).map_err(|e| row::Failure {
+                    source: p.display().to_string(),
+                    reason: e.to_string(),
+                }),
+            })
+            .collect()
+    });
+
+    if !args.merge.is_empty() {
+        return merge(&args, format, &items);
+    }
+
+    let mut summary = Summary::new();
+    let mut plot_rows: Vec<Row> = Vec::new();
+    let mut done: HashSet<String> = HashSet::new();
+    // Open the output.
+    let mut writer: Box<dyn Write> = match &args.out {
+        Some(p) if p.as_os_str() != "-" => {
+            let exists = p.exists();
+            if args.resume && exists {
+                let (rows, header) = read_rows(p, format, true)?;
+                if format == Format::Csv && !header && !rows.is_empty() {
+                    return Err(
+                        anyhow!("{}: no CSV header; is this a sweep output?", p.display()).into(),
+                    );
+                }
+                for r in &rows {
+                    summary.add(r);
+                    done.insert(r.name.clone());
+                }
+                if args.plot.is_some() {
+                    plot_rows.extend(rows.iter().cloned());
+                }
+                let mut f = std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(p)
+                    .with_context(|| format!("cannot append to {}", p.display()))?;
+                if format == Format::Csv && !header {
+                    f.write_all(csv_header().as_bytes())
+                        .with_context(|| format!("cannot write {}", p.display()))?;
+                }
+                eprintln!(
+                    "sweep: resuming {}: {} rows already there",
+                    p.display(),
+                    rows.len()
+                );
+                Box::new(f)
+            } else {
+                let mut f = std::fs::File::create(p)
+                    .with_context(|| format!("cannot create {}", p.display()))?;
+                if format == Format::Csv {
+                    f.write_all(csv_header().as_bytes())
+                        .with_context(|| format!("cannot write {}", p.display()))?;
+                }
+                Box::new(f)
+            }
+        }
+        _ => {
+            let mut out = std::io::stdout();
+            out.write_all(csv_header().as_bytes())
+                .context("cannot write to stdout")?;
+            Box::new(out)
+        }
+    };
+    if let Some(dir) = &args.results {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create directory {}", dir.display()))?;
+    }
+
+    // Report bad inputs, collect the work.
+    let mut seen: HashSet<&str> = HashSet::new();
+    let mut todo: Vec<&Formation> = Vec::new();
+    for item in &items {
+        match item {
+            Ok(f) => {
+                if !seen.insert(f.name.as_str()) {
+                    eprintln!(
+                        "sweep: warning: the name \"{}\" appears more than once (--resume keys on names)",
+                        f.name
+                    );
+                }
+                if !done.contains(&f.name) {
+                    todo.push(f);
+                }
+            }
+            Err(e) => {
+                eprintln!("sweep: skipped {}: {}", e.source, e.reason);
+                summary.fail(e.clone());
+            }
+        }
+    }
+
+    let options = Options {
+        starts: args.starts as usize,
+        seed: args.seed,
+        threads: 1,
+        ..Options::default()
+    };
+    let bar = progress_bar(todo.len());
+    let write_failed = AtomicBool::new(false);
+    let chunk = (threads * 32).max(64);
+    for batch in todo.chunks(chunk) {
+        let out: Vec<(Row, Option<String>)> = pool.install(|| {
+            batch
+                .par_iter()
+                .map(|f| {
+                    let objective = Objective::new(&f.positions(), f.wheel_radius);
+                    let solution = optimize::optimize(&objective, &options);
+                    let mut err = None;
+                    if let Some(dir) = &args.results {
+                        let result = report::result_formation(f, &solution, &options);
+                        let p = dir.join(file_name_for(&f.name));
+                        if let Err(e) =
+                            crate::io::write_atomic(&p, result.to_json_string().as_bytes())
+                        {
+                            err = Some(format!("cannot write {}: {e}", p.display()));
+                            write_failed.store(true, Ordering::Relaxed);
+                        }
+                    }
+                    if let Some(b) = &bar {
+                        b.inc(1);
+                    }
+                    (Row::new(&f.name, &solution), err)
+                })
+                .collect()
+        });
+        let mut text = String::new();
+        for (r, err) in out {
+            if let Some(e) = err {
+                summary.fail(row::Failure {
+                    source: r.name.clone(),
+                    reason: e,
+                });
+            }
+            text.push_str(&r.line(format));
+            summary.add(&r);
+            if args.plot.is_some() {
+                plot_rows.push(r);
+            }
+        }
+        writer
+            .write_all(text.as_bytes())
+            .and_then(|_| writer.flush())
+            .context("cannot write the sweep output")?;
+    }
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    if write_failed.load(Ordering::Relaxed) {
+        eprintln!("sweep: some result files could not be written (see the summary)");
+    }
+    eprint!("{}", summary.to_text());
+    if let Some(p) = &args.summary {
+        let text = serde_json::to_string_pretty(&summary.to_json()).expect("JSON") + "\n";
+        crate::io::write_atomic(p, text.as_bytes())
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    if let Some(p) = &args.plot {
+        draw_plots(&plot_rows, &items, p)?;
+    }
+    if summary.failures.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::CheckFailed)
+    }
+}
+
+/// `--plot FILE`: the objective-against-n figure, and FILE-best.EXT with the best shape per n.
+fn draw_plots(
+    rows: &[Row],
+    items: &[Result<Formation, row::Failure>],
+    path: &Path,
+) -> anyhow::Result<()> {
+    use crate::sweep::plot;
+    let by_name: std::collections::HashMap<&str, &Formation> = items
+        .iter()
+        .flatten()
+        .map(|f| (f.name.as_str(), f))
+        .collect();
+    let r_of = |name: &str| {
+        by_name
+            .get(name)
+            .map_or(crate::formation::DEFAULT_WHEEL_RADIUS, |f| f.wheel_radius)
+    };
+    let points: Vec<(usize, f64, String)> = rows
+        .iter()
+        .map(|r| {
+            let wr = r_of(&r.name);
+            (
+                r.n,
+                r.objective - r.n as f64 / (2.0 * wr * wr),
+                r.name.clone(),
+            )
+        })
+        .collect();
+    plot::draw(&points, path).with_context(|| format!("cannot draw {}", path.display()))?;
+    let best = plot::best_per_n(&points);
+    let heading_of: std::collections::HashMap<&str, &Row> =
+        rows.iter().map(|r| (r.name.as_str(), r)).collect();
+    let shapes: Vec<plot::Shape> = best
+        .iter()
+        .filter_map(|(n, y, name)| {
+            let f = by_name.get(name.as_str())?;
+            Some(plot::Shape {
+                title: format!("n={n}: {name}, f−n/(2R²) = {y:.4}"),
+                positions: f.positions(),
+                headings: heading_of.get(name.as_str())?.headings.clone(),
+                diameter: f.module_diameter,
+            })
+        })
+        .collect();
+    if !shapes.is_empty() {
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let ext = path
+            .extension()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let best_path = path.with_file_name(format!("{stem}-best.{ext}"));
+        plot::draw_shapes(&shapes, &best_path)
+            .with_context(|| format!("cannot draw {}", best_path.display()))?;
+    }
+    Ok(())
+}
+
+/// `--merge`: rows from earlier outputs, written in input order (only inputs with a row).
+fn merge(
+    args: &Args,
+    format: Format,
+    items: &[Result<Formation, row::Failure>],
+) -> Result<(), Failure> {
+    let mut by_name = std::collections::HashMap::new();
+    for p in &args.merge {
+        let f = format_of(Some(p))?;
+        let (rows, _) = read_rows(p, f, false)?;
+        for r in rows {
+            by_name.entry(r.name.clone()).or_insert(r);
+        }
+    }
+    let mut text = if format == Format::Csv {
+        csv_header()
+    } else {
+        String::new()
+    };
+    let mut summary = Summary::new();
+    let mut missing = 0usize;
+    for f in items.iter().flatten() {
+        match by_name.remove(&f.name) {
+            Some(r) => {
+                text.push_str(&r.line(format));
+                summary.add(&r);
+            }
+            None => missing += 1,
+        }
+    }
+    super::write_output(args.out.as_ref(), &text)?;
+    eprint!("{}", summary.to_text());
+    if missing > 0 {
+        eprintln!("sweep: merge: {missing} inputs have no row in the merged files");
+    }
+    if !by_name.is_empty() {
+        eprintln!(
+            "sweep: merge: {} rows name no input and were dropped",
+            by_name.len()
+        );
+    }
+    if let Some(p) = &args.summary {
+        let text = serde_json::to_string_pretty(&summary.to_json()).expect("JSON") + "\n";
+        crate::io::write_atomic(p, text.as_bytes())
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    if missing > 0 {
+        Err(Failure::CheckFailed)
+    } else {
+        Ok(())
+    }
+}
+
+fn progress_bar(len: usize) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() || len == 0 {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(len as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} formations, {per_sec}, ETA {eta}",
+    ) {
+        bar.set_style(style);
+    }
+    Some(bar)
+}

@@ -1,0 +1,287 @@
+//! The sweep figure: objective − n/(2R²) (the cond part plus the gap above the energy floor)
+//! against n, every formation a small dot, the best per n highlighted and joined.
+
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use crate::plot::PlotError;
+
+fn draw_err<E: std::fmt::Debug>(e: E) -> PlotError {
+    PlotError::Draw(format!("{e:?}"))
+}
+
+/// Draws `points` (n, objective − n/(2R²), name) to `path` (.svg or .png, by extension).
+pub fn draw(points: &[(usize, f64, String)], path: &Path) -> Result<(), PlotError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    let png = match ext.as_deref() {
+        Some("svg") => false,
+        Some("png") => true,
+        _ => {
+            return Err(PlotError::UnsupportedExtension {
+                path: path.to_path_buf(),
+            })
+        }
+    };
+    crate::plot::ensure_font()?;
+    let size = (900, 600);
+    if png {
+        let mut tmp = crate::io::temp_path(path).into_os_string();
+        tmp.push(".png");
+        let tmp = PathBuf::from(tmp);
+        let drawn = (|| {
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+            render(points, &root)?;
+            root.present().map_err(draw_err)
+        })();
+        let result = drawn.and_then(|()| {
+            std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        });
+        if result.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        result
+    } else {
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+            render(points, &root)?;
+            root.present().map_err(draw_err)?;
+        }
+        crate::io::write_atomic(path, svg.as_bytes()).map_err(|source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+}
+
+/// Best (lowest) point per n, in increasing n; ties keep the first.
+pub fn best_per_n(points: &[(usize, f64, String)]) -> Vec<(usize, f64, String)> {
+    let mut best: std::collections::BTreeMap<usize, (f64, String)> = Default::default();
+    for (n, y, name) in points {
+        if !y.is_finite() {
+            continue;
+        }
+        let e = best.entry(*n).or_insert((*y, name.clone()));
+        if *y < e.0 {
+            *e = (*y, name.clone());
+        }
+    }
+    best.into_iter().map(|(n, (y, s))| (n, y, s)).collect()
+}
+
+fn render<DB: DrawingBackend>(
+    points: &[(usize, f64, String)],
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(draw_err)?;
+    let finite: Vec<&(usize, f64, String)> = points.iter().filter(|p| p.1.is_finite()).collect();
+    let (nmin, nmax) = finite
+        .iter()
+        .fold((usize::MAX, 0), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (nmin, nmax) = if finite.is_empty() {
+        (3, 4)
+    } else {
+        (nmin, nmax)
+    };
+    let ymax = finite.iter().map(|p| p.1).fold(0.0f64, f64::max);
+    let ymin = finite.iter().map(|p| p.1).fold(ymax, f64::min).min(0.0);
+    let ymax = if ymax > ymin { ymax * 1.05 } else { ymin + 1.0 };
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            "sweep: objective − n/(2R²) (cond part + gap above the floor)",
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((nmin as f64 - 0.5)..(nmax as f64 + 1.3), ymin..ymax)
+        .map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("n (modules)")
+        .x_labels(nmax - nmin + 3)
+        .x_label_formatter(&|x| {
+            if (x - x.round()).abs() < 1e-9 && *x >= nmin as f64 && *x <= nmax as f64 {
+                format!("{x:.0}")
+            } else {
+                String::new()
+            }
+        })
+        .y_desc("f − n/(2R²)")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(draw_err)?;
+    let grey = RGBColor(150, 150, 150);
+    chart
+        .draw_series(
+            finite
+                .iter()
+                .map(|p| Circle::new((p.0 as f64, p.1), 2, grey.filled())),
+        )
+        .map_err(draw_err)?
+        .label("every formation")
+        .legend(move |(x, y)| Circle::new((x, y), 3, grey.filled()));
+    let best = best_per_n(points);
+    chart
+        .draw_series(LineSeries::new(
+            best.iter().map(|b| (b.0 as f64, b.1)),
+            RED.stroke_width(1),
+        ))
+        .map_err(draw_err)?;
+    chart
+        .draw_series(
+            best.iter()
+                .map(|b| Circle::new((b.0 as f64, b.1), 5, RED.filled())),
+        )
+        .map_err(draw_err)?
+        .label("best per n")
+        .legend(|(x, y)| Circle::new((x, y), 5, RED.filled()));
+    chart
+        .draw_series(best.iter().map(|b| {
+            Text::new(
+                b.2.clone(),
+                (b.0 as f64 + 0.08, b.1),
+                ("sans-serif", 11).into_font().color(&RED),
+            )
+        }))
+        .map_err(draw_err)?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(draw_err)?;
+    Ok(())
+}
+
+/// One panel of the best-shapes figure.
+#[derive(Debug, Clone)]
+pub struct Shape {
+    /// Panel title.
+    pub title: String,
+    /// Module centers, metres.
+    pub positions: Vec<[f64; 2]>,
+    /// Wheel headings, radians.
+    pub headings: Vec<f64>,
+    /// Docked center distance, metres.
+    pub diameter: f64,
+}
+
+/// Draws small multiples of `shapes` (modules to scale, wheel axes as segments) to `path`.
+pub fn draw_shapes(shapes: &[Shape], path: &Path) -> Result<(), PlotError> {
+    let png = match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .as_deref()
+    {
+        Some("svg") => false,
+        Some("png") => true,
+        _ => {
+            return Err(PlotError::UnsupportedExtension {
+                path: path.to_path_buf(),
+            })
+        }
+    };
+    crate::plot::ensure_font()?;
+    let cols = shapes.len().clamp(1, 4);
+    let rows = shapes.len().div_ceil(cols).max(1);
+    let size = (300 * cols as u32, 300 * rows as u32);
+    if png {
+        let mut tmp = crate::io::temp_path(path).into_os_string();
+        tmp.push(".png");
+        let tmp = PathBuf::from(tmp);
+        let drawn = (|| {
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+            render_shapes(shapes, rows, cols, &root)?;
+            root.present().map_err(draw_err)
+        })();
+        let result = drawn.and_then(|()| {
+            std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        });
+        if result.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        result
+    } else {
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+            render_shapes(shapes, rows, cols, &root)?;
+            root.present().map_err(draw_err)?;
+        }
+        crate::io::write_atomic(path, svg.as_bytes()).map_err(|source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+}
+
+fn render_shapes<DB: DrawingBackend>(
+    shapes: &[Shape],
+    rows: usize,
+    cols: usize,
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(draw_err)?;
+    let panels = root.split_evenly((rows, cols));
+    let blue = RGBColor(60, 90, 170);
+    for (shape, area) in shapes.iter().zip(panels.iter()) {
+        let d = shape.diameter;
+        let n = shape.positions.len().max(1) as f64;
+        let cx = shape.positions.iter().map(|p| p[0]).sum::<f64>() / n;
+        let cy = shape.positions.iter().map(|p| p[1]).sum::<f64>() / n;
+        let half = shape
+            .positions
+            .iter()
+            .map(|p| (p[0] - cx).abs().max((p[1] - cy).abs()))
+            .fold(0.0f64, f64::max)
+            + 0.6 * d;
+        let mut chart = ChartBuilder::on(area)
+            .caption(&shape.title, ("sans-serif", 13))
+            .margin(8)
+            .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))
+            .map_err(draw_err)?;
+        for p in &shape.positions {
+            let contour: Vec<(f64, f64)> = (0..24)
+                .map(|k| {
+                    let a = (k as f64 + 0.5) * std::f64::consts::PI / 12.0;
+                    (p[0] + 0.5 * d * a.cos(), p[1] + 0.5 * d * a.sin())
+                })
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    contour.clone(),
+                    RGBColor(225, 230, 240).filled(),
+                )))
+                .map_err(draw_err)?;
+            let mut closed = contour;
+            closed.push(closed[0]);
+            chart
+                .draw_series(std::iter::once(PathElement::new(closed, blue)))
+                .map_err(draw_err)?;
+        }
+        for (p, t) in shape.positions.iter().zip(&shape.headings) {
+            let (s, c) = t.sin_cos();
+            let l = 0.38 * d;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(p[0] - l * c, p[1] - l * s), (p[0] + l * c, p[1] + l * s)],
+                    RED.stroke_width(2),
+                )))
+                .map_err(draw_err)?;
+        }
+    }
+    Ok(())
+}

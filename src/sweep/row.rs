@@ -1,0 +1,456 @@
+//! Sweep output rows (CSV or JSON Lines), reading them back for `--resume`, and the summary.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde_json::{json, Value};
+
+use crate::optimize::Solution;
+
+/// The columns of a sweep row, in order.
+pub const COLUMNS: [&str; 12] = [
+    "name",
+    "n",
+    "objective",
+    "cond",
+    "sigma_max",
+    "sigma_min",
+    "lower_bound",
+    "gap",
+    "rank",
+    "headings",
+    "evaluations",
+    "elapsed_s",
+];
+
+/// The CSV header line (with its newline).
+pub fn csv_header() -> String {
+    format!("{}\n", COLUMNS.join(","))
+}
+
+/// Output format of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Comma-separated values with a header line; headings space-separated.
+    Csv,
+    /// One JSON object per line; headings an array.
+    Jsonl,
+}
+
+/// One optimized formation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Formation name.
+    pub name: String,
+    /// Number of modules.
+    pub n: usize,
+    /// f = cond + σ_max².
+    pub objective: f64,
+    /// cond(M).
+    pub cond: f64,
+    /// σ_max(M), 1/m.
+    pub sigma_max: f64,
+    /// σ_min(M), 1/m.
+    pub sigma_min: f64,
+    /// Certified lower bound.
+    pub lower_bound: f64,
+    /// objective − lower_bound.
+    pub gap: f64,
+    /// Numerical rank of M.
+    pub rank: usize,
+    /// Headings, radians in [0, π).
+    pub headings: Vec<f64>,
+    /// Objective evaluations.
+    pub evaluations: u64,
+    /// Wall-clock seconds.
+    pub elapsed_s: f64,
+}
+
+impl Row {
+    /// The row of a solution.
+    pub fn new(name: &str, s: &Solution) -> Row {
+        let e = &s.evaluation;
+        Row {
+            name: name.to_string(),
+            n: s.headings.len(),
+            objective: s.objective,
+            cond: e.cond,
+            sigma_max: e.sigma_max,
+            sigma_min: e.sigma_min,
+            lower_bound: s.lower_bound,
+            gap: s.gap,
+            rank: e.rank,
+            headings: s.headings.clone(),
+            evaluations: s.evaluations,
+            elapsed_s: s.elapsed_s,
+        }
+    }
+
+    /// One output line, newline included.
+    pub fn line(&self, format: Format) -> String {
+        match format {
+            Format::Csv => self.csv_line(),
+            Format::Jsonl => {
+                let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
+                let v = json!({
+                    "name": self.name,
+                    "n": self.n,
+                    "objective": num(self.objective),
+                    "cond": num(self.cond),
+                    "sigma_max": num(self.sigma_max),
+                    "sigma_min": num(self.sigma_min),
+                    "lower_bound": num(self.lower_bound),
+                    "gap": num(self.gap),
+                    "rank": self.rank,
+                    "headings": self.headings,
+                    "evaluations": self.evaluations,
+                    "elapsed_s": round6(self.elapsed_s),
+                });
+                format!("{v}\n")
+            }
+        }
+    }
+
+    fn csv_line(&self) -> String {
+        let mut s = csv_field(&self.name);
+        // `{:?}` is the shortest round-trip form, with an exponent for tiny and huge values.
+        let headings: Vec<String> = self.headings.iter().map(|h| format!("{h:?}")).collect();
+        let _ = writeln!(
+            s,
+            ",{},{:?},{:?},{:?},{:?},{:?},{:?},{},{},{},{:?}",
+            self.n,
+            self.objective,
+            self.cond,
+            self.sigma_max,
+            self.sigma_min,
+            self.lower_bound,
+            self.gap,
+            self.rank,
+            headings.join(" "),
+            self.evaluations,
+            round6(self.elapsed_s),
+        );
+        s
+    }
+
+    /// Parses a line written by [`Row::line`] (without its newline).
+    pub fn parse(line: &str, format: Format) -> Result<Row, String> {
+        match format {
+            Format::Csv => {
+                let f = split_csv(line)?;
+                if f.len() != COLUMNS.len() {
+                    return Err(format!(
+                        "expected {} fields, found {}",
+                        COLUMNS.len(),
+                        f.len()
+                    ));
+                }
+                let num = |i: usize| -> Result<f64, String> {
+                    f[i].parse::<f64>()
+                        .map_err(|_| format!("{}: `{}` is not a number", COLUMNS[i], f[i]))
+                };
+                let int = |i: usize| -> Result<u64, String> {
+                    f[i].parse::<u64>()
+                        .map_err(|_| format!("{}: `{}` is not an integer", COLUMNS[i], f[i]))
+                };
+                let headings = f[9]
+                    .split_whitespace()
+                    .map(|h| h.parse::<f64>().map_err(|_| format!("headings: `{h}`")))
+                    .collect::<Result<Vec<f64>, String>>()?;
+                Ok(Row {
+                    name: f[0].clone(),
+                    n: int(1)? as usize,
+                    objective: num(2)?,
+                    cond: num(3)?,
+                    sigma_max: num(4)?,
+                    sigma_min: num(5)?,
+                    lower_bound: num(6)?,
+                    gap: num(7)?,
+                    rank: int(8)? as usize,
+                    headings,
+                    evaluations: int(10)?,
+                    elapsed_s: num(11)?,
+                })
+            }
+            Format::Jsonl => {
+                let v: Value = serde_json::from_str(line).map_err(|e| e.to_string())?;
+                let num = |k: &str| -> Result<f64, String> {
+                    match v.get(k) {
+                        Some(Value::Null) => Ok(f64::INFINITY),
+                        Some(x) => x.as_f64().ok_or_else(|| format!("{k}: not a number")),
+                        None => Err(format!("missing `{k}`")),
+                    }
+                };
+                let int = |k: &str| -> Result<u64, String> {
+                    v.get(k)
+                        .and_then(Value::as_u64)
+                        .ok_or_else(|| format!("{k}: missing or not an integer"))
+                };
+                let headings = v
+                    .get("headings")
+                    .and_then(Value::as_array)
+                    .ok_or("headings: missing or not an array")?
+                    .iter()
+                    .map(|h| {
+                        h.as_f64()
+                            .ok_or_else(|| "headings: not a number".to_string())
+                    })
+                    .collect::<Result<Vec<f64>, String>>()?;
+                Ok(Row {
+                    name: v
+                        .get("name")
+                        .and_then(Value::as_str)
+                        .ok_or("name: missing or not a string")?
+                        .to_string(),
+                    n: int("n")? as usize,
+                    objective: num("objective")?,
+                    cond: num("cond")?,
+                    sigma_max: num("sigma_max")?,
+                    sigma_min: num("sigma_min")?,
+                    lower_bound: num("lower_bound")?,
+                    gap: num("gap")?,
+                    rank: int("rank")? as usize,
+                    headings,
+                    evaluations: int("evaluations")?,
+                    elapsed_s: num("elapsed_s")?,
+                })
+            }
+        }
+    }
+}
+
+fn round6(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
+}
+
+/// A CSV field, quoted when it holds a comma, quote, or line break.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Splits one CSV line into fields (RFC 4180 quoting).
+pub fn split_csv(line: &str) -> Result<Vec<String>, String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut chars = line.chars().peekable();
+    let mut quoted = false;
+    let mut at_start = true;
+    while let Some(c) = chars.next() {
+        if quoted {
+            if c == '"' {
+                if chars.peek() == Some(&'"') {
+                    chars.next();
+                    cur.push('"');
+                } else {
+                    quoted = false;
+                }
+            } else {
+                cur.push(c);
+            }
+        } else if c == '"' && at_start {
+            quoted = true;
+            at_start = false;
+        } else if c == ',' {
+            out.push(std::mem::take(&mut cur));
+            at_start = true;
+        } else {
+            cur.push(c);
+            at_start = false;
+        }
+    }
+    if quoted {
+        return Err("unterminated quoted field".into());
+    }
+    out.push(cur);
+    Ok(out)
+}
+
+/// A formation that could not be read or optimized.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Failure {
+    /// The file (or spec) it came from.
+    pub source: String,
+    /// Why.
+    pub reason: String,
+}
+
+#[derive(Debug, Clone)]
+struct Group {
+    count: usize,
+    best: (String, f64),
+    worst: (String, f64),
+    objective: (f64, f64, f64),
+    gap: (f64, f64, f64),
+}
+
+/// Per-n statistics of a sweep.
+#[derive(Debug, Clone, Default)]
+pub struct Summary {
+    groups: BTreeMap<usize, Group>,
+    /// Rows seen.
+    pub rows: usize,
+    /// Failures seen.
+    pub failures: Vec<Failure>,
+}
+
+impl Summary {
+    /// An empty summary.
+    pub fn new() -> Summary {
+        Summary::default()
+    }
+
+    /// Adds a row. Ties on the objective keep the earlier row.
+    pub fn add(&mut self, row: &Row) {
+        self.rows += 1;
+        let g = self.groups.entry(row.n).or_insert_with(|| Group {
+            count: 0,
+            best: (row.name.clone(), row.objective),
+            worst: (row.name.clone(), row.objective),
+            objective: (f64::INFINITY, 0.0, f64::NEG_INFINITY),
+            gap: (f64::INFINITY, 0.0, f64::NEG_INFINITY),
+        });
+        g.count += 1;
+        if row.objective < g.best.1 {
+            g.best = (row.name.clone(), row.objective);
+        }
+        if row.objective > g.worst.1 {
+            g.worst = (row.name.clone(), row.objective);
+        }
+        for (acc, x) in [(&mut g.objective, row.objective), (&mut g.gap, row.gap)] {
+            acc.0 = acc.0.min(x);
+            acc.1 += x;
+            acc.2 = acc.2.max(x);
+        }
+    }
+
+    /// Records a failure.
+    pub fn fail(&mut self, failure: Failure) {
+        self.failures.push(failure);
+    }
+
+    /// Best (name, objective) per n, in increasing n.
+    pub fn best_per_n(&self) -> Vec<(usize, String, f64)> {
+        self.groups
+            .iter()
+            .map(|(n, g)| (*n, g.best.0.clone(), g.best.1))
+            .collect()
+    }
+
+    /// The summary as JSON.
+    pub fn to_json(&self) -> Value {
+        let stats = |t: (f64, f64, f64), count: usize| {
+            let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
+            json!({"min": num(t.0), "mean": num(t.1 / count as f64), "max": num(t.2)})
+        };
+        let per_n: Vec<Value> = self
+            .groups
+            .iter()
+            .map(|(n, g)| {
+                json!({
+                    "n": n,
+                    "count": g.count,
+                    "best": {"name": g.best.0, "objective": g.best.1},
+                    "worst": {"name": g.worst.0, "objective": g.worst.1},
+                    "objective": stats(g.objective, g.count),
+                    "gap": stats(g.gap, g.count),
+                })
+            })
+            .collect();
+        let failures: Vec<Value> = self
+            .failures
+            .iter()
+            .map(|f| json!({"file": f.source, "reason": f.reason}))
+            .collect();
+        json!({
+            "formations": self.rows,
+            "failed": self.failures.len(),
+            "per_n": per_n,
+            "failures": failures,
+        })
+    }
+
+    /// The human summary printed on stderr.
+    pub fn to_text(&self) -> String {
+        let mut s = format!(
+            "sweep: {} formations optimized, {} failed\n",
+            self.rows,
+            self.failures.len()
+        );
+        for (n, g) in &self.groups {
+            let c = g.count as f64;
+            let _ = writeln!(
+                s,
+                "  n={n:<3} {:>6} shapes  best {} f={:.6}  worst {} f={:.6}  gap min/mean/max {:.3e}/{:.3e}/{:.3e}",
+                g.count,
+                g.best.0,
+                g.best.1,
+                g.worst.0,
+                g.worst.1,
+                g.gap.0,
+                g.gap.1 / c,
+                g.gap.2
+            );
+        }
+        for f in &self.failures {
+            let _ = writeln!(s, "  failed: {}: {}", f.source, f.reason);
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(name: &str) -> Row {
+        Row {
+            name: name.into(),
+            n: 3,
+            objective: 1916.3,
+            cond: 1.5,
+            sigma_max: 43.7,
+            sigma_min: 29.1,
+            lower_bound: 1916.29,
+            gap: 0.01,
+            rank: 3,
+            headings: vec![0.5, 1.0, 3.0],
+            evaluations: 1234,
+            elapsed_s: 0.0012345678,
+        }
+    }
+
+    #[test]
+    fn csv_and_jsonl_round_trip() {
+        for name in ["plain", "with,comma", "with \"quote\""] {
+            let r = row(name);
+            for format in [Format::Csv, Format::Jsonl] {
+                let line = r.line(format);
+                assert!(line.ends_with('\n') && line.matches('\n').count() == 1);
+                let back = Row::parse(line.trim_end_matches('\n'), format).unwrap();
+                let mut want = r.clone();
+                want.elapsed_s = round6(want.elapsed_s);
+                assert_eq!(back, want, "{format:?} {line}");
+            }
+        }
+        assert_eq!(csv_header().trim_end().split(',').count(), COLUMNS.len());
+    }
+
+    #[test]
+    fn summary_best_worst() {
+        let mut s = Summary::new();
+        let mut a = row("a");
+        a.objective = 2.0;
+        let mut b = row("b");
+        b.objective = 1.0;
+        s.add(&a);
+        s.add(&b);
+        assert_eq!(s.best_per_n(), vec![(3, "b".to_string(), 1.0)]);
+        let j = s.to_json();
+        assert_eq!(j["per_n"][0]["worst"]["name"], "a");
+        assert_eq!(j["per_n"][0]["count"], 2);
+    }
+}
