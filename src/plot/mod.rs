@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
@@ -93,64 +94,83 @@ pub(crate) fn ensure_font() -> Result<(), PlotError> {
     .map_err(PlotError::Draw)
 }
 
+/// A figure that renders on any plotters backend (formation drawings, sweep figures).
+pub(crate) trait Render {
+    /// Figure size in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Draws the whole figure onto `root`.
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError>;
+}
+
+impl Render for drawing::Figure {
+    fn size(&self) -> (u32, u32) {
+        drawing::Figure::size(self)
+    }
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        drawing::Figure::render(self, root)
+    }
+}
+
 /// Draws a formation (or result) to `path`; format by extension: .svg or .png (else error).
 pub fn draw_formation(
     formation: &Formation,
     caption: &Caption,
     path: &Path,
 ) -> Result<(), PlotError> {
-    let format = format_of(path)?;
-    match format {
-        Format::Svg => {
-            let svg = formation_svg(formation, caption)?;
-            crate::io::write_atomic(path, svg.as_bytes()).map_err(|source| PlotError::Io {
-                path: path.to_path_buf(),
-                source,
-            })
-        }
-        Format::Png => write_png(formation, caption, path),
-    }
+    format_of(path)?;
+    ensure_font()?;
+    save(&drawing::Figure::new(formation, caption)?, path)
 }
 
 /// Renders a formation drawing to an SVG string (used by draw_formation and tests).
 pub fn formation_svg(formation: &Formation, caption: &Caption) -> Result<String, PlotError> {
     ensure_font()?;
-    let fig = drawing::Figure::new(formation, caption)?;
+    svg_string(&drawing::Figure::new(formation, caption)?)
+}
+
+/// Renders `figure` to an SVG string.
+pub(crate) fn svg_string(figure: &impl Render) -> Result<String, PlotError> {
+    ensure_font()?;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, fig.size()).into_drawing_area();
-        fig.render(&root)?;
+        let root = SVGBackend::with_string(&mut svg, figure.size()).into_drawing_area();
+        figure.render(&root)?;
         root.present().map_err(drawing::draw_err)?;
     }
     Ok(svg)
 }
 
-/// Renders to a PNG beside `path` and renames it into place.
-///
-/// plotters encodes PNG only to a file (through the `image` crate, choosing the format by the
-/// file's extension), so the temporary file ends in `.png`.
-fn write_png(formation: &Formation, caption: &Caption, path: &Path) -> Result<(), PlotError> {
+/// Writes `figure` to `path` (.svg or .png by extension), atomically: SVG through
+/// [`crate::io::write_atomic`]; PNG rendered beside `path` and renamed into place, since plotters
+/// encodes PNG only to a file (through the `image` crate, choosing the format by the file's
+/// extension, so the temporary file ends in `.png`).
+pub(crate) fn save(figure: &impl Render, path: &Path) -> Result<(), PlotError> {
     static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    ensure_font()?;
-    let fig = drawing::Figure::new(formation, caption)?;
-    let mut tmp = crate::io::temp_path(path).into_os_string();
-    tmp.push(format!(".{}.png", COUNTER.fetch_add(1, Ordering::Relaxed)));
-    let tmp = PathBuf::from(tmp);
-    let drawn = (|| {
-        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
-        fig.render(&root)?;
-        root.present().map_err(drawing::draw_err)
-    })();
-    let result = drawn.and_then(|()| {
-        std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    let io_err = |source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    match format_of(path)? {
+        Format::Svg => {
+            crate::io::write_atomic(path, svg_string(figure)?.as_bytes()).map_err(io_err)
+        }
+        Format::Png => {
+            ensure_font()?;
+            let mut tmp = crate::io::temp_path(path).into_os_string();
+            tmp.push(format!(".{}.png", COUNTER.fetch_add(1, Ordering::Relaxed)));
+            let tmp = PathBuf::from(tmp);
+            let drawn = (|| {
+                let root = BitMapBackend::new(&tmp, figure.size()).into_drawing_area();
+                figure.render(&root)?;
+                root.present().map_err(drawing::draw_err)
+            })();
+            let result = drawn.and_then(|()| std::fs::rename(&tmp, path).map_err(io_err));
+            if result.is_err() {
+                let _ = std::fs::remove_file(&tmp);
+            }
+            result
+        }
     }
-    result
 }
 
 #[cfg(test)]

@@ -1,11 +1,12 @@
 //! The sweep figure: objective − n/(2R²) (the cond part plus the gap above the energy floor)
 //! against n, every formation a small dot, the best per n highlighted and joined.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::plot::PlotError;
+use crate::plot::{PlotError, Render};
 
 fn draw_err<E: std::fmt::Debug>(e: E) -> PlotError {
     PlotError::Draw(format!("{e:?}"))
@@ -13,51 +14,19 @@ fn draw_err<E: std::fmt::Debug>(e: E) -> PlotError {
 
 /// Draws `points` (n, objective − n/(2R²), name) to `path` (.svg or .png, by extension).
 pub fn draw(points: &[(usize, f64, String)], path: &Path) -> Result<(), PlotError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
-    let png = match ext.as_deref() {
-        Some("svg") => false,
-        Some("png") => true,
-        _ => {
-            return Err(PlotError::UnsupportedExtension {
-                path: path.to_path_buf(),
-            })
-        }
-    };
-    crate::plot::ensure_font()?;
-    let size = (900, 600);
-    if png {
-        let mut tmp = crate::io::temp_path(path).into_os_string();
-        tmp.push(".png");
-        let tmp = PathBuf::from(tmp);
-        let drawn = (|| {
-            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-            render(points, &root)?;
-            root.present().map_err(draw_err)
-        })();
-        let result = drawn.and_then(|()| {
-            std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
-                path: path.to_path_buf(),
-                source,
-            })
-        });
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        result
-    } else {
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-            render(points, &root)?;
-            root.present().map_err(draw_err)?;
-        }
-        crate::io::write_atomic(path, svg.as_bytes()).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+    crate::plot::save(&ObjectivePlot { points }, path)
+}
+
+struct ObjectivePlot<'a> {
+    points: &'a [(usize, f64, String)],
+}
+
+impl Render for ObjectivePlot<'_> {
+    fn size(&self) -> (u32, u32) {
+        (900, 600)
+    }
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        render(self.points, root)
     }
 }
 
@@ -177,54 +146,23 @@ pub struct Shape {
 
 /// Draws small multiples of `shapes` (modules to scale, wheel axes as segments) to `path`.
 pub fn draw_shapes(shapes: &[Shape], path: &Path) -> Result<(), PlotError> {
-    let png = match path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-        .as_deref()
-    {
-        Some("svg") => false,
-        Some("png") => true,
-        _ => {
-            return Err(PlotError::UnsupportedExtension {
-                path: path.to_path_buf(),
-            })
-        }
-    };
-    crate::plot::ensure_font()?;
     let cols = shapes.len().clamp(1, 4);
     let rows = shapes.len().div_ceil(cols).max(1);
-    let size = (300 * cols as u32, 300 * rows as u32);
-    if png {
-        let mut tmp = crate::io::temp_path(path).into_os_string();
-        tmp.push(".png");
-        let tmp = PathBuf::from(tmp);
-        let drawn = (|| {
-            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-            render_shapes(shapes, rows, cols, &root)?;
-            root.present().map_err(draw_err)
-        })();
-        let result = drawn.and_then(|()| {
-            std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
-                path: path.to_path_buf(),
-                source,
-            })
-        });
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        result
-    } else {
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-            render_shapes(shapes, rows, cols, &root)?;
-            root.present().map_err(draw_err)?;
-        }
-        crate::io::write_atomic(path, svg.as_bytes()).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+    crate::plot::save(&ShapesPlot { shapes, rows, cols }, path)
+}
+
+struct ShapesPlot<'a> {
+    shapes: &'a [Shape],
+    rows: usize,
+    cols: usize,
+}
+
+impl Render for ShapesPlot<'_> {
+    fn size(&self) -> (u32, u32) {
+        (300 * self.cols as u32, 300 * self.rows as u32)
+    }
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        render_shapes(self.shapes, self.rows, self.cols, root)
     }
 }
 
