@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use omniform::formation::families::grid;
-use omniform::sim::check::{self, Mode};
-use omniform::sim::{simulate, SimConfig, Structure};
+use omniform::sim::energy_check::{self, EnergyCheckLevel};
+use omniform::sim::{simulate, SimSettings, Structure};
 use omniform::trajectory::Trajectory;
 
 fn simulate_benches(c: &mut Criterion) {
@@ -26,21 +26,21 @@ fn simulate_benches(c: &mut Criterion) {
         .sample_size(30)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(4));
-    let recorded = SimConfig {
+    let recorded = SimSettings {
         duration: 60.0,
-        ..SimConfig::default()
+        ..SimSettings::default()
     };
     group.bench_function("rectangle_60s_100hz_recorded", |b| {
         b.iter(|| simulate(black_box(&structure), &figure8, &recorded).expect("runs"))
     });
-    let bare = SimConfig {
+    let bare = SimSettings {
         record: false,
         ..recorded.clone()
     };
     group.bench_function("rectangle_60s_100hz_report_only", |b| {
         b.iter(|| simulate(black_box(&structure), &figure8, &bare).expect("runs"))
     });
-    let noisy = SimConfig {
+    let noisy = SimSettings {
         noise_position: 0.001,
         noise_heading: 0.01,
         payload_mass: 1.2,
@@ -51,11 +51,11 @@ fn simulate_benches(c: &mut Criterion) {
     });
     group.bench_function("energy_check_quick_rectangle", |b| {
         b.iter(|| {
-            check::run(
+            energy_check::run(
                 black_box(&positions),
                 &headings,
                 f.wheel_radius,
-                Mode::Quick,
+                EnergyCheckLevel::Quick,
                 false,
             )
             .expect("runs")

@@ -5,10 +5,10 @@ use serde_json::{json, Map, Value};
 use crate::formation::Formation;
 use crate::objective::{Evaluation, Objective};
 use crate::optimize::{Options, Solution};
-use crate::sim::check::EnergyCheck;
-use crate::sim::compare::Row;
+use crate::sim::compare::ConfigurationRow;
 use crate::sim::energy::DirectionSweep;
-use crate::sim::{Report, SimConfig};
+use crate::sim::energy_check::EnergyCheck;
+use crate::sim::{SimReport, SimSettings};
 
 fn object(v: Value) -> Map<String, Value> {
     match v {
@@ -22,16 +22,16 @@ fn xyz(v: [f64; 3]) -> Value {
 }
 
 /// The figures of one simulation: energy (rad²/s), bound, tracking errors (m, rad), wheel speeds.
-pub fn simulation_json(report: &Report) -> Map<String, Value> {
+pub fn simulation_json(report: &SimReport) -> Map<String, Value> {
     object(json!({
         "energy": report.energy,
         "bound_holds": report.bound_holds,
         "bound_min_slack": report.bound_min_slack,
         "bound_violations": report.bound_violations,
         "bound_min_relative_slack": report.bound_min_relative_slack,
-        "rms_error": xyz(report.rms_error),
-        "max_error": xyz(report.max_error),
-        "final_error": xyz(report.final_error),
+        "rms_error": report.rms_error,
+        "max_error": report.max_error,
+        "final_error": report.final_error,
         "max_wheel_speed": report.max_wheel_speed,
         "saturated_fraction": report.saturated_fraction,
         "steps": report.steps,
@@ -42,7 +42,7 @@ pub fn simulation_json(report: &Report) -> Map<String, Value> {
 }
 
 /// The settings of a simulation (SI units), for reports.
-pub fn sim_config_json(config: &SimConfig) -> Map<String, Value> {
+pub fn sim_config_json(config: &SimSettings) -> Map<String, Value> {
     object(json!({
         "duration": config.duration,
         "dt": config.dt,
@@ -73,7 +73,7 @@ pub fn sweep_json(sweep: &DirectionSweep) -> Map<String, Value> {
 
 /// One heading configuration's figures: name, headings (rad), cond, σ_max² (1/m²), the
 /// simulation report and the direction sweep.
-pub fn configuration_json(row: &Row) -> Map<String, Value> {
+pub fn configuration_json(row: &ConfigurationRow) -> Map<String, Value> {
     let mut m = object(json!({
         "configuration": row.configuration.name,
         "headings": row.configuration.headings,
@@ -88,9 +88,9 @@ pub fn configuration_json(row: &Row) -> Map<String, Value> {
 /// The `energy_check` object of a result file (`bound_holds` covers the baseline's run too).
 pub fn energy_check_json(check: &EnergyCheck) -> Map<String, Value> {
     let mut m = object(json!({
-        "mode": check.mode.name(),
+        "mode": check.level.name(),
         "trajectory": check.trajectory.to_string(),
-        "settings": sim_config_json(&check.config),
+        "settings": sim_config_json(&check.settings),
     }));
     let opt = configuration_json(&check.optimal);
     for key in [

@@ -13,7 +13,7 @@ use crate::formation::Formation;
 use crate::optimize::{self, Options, Solution};
 use crate::plot::{self, Caption};
 use crate::sim::compare::{self, Configuration};
-use crate::sim::{simulate, Report, SimConfig, Structure};
+use crate::sim::{simulate, SimReport, SimSettings, Structure};
 use crate::trajectory::Trajectory;
 use crate::Objective;
 
@@ -137,11 +137,11 @@ fn deg_list(h: &[f64]) -> String {
         .join(", ")
 }
 
-fn error_row(case: &str, r: &Report) -> ErrorRow {
+fn error_row(case: &str, r: &SimReport) -> ErrorRow {
     ErrorRow {
         case: case.to_string(),
-        rms: r.rms_error,
-        max: r.max_error,
+        rms: r.rms_error.into(),
+        max: r.max_error.into(),
         energy: Some(r.energy),
     }
 }
@@ -253,15 +253,15 @@ pub fn run(settings: &Settings) -> Result<Study, ReproduceError> {
     md.push('\n');
 
     let duration = |full: f64| settings.duration(full);
-    let base = SimConfig {
+    let base = SimSettings {
         seed: settings.seed,
-        ..SimConfig::default()
+        ..SimSettings::default()
     };
 
     // 2. Heading configurations on one transport task.
     let (hex, hex_sol) = &solved[0];
     let fig8 = Trajectory::parse("figure8").map_err(step("trajectory"))?;
-    let cfg = SimConfig {
+    let cfg = SimSettings {
         duration: duration(fig8.default_duration()),
         ..base.clone()
     };
@@ -354,7 +354,7 @@ pub fn run(settings: &Settings) -> Result<Study, ReproduceError> {
         .map_err(step("case 2"))?;
     let spin =
         Trajectory::parse("spin-translate:speed=0.03,rate=0.1").map_err(step("trajectory"))?;
-    let cfg2 = SimConfig {
+    let cfg2 = SimSettings {
         duration: duration(60.0),
         initial_offset: [0.03, -0.02, 0.2],
         ..base.clone()
@@ -408,7 +408,7 @@ pub fn run(settings: &Settings) -> Result<Study, ReproduceError> {
     let mut payload_rows = Vec::new();
     let mut payload_figures = String::new();
     for mass in std::iter::once(0.0).chain(PAYLOADS) {
-        let cfg4 = SimConfig {
+        let cfg4 = SimSettings {
             duration: duration(scurve.default_duration()),
             payload_mass: mass,
             ..base.clone()
@@ -443,7 +443,7 @@ pub fn run(settings: &Settings) -> Result<Study, ReproduceError> {
             ));
         }
         payload_rows
-            .push(json!({"payload_kg": mass, "rms_error": rep4.rms_error, "energy": rep4.energy}));
+            .push(json!({"payload_kg": mass, "rms_error": <[f64; 3]>::from(rep4.rms_error), "energy": rep4.energy}));
     }
     let _ = writeln!(
         md,
@@ -517,13 +517,13 @@ fn case1(
     w: &mut Writer,
     errors: &mut Vec<ErrorRow>,
 ) -> Result<String, ReproduceError> {
-    use crate::control::module::{simulate_module, ModuleSimConfig};
+    use crate::sim::{simulate_module, ModuleSettings};
     let circle = Trajectory::parse("circle:radius=0.25").map_err(step("trajectory"))?;
-    let config = ModuleSimConfig {
+    let config = ModuleSettings {
         duration: settings.duration(circle.default_duration()),
         initial_offset: [0.05, -0.05, 0.4],
         seed: settings.seed,
-        ..ModuleSimConfig::default()
+        ..ModuleSettings::default()
     };
     let (rep, trace) = simulate_module(&circle, &config).map_err(step("case 1"))?;
     let fig = w.path("case1.png");
@@ -535,8 +535,8 @@ fn case1(
     .map_err(step("case 1 figure"))?;
     errors.push(ErrorRow {
         case: "Case 1: one module, 0.25 m circle (after the first 20 %)".into(),
-        rms: [rep.rms_error.x, rep.rms_error.y, rep.rms_error.theta],
-        max: [rep.max_error.x, rep.max_error.y, rep.max_error.theta],
+        rms: [rep.rms_error.x, rep.rms_error.y, rep.rms_error.heading],
+        max: [rep.max_error.x, rep.max_error.y, rep.max_error.heading],
         energy: None,
     });
     Ok(format!(
@@ -551,10 +551,10 @@ fn case1(
         rep.delay * 1e3,
         rep.rms_error.x * 1e3,
         rep.rms_error.y * 1e3,
-        rep.rms_error.theta.to_degrees(),
+        rep.rms_error.heading.to_degrees(),
         rep.max_error.x * 1e3,
         rep.max_error.y * 1e3,
-        rep.max_error.theta.to_degrees(),
+        rep.max_error.heading.to_degrees(),
         rep.final_error.x.hypot(rep.final_error.y),
     ))
 }

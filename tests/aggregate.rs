@@ -45,7 +45,7 @@ fn track_module_case_1_converges_and_draws_the_figure() {
         assert!(num(&j, &["max_error", k]) < 1e-3);
         assert!(num(&j, &["final_error", k]) < 1e-6);
     }
-    assert!(num(&j, &["rms_error", "theta"]) < 0.01);
+    assert!(num(&j, &["rms_error", "heading"]) < 0.01);
     assert!((num(&j, &["initial_error", "x"]) - 0.05).abs() < 1e-12);
     assert!(num(&j, &["max_speed"]) <= 0.073 + 1e-12);
     assert!(num(&j, &["max_steering_rate"]) <= 1.5 + 1e-12);

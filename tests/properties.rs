@@ -519,7 +519,7 @@ proptest! {
         seed in any::<u64>(),
         saturation in any::<bool>(),
     ) {
-        use omniform::sim::{simulate, SimConfig, Structure};
+        use omniform::sim::{simulate, SimSettings, Structure};
         use omniform::trajectory::Trajectory;
         let f = s.formation();
         let structure = match Structure::new(&f.positions(), &theta, f.wheel_radius) {
@@ -529,7 +529,7 @@ proptest! {
         prop_assume!(structure.evaluation().cond < MAX_COND_COMPARED);
         let spec = ["line:direction=0.3", "circle:spin=0.05", "figure8", "spin-translate", "s-curve"][which];
         let tr = Trajectory::parse(spec).unwrap();
-        let cfg = SimConfig {
+        let cfg = SimSettings {
             duration: 15.0,
             delay: delay_steps as f64 * 0.01,
             noise_position: noise,
@@ -537,7 +537,7 @@ proptest! {
             seed,
             saturation,
             initial_offset: offset,
-            ..SimConfig::default()
+            ..SimSettings::default()
         };
         let (rep, trace) = simulate(&structure, &tr, &cfg).unwrap();
         let trace = trace.unwrap();

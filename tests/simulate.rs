@@ -80,8 +80,8 @@ fn simulate_report_matches_its_csv_and_the_bound_holds_row_by_row() {
     ] {
         assert!(rep[key].is_number(), "{key} missing: {rep}");
     }
-    for key in ["rms_error", "max_error"] {
-        for c in ["x", "y", "psi"] {
+    for key in ["rms_error", "max_error", "final_error"] {
+        for c in ["x", "y", "heading"] {
             assert!(rep[key][c].is_number(), "{key}.{c} missing");
         }
     }

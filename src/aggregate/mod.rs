@@ -42,9 +42,9 @@ pub use cage::{check_cage, CageReport};
 pub use object::Object;
 pub use start::{random_start, read_start_file, validate_start, StartPose, StartSpec};
 
-use crate::control::module::{ModuleController, ModuleReference, ModuleSim};
+use crate::control::module::{ModuleController, ModuleReference};
 use crate::formation::Formation;
-use crate::sim::{SimConfig, SimError, Structure};
+use crate::sim::{ModuleSim, SimError, SimSettings, Structure};
 use crate::trajectory::{wrap_angle, Trajectory};
 use plan::{ApproachPlan, Disk};
 
@@ -221,9 +221,9 @@ impl Options {
         self.controller
             .gains
             .validate()
-            .map_err(|message| AggregateError::Config {
+            .map_err(|e| AggregateError::Config {
                 field: "gains",
-                message,
+                message: e.to_string(),
             })
     }
 }
@@ -792,7 +792,7 @@ pub fn run(
             let local = k as f64 * dt;
             let r = plan.at(local);
             sim.step(&r, dt);
-            poses[m] = sim.pose;
+            poses[m] = sim.pose();
             t = t_start + (k + 1) as f64 * dt;
             steps += 1;
             meter.measure(t, &poses, object_pose);
@@ -877,7 +877,7 @@ pub fn run(
         let local = k as f64 * dt;
         for (m, sim, plan) in sims.iter_mut() {
             sim.step(&plan.at(local), dt);
-            poses[*m] = sim.pose;
+            poses[*m] = sim.pose();
             base_motion =
                 base_motion.max((poses[*m][0] - base[*m][0]).hypot(poses[*m][1] - base[*m][1]));
         }
@@ -907,7 +907,7 @@ pub fn run(
         formation.wheel_radius,
     )?;
     let evaluation = *structure.evaluation();
-    let config = SimConfig {
+    let config = SimSettings {
         duration: options
             .transport_duration
             .unwrap_or_else(|| trajectory.default_duration()),
@@ -916,7 +916,7 @@ pub fn run(
         payload_mass: options.payload_mass,
         seed: options.seed,
         record: true,
-        ..SimConfig::default()
+        ..SimSettings::default()
     };
     let (sim_report, trace) = crate::sim::simulate(&structure, trajectory, &config)?;
     let trace = trace.ok_or_else(|| AggregateError::Internal("no transport trace".into()))?;
@@ -997,9 +997,9 @@ pub fn run(
             trajectory: trajectory.to_string(),
             payload_mass: options.payload_mass,
             duration: sim_report.duration,
-            rms_error: sim_report.rms_error,
-            max_error: sim_report.max_error,
-            final_error: sim_report.final_error,
+            rms_error: sim_report.rms_error.into(),
+            max_error: sim_report.max_error.into(),
+            final_error: sim_report.final_error.into(),
             energy: sim_report.energy,
             max_wheel_speed: sim_report.max_wheel_speed,
             saturated_fraction: sim_report.saturated_fraction,

@@ -7,9 +7,9 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{Outcome, Stage};
-use crate::control::module::ModuleTrace;
 use crate::plot::series::{colour, module_outline, Grid, Panel, Series};
 use crate::plot::{PlotError, Render};
+use crate::sim::ModuleTrace;
 use crate::trajectory::Trajectory;
 
 fn draw_err<E: std::fmt::Debug>(e: E) -> PlotError {

@@ -8,7 +8,7 @@ use serde_json::json;
 use super::simulate::SimArgs;
 use super::{read_formation, write_output, Failure};
 use crate::optimize::{self, Options};
-use crate::sim::compare::{self, Configuration, Row};
+use crate::sim::compare::{self, Configuration, ConfigurationRow};
 use crate::{plot, report, Objective};
 
 const EXAMPLES: &str = "\
@@ -64,7 +64,7 @@ pub struct Args {
 }
 
 /// The human table; rows named in `beaten` get a marker.
-fn table(rows: &[Row], beaten: &[&str]) -> String {
+fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
     let mut s = format!(
         "{:<22} {:>8} {:>10} {:>11} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10}\n",
         "configuration",
@@ -91,8 +91,8 @@ fn table(rows: &[Row], beaten: &[&str]) -> String {
             r.structure.evaluation().cond,
             r.structure.sigma_max_sq(),
             rep.energy,
-            rep.rms_error[0].hypot(rep.rms_error[1]) * 1e3,
-            rep.rms_error[2].to_degrees(),
+            rep.rms_error.x.hypot(rep.rms_error.y) * 1e3,
+            rep.rms_error.heading.to_degrees(),
             100.0 * rep.saturated_fraction,
             r.sweep.translation_max_exact,
             r.sweep.translation_mean,
@@ -106,7 +106,7 @@ fn table(rows: &[Row], beaten: &[&str]) -> String {
 pub(super) fn run(args: Args) -> Result<(), Failure> {
     let formation = read_formation(&args.formation)?;
     let positions = formation.positions();
-    let (trajectory, config) = args.sim.build(formation.wheel_radius)?;
+    let (trajectory, settings) = args.sim.build(formation.wheel_radius)?;
     let optimized = match (formation.headings(), &formation.optimization) {
         (Some(h), Some(_)) => h,
         _ => {
@@ -149,7 +149,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         formation.wheel_radius,
         configurations,
         &trajectory,
-        &config,
+        &settings,
     )
     .map_err(anyhow::Error::from)?;
     let Some(opt) = rows.iter().find(|r| r.configuration.name == "optimized") else {
@@ -208,7 +208,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         "formation": formation.name,
         "n": formation.len(),
         "trajectory": trajectory.to_string(),
-        "settings": report::sim_config_json(&config),
+        "settings": report::sim_config_json(&settings),
         "least_energy": least,
         "cheaper_than_optimized_on_task": cheaper_on_task,
         "beats_optimized_worst_case_translation": beaten,
@@ -232,7 +232,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             formation.name,
             trajectory.name()
         );
-        plot::simulation::comparison_grid(&title, &rows, config.dt)
+        plot::simulation::comparison_grid(&title, &rows, settings.dt)
             .save(p)
             .with_context(|| format!("cannot draw {}", p.display()))?;
     }

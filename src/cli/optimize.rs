@@ -7,7 +7,8 @@ use clap::ValueEnum;
 
 use super::{read_formation, write_output, Failure};
 use crate::optimize::{self, Options, SolverChoice, DEFAULT_SEED};
-use crate::{plot, report, sim, Objective};
+use crate::sim::energy_check::{self, EnergyCheckLevel};
+use crate::{plot, report, Objective};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum EnergyCheckMode {
@@ -111,16 +112,16 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     let mut result = report::result_formation(&formation, &solution, &options);
     let mode = match args.energy_check {
         EnergyCheckMode::None => None,
-        EnergyCheckMode::Quick => Some(sim::check::Mode::Quick),
-        EnergyCheckMode::Full => Some(sim::check::Mode::Full),
+        EnergyCheckMode::Quick => Some(EnergyCheckLevel::Quick),
+        EnergyCheckMode::Full => Some(EnergyCheckLevel::Full),
     };
     let check = match mode {
-        Some(mode) => Some(
-            sim::check::run(
+        Some(level) => Some(
+            energy_check::run(
                 &formation.positions(),
                 &solution.headings,
                 formation.wheel_radius,
-                mode,
+                level,
                 args.plot.is_some(),
             )
             .context("energy check")?,
@@ -198,7 +199,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     let holds = o.report.bound_holds && c.baseline.as_ref().is_none_or(|b| b.report.bound_holds);
     eprintln!(
         "energy check ({}, {} for {:.1} s): E = {:.2} rad²/s, bound Σω² ≤ σmax²‖V‖² {}{}.",
-        c.mode.name(),
+        c.level.name(),
         c.trajectory.name(),
         o.report.duration,
         o.report.energy,

@@ -7,9 +7,10 @@ use serde_json::{json, Value};
 
 use super::{read_formation, triple, write_output, Failure};
 use crate::control::PiGains;
-use crate::formation::{Formation, MAX_LINEAR_SPEED};
+use crate::formation::Formation;
 use crate::optimize::DEFAULT_SEED;
-use crate::sim::{self, SimConfig, Structure};
+use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT};
+use crate::sim::{self, SimSettings, Structure};
 use crate::trajectory::Trajectory;
 use crate::{plot, report};
 
@@ -28,7 +29,7 @@ Trajectories (NAME or NAME:key=value,...; SI units):
   s-curve:speed=0.02,amplitude=0.2,wavelength=0.8    waypoints:FILE (CSV t,x,y[,psi] or JSON)
 
 The JSON report (stdout or --out) holds energy = Σ_steps Σ_i ω_i² Δt (rad²/s), the per-step bound
-Σω² ≤ σmax²‖V‖² (bound_holds, bound_min_slack), rms/max/final tracking error (x, y m; psi rad),
+Σω² ≤ σmax²‖V‖² (bound_holds, bound_min_slack), rms/max/final tracking error (x, y m; heading rad),
 max_wheel_speed (rad/s) and saturated_fraction. --csv writes every step (t, reference and actual
 pose, errors, V in the structure frame, each wheel speed in rad/s) so the figures can be rechecked.
 Exit status: 0 ok, 1 the energy bound failed at some step (a bug), 2 bad input.";
@@ -43,10 +44,10 @@ pub(super) struct SimArgs {
     #[arg(long)]
     pub duration: Option<f64>,
     /// Control period, s.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = DEFAULT_DT)]
     pub dt: f64,
     /// Command delay, s (rounded to whole control periods).
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = DEFAULT_DELAY)]
     pub delay: f64,
     /// Standard deviation of the measured position noise, m.
     #[arg(long, default_value_t = 0.0)]
@@ -79,9 +80,9 @@ pub(super) struct SimArgs {
 
 impl SimArgs {
     /// The trajectory and simulation settings for a structure with wheel radius `wheel_radius`.
-    pub(super) fn build(&self, wheel_radius: f64) -> anyhow::Result<(Trajectory, SimConfig)> {
+    pub(super) fn build(&self, wheel_radius: f64) -> anyhow::Result<(Trajectory, SimSettings)> {
         let trajectory = Trajectory::parse(&self.trajectory).context("--trajectory")?;
-        let config = SimConfig {
+        let settings = SimSettings {
             duration: self
                 .duration
                 .unwrap_or_else(|| trajectory.default_duration()),
@@ -93,7 +94,7 @@ impl SimArgs {
             saturation: !self.no_saturation,
             max_wheel_speed: self
                 .max_wheel_speed
-                .unwrap_or(MAX_LINEAR_SPEED / wheel_radius),
+                .unwrap_or_else(|| params::max_wheel_speed(wheel_radius)),
             initial_offset: triple("offset", &self.offset, false, "x,y,psi")?,
             gains: PiGains {
                 kp: triple("kp", &self.kp, true, "x,y,psi")?,
@@ -102,8 +103,8 @@ impl SimArgs {
             payload_mass: self.payload,
             record: true,
         };
-        config.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
-        Ok((trajectory, config))
+        settings.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+        Ok((trajectory, settings))
     }
 }
 
@@ -157,9 +158,9 @@ pub(super) fn structure_of(
 pub(super) fn run(args: Args) -> Result<(), Failure> {
     let formation = read_formation(&args.file)?;
     let structure = structure_of(&args.file, &formation)?;
-    let (trajectory, config) = args.sim.build(formation.wheel_radius)?;
+    let (trajectory, settings) = args.sim.build(formation.wheel_radius)?;
     let (rep, trace) =
-        sim::simulate(&structure, &trajectory, &config).map_err(anyhow::Error::from)?;
+        sim::simulate(&structure, &trajectory, &settings).map_err(anyhow::Error::from)?;
     let trace = trace.expect("recorded");
     let sweep = sim::energy::direction_sweep(&structure, sim::compare::SWEEP_DIRECTIONS);
     let e = structure.evaluation();
@@ -174,7 +175,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     out.extend(report::sweep_json(&sweep));
     out.insert(
         "settings".into(),
-        Value::Object(report::sim_config_json(&config)),
+        Value::Object(report::sim_config_json(&settings)),
     );
     if let Some(p) = &args.csv {
         crate::io::write_atomic(p, trace.to_csv().as_bytes())
@@ -186,17 +187,17 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             formation.name,
             trajectory.name(),
             rep.energy,
-            rep.rms_error[0] * 1e3,
-            rep.rms_error[1] * 1e3,
-            rep.rms_error[2].to_degrees()
+            rep.rms_error.x * 1e3,
+            rep.rms_error.y * 1e3,
+            rep.rms_error.heading.to_degrees()
         );
         let grid = plot::simulation::simulation_grid(
             &title,
             &structure,
             &trace,
-            config.dt,
+            settings.dt,
             formation.module_diameter,
-            config.max_wheel_speed,
+            settings.max_wheel_speed,
         );
         for target in figure_targets(p) {
             grid.save(&target)
@@ -219,9 +220,9 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         rep.energy,
         if rep.bound_holds { "holds at every step" } else { "FAILED" },
         rep.bound_min_slack,
-        rep.rms_error[0] * 1e3,
-        rep.rms_error[1] * 1e3,
-        rep.rms_error[2].to_degrees(),
+        rep.rms_error.x * 1e3,
+        rep.rms_error.y * 1e3,
+        rep.rms_error.heading.to_degrees(),
         rep.max_wheel_speed,
         100.0 * rep.saturated_fraction,
     );

@@ -8,8 +8,9 @@ use serde_json::{json, Value};
 
 use super::{triple, write_output, Failure};
 use crate::aggregate::plot::module_tracking_grid;
-use crate::control::module::{self, ModuleSimConfig, SETTLING_FRACTION};
 use crate::optimize::DEFAULT_SEED;
+use crate::params::{DEFAULT_DELAY, DEFAULT_DT, SETTLING_FRACTION};
+use crate::sim::{simulate_module, ModuleSettings};
 use crate::trajectory::Trajectory;
 
 const EXAMPLES: &str = "\
@@ -25,7 +26,7 @@ with Kanayama's law v = v_r cos e_θ + k1 e_x, θ̇ = θ̇_r + k2 v_r e_y + (k3 
 in the module frame, |v| ≤ 0.073 m/s and |θ̇| ≤ 1.5 rad/s. Trajectories: line, circle, figure8,
 s-curve, spin-translate (its path), waypoints:FILE.
 
-The JSON report (stdout or --out) holds rms_error and max_error {x, y (m), theta (rad)} over the
+The JSON report (stdout or --out) holds rms_error and max_error {x, y (m), heading (rad)} over the
 run after the first 20 % (the transient), final_error, initial_error, max_speed (m/s),
 max_steering_rate (rad/s) and saturated_fraction. --plot draws the reference (dashed) and the path
 (solid) with equal axes and the x, y, θ errors against time (the paper's Fig. 5).
@@ -45,10 +46,10 @@ pub struct Args {
     #[arg(long)]
     duration: Option<f64>,
     /// Control period, s.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = DEFAULT_DT)]
     dt: f64,
     /// Command delay, s (rounded to whole control periods).
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = DEFAULT_DELAY)]
     delay: f64,
     /// Initial pose minus the reference's initial pose: x,y,theta (m, m, rad).
     #[arg(long, default_value = "0.05,-0.05,0.4", allow_hyphen_values = true)]
@@ -89,28 +90,10 @@ fn trajectory_spec(spec: &str, radius: Option<f64>) -> anyhow::Result<String> {
     })
 }
 
-fn csv(trace: &module::ModuleTrace) -> String {
-    use std::fmt::Write;
-    let mut s = String::from("t,x_ref,y_ref,theta_ref,x,y,theta,e_x,e_y,e_theta,v,steer\n");
-    for k in 0..trace.t.len() {
-        let _ = write!(s, "{}", trace.t[k]);
-        for v in trace.reference[k]
-            .iter()
-            .chain(&trace.pose[k])
-            .chain(&trace.error[k])
-            .chain(&trace.command[k])
-        {
-            let _ = write!(s, ",{v}");
-        }
-        s.push('\n');
-    }
-    s
-}
-
 pub(super) fn run(args: Args) -> Result<(), Failure> {
     let spec = trajectory_spec(&args.trajectory, args.radius)?;
     let trajectory = Trajectory::parse(&spec).context("--trajectory")?;
-    let config = ModuleSimConfig {
+    let settings = ModuleSettings {
         duration: args
             .duration
             .unwrap_or_else(|| trajectory.default_duration()),
@@ -120,13 +103,13 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         noise_position: args.noise,
         noise_heading: args.noise_theta,
         seed: args.seed,
-        ..ModuleSimConfig::default()
+        ..ModuleSettings::default()
     };
     let (rep, trace) =
-        module::simulate_module(&trajectory, &config).map_err(|e| anyhow::anyhow!("--{e}"))?;
+        simulate_module(&trajectory, &settings).map_err(|e| anyhow::anyhow!("--{e}"))?;
     let trace = trace.context("no trace recorded")?;
     if let Some(p) = &args.csv {
-        crate::io::write_atomic(p, csv(&trace).as_bytes())
+        crate::io::write_atomic(p, trace.to_csv().as_bytes())
             .with_context(|| format!("cannot write {}", p.display()))?;
     }
     if let Some(p) = &args.plot {
@@ -136,7 +119,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             100.0 * SETTLING_FRACTION,
             rep.rms_error.x * 1e3,
             rep.rms_error.y * 1e3,
-            rep.rms_error.theta.to_degrees()
+            rep.rms_error.heading.to_degrees()
         );
         let grid = module_tracking_grid(&title, &trace);
         for target in super::simulate::figure_targets(p) {
@@ -144,10 +127,10 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
                 .with_context(|| format!("cannot draw {}", target.display()))?;
         }
     }
-    let c = &config.controller;
+    let c = &settings.controller;
     let mut out = serde_json::Map::new();
     out.insert("trajectory".into(), json!(trajectory.to_string()));
-    out.insert("initial_offset".into(), json!(config.initial_offset));
+    out.insert("initial_offset".into(), json!(settings.initial_offset));
     out.insert(
         "gains".into(),
         serde_json::to_value(c.gains).context("cannot encode the gains")?,
@@ -158,7 +141,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     );
     out.insert(
         "noise".into(),
-        json!({"position": config.noise_position, "heading": config.noise_heading, "seed": config.seed}),
+        json!({"position": settings.noise_position, "heading": settings.noise_heading, "seed": settings.seed}),
     );
     if let Value::Object(m) = serde_json::to_value(&rep).context("cannot encode the report")? {
         out.extend(m);
@@ -180,14 +163,14 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         rep.duration,
         rep.dt,
         rep.delay,
-        config.initial_offset,
+        settings.initial_offset,
         100.0 * SETTLING_FRACTION,
         rep.rms_error.x * 1e3,
         rep.rms_error.y * 1e3,
-        rep.rms_error.theta.to_degrees(),
+        rep.rms_error.heading.to_degrees(),
         rep.max_error.x * 1e3,
         rep.max_error.y * 1e3,
-        rep.max_error.theta.to_degrees(),
+        rep.max_error.heading.to_degrees(),
         rep.final_error.x.hypot(rep.final_error.y) * 1e3,
         rep.max_speed,
         rep.max_steering_rate,

@@ -7,6 +7,7 @@
 //! then the linear part rotated by −ψ (world → structure frame), giving V = (v_x, v_y, ψ̇) in the
 //! structure frame for Ω = M V.
 
+use super::{check_gain, ControlError};
 use crate::kinematics::world_to_structure;
 use crate::trajectory::{wrap_angle, Sample};
 
@@ -32,12 +33,10 @@ impl Default for PiGains {
 
 impl PiGains {
     /// Checks that every gain is finite and non-negative; names the first bad one.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ControlError> {
         for (name, g) in [("kp", self.kp), ("ki", self.ki)] {
             for (axis, v) in ["x", "y", "psi"].iter().zip(g) {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(format!("gain {name}_{axis} = {v} must be finite and ≥ 0"));
-                }
+                check_gain(format!("{name}_{axis}"), v)?;
             }
         }
         Ok(())
@@ -157,9 +156,11 @@ mod tests {
         assert!(PiGains::default().validate().is_ok());
         let mut g = PiGains::default();
         g.ki[2] = f64::NAN;
-        assert!(g.validate().unwrap_err().contains("ki_psi"));
+        assert!(g.validate().unwrap_err().to_string().contains("ki_psi"));
         g = PiGains::default();
         g.kp[0] = -1.0;
-        assert!(g.validate().unwrap_err().contains("kp_x"));
+        let e = g.validate().unwrap_err();
+        assert_eq!(e.setting(), "gains");
+        assert_eq!(e.to_string(), "gain kp_x = -1 must be finite and ≥ 0");
     }
 }

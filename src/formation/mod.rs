@@ -15,12 +15,12 @@ use serde_json::{Map, Value};
 
 pub use file::{Attach, FormationFile, ModuleEntry, SCHEMA_VERSION};
 
-/// Default omni-wheel radius R, metres (paper Table I).
-pub const DEFAULT_WHEEL_RADIUS: f64 = 0.028;
-/// Default docked center-to-center distance d, metres (paper Table I).
-pub const DEFAULT_MODULE_DIAMETER: f64 = 0.100;
 /// A module's top linear speed v_max, m/s (paper Table I); ω_max = v_max / R.
-pub const MAX_LINEAR_SPEED: f64 = 0.073;
+pub use crate::params::MAX_LINEAR_SPEED;
+/// Default docked center-to-center distance d, metres (paper Table I).
+pub use crate::params::MODULE_DIAMETER as DEFAULT_MODULE_DIAMETER;
+/// Default omni-wheel radius R, metres (paper Table I).
+pub use crate::params::WHEEL_RADIUS as DEFAULT_WHEEL_RADIUS;
 /// Relative tolerance on a dock's center distance: |dist − d| ≤ DOCK_TOLERANCE · d.
 pub const DOCK_TOLERANCE: f64 = 0.01;
 /// Number of faces of a module's contour (a regular 24-gon, one face every 15°).

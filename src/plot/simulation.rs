@@ -4,9 +4,9 @@ use plotters::style::RGBColor;
 
 use super::series::{colour, module_outline, Grid, Panel, Series};
 use crate::kinematics::structure_to_world;
-use crate::sim::check::EnergyCheck;
-use crate::sim::compare::Row;
-use crate::sim::{Structure, Trace};
+use crate::sim::compare::ConfigurationRow;
+use crate::sim::energy_check::EnergyCheck;
+use crate::sim::{SimTrace, Structure};
 
 /// Outlines of every module of `structure` at the world pose `pose` (x, y, ψ).
 fn structure_outlines(
@@ -29,7 +29,7 @@ fn stride(len: usize) -> usize {
     len.div_ceil(2000).max(1)
 }
 
-fn column(trace: &Trace, f: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
+fn column(trace: &SimTrace, f: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
     let s = stride(trace.t.len());
     (0..trace.t.len())
         .step_by(s)
@@ -38,7 +38,7 @@ fn column(trace: &Trace, f: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
 }
 
 /// Cumulative energy Σ Σω² Δt (rad²/s) against time.
-pub fn cumulative_energy(trace: &Trace, dt: f64) -> Vec<(f64, f64)> {
+pub fn cumulative_energy(trace: &SimTrace, dt: f64) -> Vec<(f64, f64)> {
     let s = stride(trace.t.len());
     let mut e = 0.0;
     let mut out = Vec::with_capacity(trace.t.len() / s + 2);
@@ -60,7 +60,7 @@ pub fn cumulative_energy(trace: &Trace, dt: f64) -> Vec<(f64, f64)> {
 pub fn simulation_grid(
     title: &str,
     structure: &Structure,
-    trace: &Trace,
+    trace: &SimTrace,
     dt: f64,
     diameter: f64,
     max_wheel_speed: f64,
@@ -211,7 +211,7 @@ pub fn simulation_grid(
 /// optimum bounds).
 fn energy_grid<'a>(
     title: String,
-    rows: impl IntoIterator<Item = (&'a Row, RGBColor)>,
+    rows: impl IntoIterator<Item = (&'a ConfigurationRow, RGBColor)>,
     dt: f64,
 ) -> Grid {
     let mut energy = Panel {
@@ -250,7 +250,7 @@ fn energy_grid<'a>(
 }
 
 /// The `compare` figure: [`energy_grid`] of every configuration.
-pub fn comparison_grid(title: &str, rows: &[Row], dt: f64) -> Grid {
+pub fn comparison_grid(title: &str, rows: &[ConfigurationRow], dt: f64) -> Grid {
     energy_grid(
         title.to_string(),
         rows.iter().enumerate().map(|(k, r)| (r, colour(k))),
@@ -265,11 +265,11 @@ pub fn energy_check_grid(name: &str, check: &EnergyCheck) -> Grid {
     energy_grid(
         format!(
             "{name}: energy check ({}, {})",
-            check.mode.name(),
+            check.level.name(),
             check.trajectory.name()
         ),
         rows,
-        check.config.dt,
+        check.settings.dt,
     )
 }
 

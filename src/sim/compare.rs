@@ -9,7 +9,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use rand::{Rng, SeedableRng};
 
 use super::energy::{direction_sweep, DirectionSweep};
-use super::{simulate, Report, SimConfig, SimError, Structure, Trace};
+use super::{simulate, SimError, SimReport, SimSettings, SimTrace, Structure};
 use crate::trajectory::Trajectory;
 
 /// Number of translation directions in the sweep (one per degree).
@@ -25,6 +25,7 @@ pub struct Configuration {
 }
 
 /// Every wheel perpendicular to its radius: θ_i = atan2(r_iy, r_ix) + π/2 (0 for a module at the origin).
+// TODO(merge): replace by `kinematics::tangential_headings` once that lands (same rule).
 pub fn tangential(positions: &[[f64; 2]]) -> Vec<f64> {
     positions
         .iter()
@@ -69,15 +70,15 @@ pub fn alternatives(positions: &[[f64; 2]], seed: u64) -> Vec<Configuration> {
 
 /// The outcome of one configuration.
 #[derive(Debug, Clone)]
-pub struct Row {
+pub struct ConfigurationRow {
     /// The configuration.
     pub configuration: Configuration,
     /// The structure (M, σ) under it.
     pub structure: Structure,
     /// The simulation report on the task.
-    pub report: Report,
+    pub report: SimReport,
     /// The time series (when recorded).
-    pub trace: Option<Trace>,
+    pub trace: Option<SimTrace>,
     /// Path-independent energy rates.
     pub sweep: DirectionSweep,
 }
@@ -96,11 +97,11 @@ pub fn run_configuration(
     configuration: Configuration,
     structure: Structure,
     trajectory: &Trajectory,
-    config: &SimConfig,
-) -> Result<Row, SimError> {
-    let (report, trace) = simulate(&structure, trajectory, config)?;
+    settings: &SimSettings,
+) -> Result<ConfigurationRow, SimError> {
+    let (report, trace) = simulate(&structure, trajectory, settings)?;
     let sweep = direction_sweep(&structure, SWEEP_DIRECTIONS);
-    Ok(Row {
+    Ok(ConfigurationRow {
         configuration,
         structure,
         report,
@@ -115,9 +116,9 @@ pub fn compare(
     wheel_radius: f64,
     configurations: Vec<Configuration>,
     trajectory: &Trajectory,
-    config: &SimConfig,
-) -> Result<(Vec<Row>, Vec<Skipped>), SimError> {
-    config.validate()?;
+    settings: &SimSettings,
+) -> Result<(Vec<ConfigurationRow>, Vec<Skipped>), SimError> {
+    settings.validate()?;
     let mut rows = Vec::new();
     let mut skipped = Vec::new();
     for configuration in configurations {
@@ -135,7 +136,7 @@ pub fn compare(
             configuration,
             structure,
             trajectory,
-            config,
+            settings,
         )?);
     }
     rows.sort_by(|a, b| {
@@ -178,10 +179,10 @@ mod tests {
                 headings: tangential(&pos),
             },
         ];
-        let cfg = SimConfig {
+        let cfg = SimSettings {
             duration: 5.0,
             record: false,
-            ..SimConfig::default()
+            ..SimSettings::default()
         };
         let tr = Trajectory::parse("circle").unwrap();
         let (rows, skipped) = compare(&pos, 0.028, configs, &tr, &cfg).unwrap();

@@ -6,7 +6,97 @@
 //! Since tr A = n/R² for every heading vector, max_φ e(φ) ≥ n/(2R²), with equality exactly when A is
 //! isotropic, which a floor optimum achieves.
 
+use super::engine::{Observer, StepView};
+use super::plant::{PlantExtras, WheelStep};
 use super::Structure;
+
+/// The energy account of a structure run: E = Σ Σω² Δt and the bound Σω² ≤ σ_max²‖V‖² checked at
+/// every step on the wheel speeds the plant reached and the twist V = M⁺ω they produce.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnergyAccount {
+    /// σ_max(M)², 1/m² for translation.
+    pub sigma_max_sq: f64,
+    /// E so far, rad²/s.
+    pub energy: f64,
+    /// min over steps of σ_max²‖V‖² − Σω², rad²/s² (+∞ before the first step).
+    pub min_slack: f64,
+    /// min over steps with V ≠ 0 of the slack relative to σ_max²‖V‖² (1 when none moved).
+    pub min_relative_slack: f64,
+    /// Steps where the bound failed by more than rounding (1e-9 relative).
+    pub violations: usize,
+    /// Largest |ω_i| reached, rad/s.
+    pub max_wheel_speed: f64,
+    /// Totals of a dynamic plant's extras (None until a step reports some).
+    pub extras: Option<ExtrasTotals>,
+}
+
+impl EnergyAccount {
+    /// An empty account for a structure with σ_max² = `sigma_max_sq`.
+    pub fn new(sigma_max_sq: f64) -> EnergyAccount {
+        EnergyAccount {
+            sigma_max_sq,
+            energy: 0.0,
+            min_slack: f64::INFINITY,
+            min_relative_slack: 1.0,
+            violations: 0,
+            max_wheel_speed: 0.0,
+            extras: None,
+        }
+    }
+}
+
+impl Observer<WheelStep> for EnergyAccount {
+    fn observe(&mut self, step: &StepView<'_, WheelStep>) {
+        let rec = step.plant;
+        let (v, power) = (rec.twist, rec.power);
+        let bound = self.sigma_max_sq * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        let slack = bound - power;
+        self.min_slack = self.min_slack.min(slack);
+        if bound > 0.0 {
+            self.min_relative_slack = self.min_relative_slack.min(slack / bound);
+        }
+        if slack < -1e-9 * bound.max(f64::MIN_POSITIVE) {
+            self.violations += 1;
+        }
+        self.energy += power * step.dt;
+        self.max_wheel_speed = rec
+            .wheels
+            .iter()
+            .fold(self.max_wheel_speed, |m, w| m.max(w.abs()));
+        if let Some(x) = &rec.extras {
+            self.extras
+                .get_or_insert_with(ExtrasTotals::default)
+                .add(x, step.dt);
+        }
+    }
+}
+
+/// Run totals of a dynamic plant's [`PlantExtras`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ExtrasTotals {
+    /// Electrical energy drawn, Σ P Δt, J.
+    pub electrical_energy: f64,
+    /// Copper loss energy, J.
+    pub copper_loss_energy: f64,
+    /// Largest |current| of any wheel, A.
+    pub peak_current: f64,
+    /// Largest slip speed of any wheel, m/s.
+    pub max_slip_speed: f64,
+    /// Docks that broke during the run.
+    pub dock_failures: usize,
+}
+
+impl ExtrasTotals {
+    /// Adds one period of `dt` (s).
+    pub fn add(&mut self, x: &PlantExtras, dt: f64) {
+        self.electrical_energy += x.electrical_power * dt;
+        self.copper_loss_energy += x.copper_loss * dt;
+        let peak = |m: f64, v: &f64| m.max(v.abs());
+        self.peak_current = x.currents.iter().fold(self.peak_current, peak);
+        self.max_slip_speed = x.slip_speeds.iter().fold(self.max_slip_speed, peak);
+        self.dock_failures += x.dock_failures;
+    }
+}
 
 /// Energy per second of driving at unit speed (rad²/s per (m/s)², or per (rad/s)² for rotation).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -73,6 +163,51 @@ pub fn direction_sweep(structure: &Structure, directions: usize) -> DirectionSwe
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn view(rec: &WheelStep) -> StepView<'_, WheelStep> {
+        StepView {
+            k: 0,
+            t: 0.0,
+            dt: 0.5,
+            reference: [0.0; 3],
+            pose: [0.0; 3],
+            error: [0.0; 3],
+            applied: Some(&rec.wheels),
+            saturated: false,
+            plant: rec,
+        }
+    }
+
+    #[test]
+    fn the_account_sums_energy_checks_the_bound_and_adds_extras() {
+        let mut a = EnergyAccount::new(2.0);
+        let mut rec = WheelStep::new(2);
+        rec.wheels = vec![1.0, -1.0];
+        rec.power = 2.0;
+        rec.twist = [1.0, 0.0, 0.0];
+        a.observe(&view(&rec));
+        assert_eq!((a.energy, a.min_slack, a.violations), (1.0, 0.0, 0));
+        assert_eq!(a.max_wheel_speed, 1.0);
+        assert!(a.extras.is_none());
+        // A step above the bound (a dynamic plant's wheels off the range of M) is counted.
+        rec.power = 3.0;
+        rec.extras = Some(PlantExtras {
+            electrical_power: 4.0,
+            copper_loss: 1.0,
+            currents: vec![0.5, -0.75],
+            slip_speeds: vec![0.01, 0.0],
+            dock_failures: 1,
+        });
+        a.observe(&view(&rec));
+        assert_eq!((a.energy, a.min_slack, a.violations), (2.5, -1.0, 1));
+        assert_eq!(a.min_relative_slack, -0.5);
+        let x = a.extras.unwrap();
+        assert_eq!((x.electrical_energy, x.copper_loss_energy), (2.0, 0.5));
+        assert_eq!(
+            (x.peak_current, x.max_slip_speed, x.dock_failures),
+            (0.75, 0.01, 1)
+        );
+    }
 
     #[test]
     fn sweep_mean_is_n_over_2r2_and_max_is_the_block_eigenvalue() {

@@ -1,26 +1,28 @@
 //! The kinematic energy check that `optimize` records beside θ: the structure controller with the
 //! optimal headings on a figure-eight with heading changes, against a simple baseline.
 
-use super::compare::{alternatives, run_configuration, tangential, Configuration, Row};
-use super::{SimConfig, SimError, Structure};
-use crate::formation::MAX_LINEAR_SPEED;
+use super::compare::{
+    alternatives, run_configuration, tangential, Configuration, ConfigurationRow,
+};
+use super::{SimError, SimSettings, Structure};
+use crate::params::{max_wheel_speed, MAX_LINEAR_SPEED};
 use crate::trajectory::Trajectory;
 
-/// How much simulation the check runs.
+/// How much simulation the energy check runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
+pub enum EnergyCheckLevel {
     /// One 60 s figure-eight lap at 100 Hz, no delay, no saturation (≈ 1 ms for six modules).
     Quick,
     /// Two laps with the paper's 20 ms command delay and wheel-speed saturation.
     Full,
 }
 
-impl Mode {
+impl EnergyCheckLevel {
     /// "quick" or "full".
     pub fn name(self) -> &'static str {
         match self {
-            Mode::Quick => "quick",
-            Mode::Full => "full",
+            EnergyCheckLevel::Quick => "quick",
+            EnergyCheckLevel::Full => "full",
         }
     }
 }
@@ -29,15 +31,15 @@ impl Mode {
 #[derive(Debug, Clone)]
 pub struct EnergyCheck {
     /// Quick or full.
-    pub mode: Mode,
+    pub level: EnergyCheckLevel,
     /// The reference trajectory.
     pub trajectory: Trajectory,
     /// The simulation settings.
-    pub config: SimConfig,
+    pub settings: SimSettings,
     /// The given (optimal) headings' run and direction sweep.
-    pub optimal: Row,
+    pub optimal: ConfigurationRow,
     /// The baseline's: all wheels tangential, or the first full-rank alternative.
-    pub baseline: Option<Row>,
+    pub baseline: Option<ConfigurationRow>,
 }
 
 /// The reference: a figure-eight whose peak speed is 60 % of v_max and whose heading swings ±0.5 rad.
@@ -53,40 +55,41 @@ pub fn reference() -> Trajectory {
     }
 }
 
-/// Settings for `mode` for a structure with wheel radius `wheel_radius` (m).
-pub fn config(mode: Mode, wheel_radius: f64, duration: f64) -> SimConfig {
-    let base = SimConfig {
-        max_wheel_speed: MAX_LINEAR_SPEED / wheel_radius,
+/// Settings for `level` for a structure with wheel radius `wheel_radius` (m), one lap of
+/// `duration` (s).
+pub fn level_settings(level: EnergyCheckLevel, wheel_radius: f64, duration: f64) -> SimSettings {
+    let base = SimSettings {
+        max_wheel_speed: max_wheel_speed(wheel_radius),
         record: false,
-        ..SimConfig::default()
+        ..SimSettings::default()
     };
-    match mode {
-        Mode::Quick => SimConfig {
+    match level {
+        EnergyCheckLevel::Quick => SimSettings {
             duration,
             delay: 0.0,
             saturation: false,
             ..base
         },
-        Mode::Full => SimConfig {
+        EnergyCheckLevel::Full => SimSettings {
             duration: 2.0 * duration,
             ..base
         },
     }
 }
 
-/// Runs the check for `headings` (rad) at `positions` (m), keeping the time series when `record`;
+/// Runs the check for `headings` (rad) at `positions` (m) with wheel radius `wheel_radius` (m), keeping the time series when `record`;
 /// errors if M is rank-deficient.
 pub fn run(
     positions: &[[f64; 2]],
     headings: &[f64],
     wheel_radius: f64,
-    mode: Mode,
+    level: EnergyCheckLevel,
     record: bool,
 ) -> Result<EnergyCheck, SimError> {
     let trajectory = reference();
-    let config = SimConfig {
+    let settings = SimSettings {
         record,
-        ..config(mode, wheel_radius, trajectory.default_duration())
+        ..level_settings(level, wheel_radius, trajectory.default_duration())
     };
     let structure = Structure::new(positions, headings, wheel_radius)?;
     let optimal = run_configuration(
@@ -96,7 +99,7 @@ pub fn run(
         },
         structure,
         &trajectory,
-        &config,
+        &settings,
     )?;
     let mut candidates = vec![Configuration {
         name: "tangential".into(),
@@ -106,14 +109,14 @@ pub fn run(
     let mut baseline = None;
     for c in candidates {
         if let Ok(s) = Structure::new(positions, &c.headings, wheel_radius) {
-            baseline = Some(run_configuration(c, s, &trajectory, &config)?);
+            baseline = Some(run_configuration(c, s, &trajectory, &settings)?);
             break;
         }
     }
     Ok(EnergyCheck {
-        mode,
+        level,
         trajectory,
-        config,
+        settings,
         optimal,
         baseline,
     })
@@ -135,7 +138,7 @@ mod tests {
         // Tangential wheels on a line are all perpendicular to it: rank 2.
         let pos = [[-0.15, 0.0], [-0.05, 0.0], [0.05, 0.0], [0.15, 0.0]];
         let th = [0.4, 1.6, 2.7, 0.9];
-        let c = run(&pos, &th, 0.028, Mode::Quick, false).unwrap();
+        let c = run(&pos, &th, 0.028, EnergyCheckLevel::Quick, false).unwrap();
         let b = c.baseline.unwrap();
         assert_ne!(b.configuration.name, "tangential");
         assert!(b.report.bound_holds && c.optimal.report.bound_holds);

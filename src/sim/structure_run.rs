@@ -1,0 +1,582 @@
+//! One structure run: the PI structure controller drives a docked structure's wheels through the
+//! engine (saturation, delay, noise) on the kinematic plant, with the energy account.
+
+use super::energy::EnergyAccount;
+use super::engine::{self, offset_pose, Controller, Observer, RunPlan, RunSummary, StepView};
+use super::plant::{KinematicPlant, WheelStep};
+use super::settings::{check_run, require, BadSetting};
+use super::signals::{NoiseSettings, Saturation};
+use super::stats::DofError;
+use super::{SimError, Structure};
+use crate::control::{PiGains, StructureController};
+use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT, DEFAULT_DURATION};
+use crate::trajectory::{Sample, Trajectory};
+
+/// Settings of one structure simulation.
+#[derive(Debug, Clone)]
+pub struct SimSettings {
+    /// Simulated time, s (> 0).
+    pub duration: f64,
+    /// Control period, s (in (0, [`params::MAX_DT`]]; default [`DEFAULT_DT`] = 100 Hz).
+    pub dt: f64,
+    /// Command delay, s (≥ 0, rounded to whole steps; default [`DEFAULT_DELAY`], the paper's 20 ms).
+    pub delay: f64,
+    /// Standard deviation of the measured position noise, m (default 0).
+    pub noise_position: f64,
+    /// Standard deviation of the measured heading noise, rad (default 0).
+    pub noise_heading: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+    /// Scale all wheel speeds together so that |ω_i| ≤ `max_wheel_speed` (default on).
+    pub saturation: bool,
+    /// ω_max = v_max / R, rad/s (default 0.073 / 0.028 ≈ 2.607).
+    pub max_wheel_speed: f64,
+    /// Initial pose minus the reference's initial pose (m, m, rad).
+    pub initial_offset: [f64; 3],
+    /// Controller gains.
+    pub gains: PiGains,
+    /// Mass of a carried payload, kg (≥ 0; the paper uses 0.3 and 1.2); see
+    /// [`super::payload_response`].
+    pub payload_mass: f64,
+    /// Keep the time series ([`SimTrace`]); off for energy checks that only need the [`SimReport`].
+    pub record: bool,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            duration: DEFAULT_DURATION,
+            dt: DEFAULT_DT,
+            delay: DEFAULT_DELAY,
+            noise_position: 0.0,
+            noise_heading: 0.0,
+            seed: crate::optimize::DEFAULT_SEED,
+            saturation: true,
+            max_wheel_speed: params::max_wheel_speed(params::WHEEL_RADIUS),
+            initial_offset: [0.0; 3],
+            gains: PiGains::default(),
+            payload_mass: 0.0,
+            record: true,
+        }
+    }
+}
+
+impl SimSettings {
+    /// Checks every setting; the error names it (as the CLI option) and says what is wrong.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |(field, message): BadSetting| SimError::Config { field, message };
+        check_run(
+            self.duration,
+            self.dt,
+            self.delay,
+            [
+                ("noise", self.noise_position),
+                ("noise-psi", self.noise_heading),
+            ],
+            self.initial_offset,
+            self.record,
+        )
+        .map_err(bad)?;
+        require("payload", self.payload_mass, false).map_err(bad)?;
+        require("max-wheel-speed", self.max_wheel_speed, true).map_err(bad)?;
+        self.gains.validate().map_err(|e| SimError::Config {
+            field: e.setting(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The engine's schedule: steps, delay and noise of these settings.
+    pub fn plan(&self) -> RunPlan {
+        RunPlan {
+            noise: NoiseSettings {
+                position: self.noise_position,
+                heading: self.noise_heading,
+                seed: self.seed,
+            },
+            ..RunPlan::new(self.duration, self.dt, self.delay)
+        }
+    }
+
+    /// Number of control steps, round(duration / dt) (at least 1).
+    pub fn steps(&self) -> usize {
+        self.plan().steps
+    }
+
+    /// The delay in whole control steps, round(delay / dt).
+    pub fn delay_steps(&self) -> usize {
+        self.plan().delay_steps
+    }
+}
+
+/// The time series of a simulation, one entry per control step.
+#[derive(Debug, Clone, Default)]
+pub struct SimTrace {
+    /// Number of wheels n.
+    pub n: usize,
+    /// Step start times, s.
+    pub t: Vec<f64>,
+    /// Reference pose (x, y, ψ) at t, world frame.
+    pub reference: Vec<[f64; 3]>,
+    /// Actual pose at t, world frame.
+    pub pose: Vec<[f64; 3]>,
+    /// Tracking error reference − pose (ψ wrapped).
+    pub error: Vec<[f64; 3]>,
+    /// Twist the wheels produce during the step, V = M⁺Ω, structure frame (m/s, m/s, rad/s).
+    pub twist: Vec<[f64; 3]>,
+    /// Wheel speeds reached during the step, rad/s, row-major (step, wheel).
+    pub wheels: Vec<f64>,
+    /// Σ_i ω_i² during the step, rad²/s².
+    pub power: Vec<f64>,
+    /// Whether the applied command was scaled down by the saturation.
+    pub saturated: Vec<bool>,
+}
+
+impl SimTrace {
+    /// An empty trace for `n` wheels with room for `steps` steps.
+    fn with_capacity(n: usize, steps: usize) -> SimTrace {
+        SimTrace {
+            n,
+            t: Vec::with_capacity(steps),
+            reference: Vec::with_capacity(steps),
+            pose: Vec::with_capacity(steps),
+            error: Vec::with_capacity(steps),
+            twist: Vec::with_capacity(steps),
+            wheels: Vec::with_capacity(steps * n),
+            power: Vec::with_capacity(steps),
+            saturated: Vec::with_capacity(steps),
+        }
+    }
+
+    /// Wheel speeds of step `k` (rad/s).
+    pub fn wheels_at(&self, k: usize) -> &[f64] {
+        &self.wheels[k * self.n..(k + 1) * self.n]
+    }
+
+    /// CSV with header `t,x_ref,y_ref,psi_ref,x,y,psi,e_x,e_y,e_psi,vx,vy,wz,w0..w{n-1},sum_w2,saturated`;
+    /// numbers in shortest round-trip form, so the energy and bound can be rechecked exactly.
+    pub fn to_csv(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::with_capacity(self.t.len() * (16 + self.n) * 12);
+        s.push_str("t,x_ref,y_ref,psi_ref,x,y,psi,e_x,e_y,e_psi,vx,vy,wz");
+        for i in 0..self.n {
+            let _ = write!(s, ",w{i}");
+        }
+        s.push_str(",sum_w2,saturated\n");
+        for k in 0..self.t.len() {
+            engine::write_csv_row(
+                &mut s,
+                self.t[k],
+                self.reference[k]
+                    .iter()
+                    .chain(&self.pose[k])
+                    .chain(&self.error[k])
+                    .chain(&self.twist[k])
+                    .chain(self.wheels_at(k)),
+            );
+            let _ = writeln!(s, ",{},{}", self.power[k], u8::from(self.saturated[k]));
+        }
+        s
+    }
+}
+
+impl Observer<WheelStep> for SimTrace {
+    fn observe(&mut self, s: &StepView<'_, WheelStep>) {
+        self.t.push(s.t);
+        self.reference.push(s.reference);
+        self.pose.push(s.pose);
+        self.error.push(s.error);
+        self.twist.push(s.plant.twist);
+        self.wheels.extend_from_slice(&s.plant.wheels);
+        self.power.push(s.plant.power);
+        self.saturated.push(s.saturated);
+    }
+}
+
+/// Figures of one simulation (energy check and tracking).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimReport {
+    /// Control steps simulated.
+    pub steps: usize,
+    /// Control period, s.
+    pub dt: f64,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Command delay used, s (whole steps).
+    pub delay: f64,
+    /// The paper's indicator E = Σ_steps Σ_i ω_i² Δt, rad²/s.
+    pub energy: f64,
+    /// Whether Σω² ≤ σ_max²‖V‖² held at every step (to rounding: 1e-9 relative).
+    pub bound_holds: bool,
+    /// min over steps of σ_max²‖V‖² − Σω², rad²/s² (≥ 0 up to rounding).
+    pub bound_min_slack: f64,
+    /// Steps where the bound failed.
+    pub bound_violations: usize,
+    /// min over steps with V ≠ 0 of (σ_max²‖V‖² − Σω²)/(σ_max²‖V‖²): 0 when some step drives
+    /// along the worst-case direction, 1 when no step moves (dimensionless).
+    pub bound_min_relative_slack: f64,
+    /// RMS tracking error over all steps (x m, y m, heading rad).
+    pub rms_error: DofError,
+    /// Largest |error| over all steps (x m, y m, heading rad).
+    pub max_error: DofError,
+    /// Error at the end of the run (x m, y m, heading rad).
+    pub final_error: DofError,
+    /// Largest |ω_i| reached, rad/s.
+    pub max_wheel_speed: f64,
+    /// Share of steps whose command was scaled down by the saturation (0..1).
+    pub saturated_fraction: f64,
+    /// Totals of a dynamic plant's extras (None for the kinematic plant).
+    pub extras: Option<super::energy::ExtrasTotals>,
+}
+
+impl SimReport {
+    fn new(run: &RunSummary, account: &EnergyAccount) -> SimReport {
+        SimReport {
+            steps: run.steps,
+            dt: run.dt,
+            duration: run.duration(),
+            delay: run.delay(),
+            energy: account.energy,
+            bound_holds: account.violations == 0,
+            bound_min_slack: account.min_slack,
+            bound_violations: account.violations,
+            bound_min_relative_slack: account.min_relative_slack,
+            rms_error: run.errors.rms,
+            max_error: run.errors.max,
+            final_error: run.errors.final_error,
+            max_wheel_speed: account.max_wheel_speed,
+            saturated_fraction: run.saturated_fraction(),
+            extras: account.extras.clone(),
+        }
+    }
+}
+
+/// The structure controller as the engine sees it: the PI law on the trajectory, its twist mapped
+/// to wheel speeds Ω = M V.
+struct WheelSpeedController<'a> {
+    law: StructureController,
+    structure: &'a Structure,
+    trajectory: &'a Trajectory,
+    sample: Option<Sample>,
+}
+
+impl Controller for WheelSpeedController<'_> {
+    fn channels(&self) -> usize {
+        self.structure.len()
+    }
+
+    fn reference(&mut self, t: f64) -> [f64; 3] {
+        let s = self.trajectory.sample(t);
+        self.sample = Some(s);
+        s.pose
+    }
+
+    fn command(&mut self, measured: [f64; 3], dt: f64, out: &mut [f64]) {
+        let r = self.sample.expect("the engine samples the reference first");
+        let v = self.law.command(&r, measured, dt);
+        self.structure.wheel_speeds(v, out);
+    }
+}
+
+/// Simulates `structure` tracking `trajectory` under the PI structure controller.
+///
+/// Per step (see [`super::engine`] for the timing): the controller reads the (noisy) pose and
+/// commands V; Ω = M V is scaled into |ω_i| ≤ ω_max when saturation is on; the command reaches the
+/// wheels `delay` later (zero before); the wheels produce V = M⁺Ω; the body follows it (through
+/// the payload model when loaded) and its twist is integrated exactly over the step. E adds
+/// Σω²·dt and the bound Σω² ≤ σ_max²‖V‖² is checked on the wheel speeds and the twist they
+/// produce.
+pub fn simulate(
+    structure: &Structure,
+    trajectory: &Trajectory,
+    settings: &SimSettings,
+) -> Result<(SimReport, Option<SimTrace>), SimError> {
+    settings.validate()?;
+    let plan = settings.plan();
+    let start = offset_pose(trajectory.sample(0.0).pose, settings.initial_offset);
+    let mut plant = KinematicPlant::new(structure, start, settings.payload_mass);
+    let mut controller = WheelSpeedController {
+        law: StructureController::new(settings.gains),
+        structure,
+        trajectory,
+        sample: None,
+    };
+    let saturation = if settings.saturation {
+        Saturation::ScaleAll(settings.max_wheel_speed)
+    } else {
+        Saturation::Off
+    };
+    let mut observer = (
+        EnergyAccount::new(structure.sigma_max_sq()),
+        settings
+            .record
+            .then(|| SimTrace::with_capacity(structure.len(), plan.steps)),
+    );
+    let run = engine::run(
+        &plan,
+        &mut controller,
+        &mut plant,
+        saturation,
+        &mut observer,
+    );
+    let (account, trace) = observer;
+    Ok((SimReport::new(&run, &account), trace))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::structure::tests::rectangle;
+
+    fn ideal(duration: f64) -> SimSettings {
+        SimSettings {
+            duration,
+            delay: 0.0,
+            saturation: false,
+            ..SimSettings::default()
+        }
+    }
+
+    #[test]
+    fn controller_converges_from_an_offset() {
+        let s = rectangle();
+        let tr = Trajectory::parse("figure8").unwrap();
+        let cfg = SimSettings {
+            initial_offset: [0.05, -0.04, 0.3],
+            ..SimSettings::default()
+        };
+        let (rep, trace) = simulate(&s, &tr, &cfg).unwrap();
+        let trace = trace.unwrap();
+        let e0 = trace.error[0];
+        assert!((e0[0] + 0.05).abs() < 1e-15 && (e0[2] + 0.3).abs() < 1e-15);
+        assert!(
+            rep.final_error[0] < 1e-3 && rep.final_error[1] < 1e-3 && rep.final_error[2] < 1e-3,
+            "{rep:?}"
+        );
+        assert!(rep.bound_holds && rep.bound_violations == 0);
+    }
+
+    #[test]
+    fn ideal_tracking_error_tends_to_zero() {
+        // No delay, no noise, no saturation, feasible reference: the error decays with the PI
+        // dynamics s² + k_p s + k_i (slowest pole ≈ 0.11 /s), then only discretisation remains.
+        let s = rectangle();
+        for name in ["line", "circle", "figure8", "spin-translate", "s-curve"] {
+            let tr = Trajectory::parse(name).unwrap();
+            let cfg = SimSettings {
+                initial_offset: [0.02, 0.02, 0.1],
+                ..ideal(120.0)
+            };
+            let (rep, _) = simulate(&s, &tr, &cfg).unwrap();
+            let fe = rep.final_error;
+            assert!(
+                fe[0] < 1e-4 && fe[1] < 1e-4 && fe[2] < 1e-3,
+                "{name}: {fe:?}"
+            );
+            // From zero initial error the error stays at the discretisation level.
+            let (rep0, _) = simulate(&s, &tr, &ideal(60.0)).unwrap();
+            let m = rep0.max_error;
+            assert!(m[0] < 1e-4 && m[1] < 1e-4 && m[2] < 1e-3, "{name}: {m:?}");
+        }
+    }
+
+    #[test]
+    fn a_structure_that_turns_while_translating_tracks_the_path() {
+        // Catches a missing world → structure rotation: with ψ turning 6 rad over the run, an
+        // unrotated command would send the structure off the line.
+        let s = rectangle();
+        let tr = Trajectory::parse("spin-translate:rate=0.1").unwrap();
+        let (rep, trace) = simulate(&s, &tr, &ideal(60.0)).unwrap();
+        assert!(trace.unwrap().pose.last().unwrap()[2] > 5.9);
+        // What remains is the zero-order hold: the body turns by ψ̇·dt during a step, so the
+        // world velocity drifts sideways by about v·ψ̇·dt/2 = 1.5e-5 m/s until the PI catches it.
+        assert!(
+            rep.max_error[0] < 5e-5 && rep.max_error[1] < 5e-5,
+            "{rep:?}"
+        );
+        assert!(rep.max_error[2] < 1e-9, "{rep:?}");
+        // With the paper's 20 ms delay the lag is about speed × delay, and it is integrated away.
+        let (rep, _) = simulate(&s, &tr, &SimSettings::default()).unwrap();
+        assert!(
+            rep.max_error[0] < 0.03 * 0.02 * 1.5 && rep.max_error[2] < 0.1 * 0.02 * 1.5,
+            "{rep:?}"
+        );
+        assert!(
+            <[f64; 3]>::from(rep.final_error).iter().all(|&e| e < 1e-4),
+            "{rep:?}"
+        );
+    }
+
+    #[test]
+    fn energy_is_the_sum_of_squared_wheel_speeds_and_the_bound_holds() {
+        let s = rectangle();
+        let tr = Trajectory::parse("figure8").unwrap();
+        let cfg = SimSettings {
+            noise_position: 0.001,
+            noise_heading: 0.01,
+            ..SimSettings::default()
+        };
+        let (rep, trace) = simulate(&s, &tr, &cfg).unwrap();
+        let trace = trace.unwrap();
+        let e: f64 = (0..trace.t.len())
+            .map(|k| trace.wheels_at(k).iter().map(|w| w * w).sum::<f64>() * cfg.dt)
+            .sum();
+        assert!((e - rep.energy).abs() <= 1e-12 * e);
+        let s2 = s.sigma_max_sq();
+        for k in 0..trace.t.len() {
+            let v = trace.twist[k];
+            assert!(
+                trace.power[k]
+                    <= s2 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) * (1.0 + 1e-12) + 1e-300
+            );
+        }
+        assert!(rep.bound_holds && rep.bound_min_slack >= -1e-12);
+    }
+
+    #[test]
+    fn delay_holds_the_structure_still_for_the_delay() {
+        let s = rectangle();
+        let tr = Trajectory::parse("line").unwrap();
+        let cfg = SimSettings {
+            delay: 0.05,
+            ..SimSettings::default()
+        };
+        let (rep, trace) = simulate(&s, &tr, &cfg).unwrap();
+        let trace = trace.unwrap();
+        assert_eq!(rep.delay, 0.05);
+        for k in 0..5 {
+            assert!(trace.wheels_at(k).iter().all(|&w| w == 0.0));
+        }
+        assert!(trace.wheels_at(5).iter().any(|&w| w != 0.0));
+        // The applied command at step 5 is the one computed at step 0.
+        let mut c = StructureController::new(cfg.gains);
+        let v0 = c.command(&tr.sample(0.0), trace.pose[0], cfg.dt);
+        let mut w0 = vec![0.0; 6];
+        s.wheel_speeds(v0, &mut w0);
+        assert_eq!(trace.wheels_at(5), &w0[..]);
+    }
+
+    #[test]
+    fn saturation_scales_all_wheels_and_keeps_the_twist_direction() {
+        let s = rectangle();
+        // 0.2 m/s is far beyond what the wheels can do.
+        let tr = Trajectory::parse("line:speed=0.2,direction=0.4").unwrap();
+        let cfg = SimSettings {
+            duration: 5.0,
+            delay: 0.0,
+            ..SimSettings::default()
+        };
+        let (rep, trace) = simulate(&s, &tr, &cfg).unwrap();
+        let trace = trace.unwrap();
+        assert!(
+            rep.saturated_fraction > 0.9
+                && rep.max_wheel_speed <= cfg.max_wheel_speed * (1.0 + 1e-12)
+        );
+        // Re-run the controller on the recorded poses: the applied twist is the commanded one scaled.
+        let mut c = StructureController::new(cfg.gains);
+        for k in 0..trace.t.len() {
+            let cmd = c.command(&tr.sample(trace.t[k]), trace.pose[k], cfg.dt);
+            let v = trace.twist[k];
+            let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            let scale = norm(v) / norm(cmd);
+            assert!(trace.saturated[k] == (scale < 1.0 - 1e-12));
+            for comp in 0..3 {
+                assert!((v[comp] - scale * cmd[comp]).abs() <= 1e-12 * norm(cmd));
+            }
+        }
+    }
+
+    #[test]
+    fn payload_degrades_tracking_and_costs_energy() {
+        let s = rectangle();
+        let tr = Trajectory::parse("figure8").unwrap();
+        let run = |m: f64| {
+            simulate(
+                &s,
+                &tr,
+                &SimSettings {
+                    payload_mass: m,
+                    ..SimSettings::default()
+                },
+            )
+            .unwrap()
+            .0
+        };
+        let (r0, r1, r2) = (run(0.0), run(0.3), run(1.2));
+        let worst = |r: &SimReport| r.rms_error[0].max(r.rms_error[1]);
+        assert!(
+            worst(&r0) < worst(&r1) && worst(&r1) < worst(&r2),
+            "{r0:?} {r1:?} {r2:?}"
+        );
+        assert!(r0.energy < r2.energy);
+        assert!(r2.bound_holds && <[f64; 3]>::from(r2.final_error).iter().all(|&e| e < 0.01));
+    }
+
+    #[test]
+    fn same_seed_same_trace_bit_for_bit() {
+        let s = rectangle();
+        let tr = Trajectory::parse("circle").unwrap();
+        let cfg = SimSettings {
+            noise_position: 0.002,
+            noise_heading: 0.02,
+            seed: 11,
+            ..SimSettings::default()
+        };
+        let a = simulate(&s, &tr, &cfg).unwrap().1.unwrap();
+        let b = simulate(&s, &tr, &cfg).unwrap().1.unwrap();
+        assert_eq!(a.to_csv(), b.to_csv());
+        let c = simulate(&s, &tr, &SimSettings { seed: 12, ..cfg })
+            .unwrap()
+            .1
+            .unwrap();
+        assert_ne!(a.to_csv(), c.to_csv());
+    }
+
+    #[test]
+    fn bad_settings_name_the_option() {
+        let s = rectangle();
+        let tr = Trajectory::parse("line").unwrap();
+        for (cfg, field) in [
+            (
+                SimSettings {
+                    duration: 0.0,
+                    ..SimSettings::default()
+                },
+                "duration",
+            ),
+            (
+                SimSettings {
+                    dt: -0.01,
+                    ..SimSettings::default()
+                },
+                "dt",
+            ),
+            (
+                SimSettings {
+                    delay: f64::NAN,
+                    ..SimSettings::default()
+                },
+                "delay",
+            ),
+            (
+                SimSettings {
+                    noise_position: -1.0,
+                    ..SimSettings::default()
+                },
+                "noise",
+            ),
+            (
+                SimSettings {
+                    dt: 1e-12,
+                    ..SimSettings::default()
+                },
+                "dt",
+            ),
+        ] {
+            let e = simulate(&s, &tr, &cfg).unwrap_err();
+            assert!(
+                matches!(e, SimError::Config { field: f, .. } if f == field),
+                "{e}"
+            );
+        }
+    }
+}
