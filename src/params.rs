@@ -58,6 +58,9 @@ pub const PAYLOAD_LAG: f64 = 0.25;
 /// Speed loss when every module carries its rated payload, dimensionless (ours, not the paper's).
 pub const PAYLOAD_SPEED_LOSS: f64 = 0.2;
 
+// The default period is one every run accepts.
+const _: () = assert!(DEFAULT_DT <= MAX_DT);
+
 /// ω_max = v_max / R for a wheel of radius `wheel_radius` (m): the largest wheel speed, rad/s.
 pub fn max_wheel_speed(wheel_radius: f64) -> f64 {
     MAX_LINEAR_SPEED / wheel_radius
@@ -71,7 +74,6 @@ mod tests {
     fn defaults_follow_the_paper_rates() {
         assert_eq!(DEFAULT_DT, 1.0 / CONTROL_RATE);
         assert_eq!((DEFAULT_DELAY / DEFAULT_DT).round(), 2.0);
-        assert!(DEFAULT_DT <= MAX_DT && MAX_DT < 1.0);
         // The motor loop sub-steps a control period a whole number of times.
         assert_eq!(MOTOR_CONTROL_RATE / CONTROL_RATE, 5.0);
         assert!((max_wheel_speed(WHEEL_RADIUS) - 2.607142857142857).abs() < 1e-12);

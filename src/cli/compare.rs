@@ -7,6 +7,7 @@ use serde_json::json;
 
 use super::simulate::SimArgs;
 use super::{read_formation, write_output, Failure};
+use crate::formation::Formation;
 use crate::optimize::{self, Options};
 use crate::sim::compare::{self, Configuration, ConfigurationRow};
 use crate::{plot, report, Objective};
@@ -103,14 +104,17 @@ fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
     s
 }
 
-pub(super) fn run(args: Args) -> Result<(), Failure> {
-    let formation = read_formation(&args.formation)?;
-    let positions = formation.positions();
-    let (trajectory, settings) = args.sim.build(formation.wheel_radius)?;
+/// The configurations to run: the optimized headings (the file's, or optimized now), the
+/// `--headings` files and, unless `--no-alternatives`, the hand-designed alternatives.
+fn configurations(
+    args: &Args,
+    formation: &Formation,
+    positions: &[[f64; 2]],
+) -> anyhow::Result<Vec<Configuration>> {
     let optimized = match (formation.headings(), &formation.optimization) {
         (Some(h), Some(_)) => h,
         _ => {
-            let objective = Objective::new(&positions, formation.wheel_radius);
+            let objective = Objective::new(positions, formation.wheel_radius);
             optimize::optimize(&objective, &Options::default()).headings
         }
     };
@@ -124,13 +128,12 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             .headings()
             .with_context(|| format!("{}: not every module has a \"heading\"", path.display()))?;
         if h.len() != positions.len() {
-            return Err(anyhow::anyhow!(
+            anyhow::bail!(
                 "{}: has {} modules, the formation has {}",
                 path.display(),
                 h.len(),
                 positions.len()
-            )
-            .into());
+            );
         }
         let stem = path
             .file_stem()
@@ -142,8 +145,16 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         });
     }
     if !args.no_alternatives {
-        configurations.extend(compare::alternatives(&positions, args.sim.seed));
+        configurations.extend(compare::alternatives(positions, args.sim.seed));
     }
+    Ok(configurations)
+}
+
+pub(super) fn run(args: Args) -> Result<(), Failure> {
+    let formation = read_formation(&args.formation)?;
+    let positions = formation.positions();
+    let (trajectory, settings) = args.sim.build(formation.wheel_radius)?;
+    let configurations = configurations(&args, &formation, &positions)?;
     let (rows, skipped) = compare::compare(
         &positions,
         formation.wheel_radius,
@@ -251,6 +262,16 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     } else {
         write_output(None, &human)?;
     }
+    fail_if_impossible(on_floor, &beaten, &bound_failed)
+}
+
+/// Exit 1 (after saying why) when a configuration beat an optimum on the energy floor or an
+/// energy bound failed: neither can happen without a bug.
+fn fail_if_impossible(
+    on_floor: bool,
+    beaten: &[&str],
+    bound_failed: &[&str],
+) -> Result<(), Failure> {
     let impossible = on_floor && !beaten.is_empty();
     if impossible || !bound_failed.is_empty() {
         eprintln!(

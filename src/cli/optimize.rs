@@ -7,7 +7,7 @@ use clap::ValueEnum;
 
 use super::{read_formation, write_output, Failure};
 use crate::optimize::{self, Options, SolverChoice, DEFAULT_SEED};
-use crate::sim::energy_check::{self, EnergyCheckLevel};
+use crate::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
 use crate::{plot, report, Objective};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -110,12 +110,12 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     let objective = Objective::new(&formation.positions(), formation.wheel_radius);
     let solution = optimize::optimize(&objective, &options);
     let mut result = report::result_formation(&formation, &solution, &options);
-    let mode = match args.energy_check {
+    let level = match args.energy_check {
         EnergyCheckMode::None => None,
         EnergyCheckMode::Quick => Some(EnergyCheckLevel::Quick),
         EnergyCheckMode::Full => Some(EnergyCheckLevel::Full),
     };
-    let check = match mode {
+    let check = match level {
         Some(level) => Some(
             energy_check::run(
                 &formation.positions(),
@@ -184,6 +184,11 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     let Some(c) = &check else {
         return Ok(());
     };
+    energy_check_verdict(c)
+}
+
+/// Prints the energy check's summary line; exit 1 when its bound failed (a bug).
+fn energy_check_verdict(c: &EnergyCheck) -> Result<(), Failure> {
     let o = &c.optimal;
     let baseline = match &c.baseline {
         Some(b) => format!(

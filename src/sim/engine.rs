@@ -334,14 +334,29 @@ mod tests {
         }
     }
 
+    /// What the observer saw of one step.
+    #[derive(Debug, Clone, Copy)]
+    struct Seen {
+        k: usize,
+        applied: Option<f64>,
+        saturated: bool,
+        plant: f64,
+        error: [f64; 3],
+    }
+
     #[derive(Default)]
-    struct Log(Vec<(usize, f64, Option<f64>, bool, f64, [f64; 3])>);
+    struct Log(Vec<Seen>);
 
     impl Observer<f64> for Log {
         fn observe(&mut self, s: &StepView<'_, f64>) {
-            let applied = s.applied.map(|u| u[0]);
-            self.0
-                .push((s.k, s.t, applied, s.saturated, *s.plant, s.error));
+            assert_eq!(s.t, s.k as f64 * s.dt);
+            self.0.push(Seen {
+                k: s.k,
+                applied: s.applied.map(|u| u[0]),
+                saturated: s.saturated,
+                plant: *s.plant,
+                error: s.error,
+            });
         }
     }
 
@@ -364,20 +379,20 @@ mod tests {
         };
         let mut p = Integrator { x: 0.0 };
         let s = run(&plan, &mut c, &mut p, Saturation::Off, &mut log);
-        for (k, t, applied, _, plant, _) in &log.0[..3] {
-            assert!(applied.is_none() && *plant == 0.0, "step {k} at {t}");
+        for s in &log.0[..3] {
+            assert!(s.applied.is_none() && s.plant == 0.0, "{s:?}");
         }
         // The command of step k, recomputed from what the controller measured, arrives at k + 3.
-        for (k, _, applied, _, plant, _) in &log.0[3..] {
-            let m = c.measured[k - 3];
-            let sent = 1.0 + 2.0 * ((k - 3) as f64 * 0.1 - m[0]);
-            assert_eq!(*applied, Some(sent), "step {k}");
-            assert_eq!(*plant, sent);
+        for s in &log.0[3..] {
+            let m = c.measured[s.k - 3];
+            let sent = 1.0 + 2.0 * ((s.k - 3) as f64 * 0.1 - m[0]);
+            assert_eq!(s.applied, Some(sent), "{s:?}");
+            assert_eq!(s.plant, sent);
         }
         assert_eq!(s.delay(), 0.30000000000000004);
         assert_eq!(s.duration(), 1.0);
         // Held still for 0.3 s, the plant then lags the ramp; the error of step 3 is 0.3 m.
-        assert!((log.0[3].5[0] - 0.3).abs() < 1e-12);
+        assert!((log.0[3].error[0] - 0.3).abs() < 1e-12);
     }
 
     #[test]
@@ -392,7 +407,10 @@ mod tests {
             &mut log,
         );
         // Every command (1 m/s) is clipped to 0.5; the first step applies nothing.
-        assert!(!log.0[0].3 && log.0[1..].iter().all(|r| r.3 && r.2 == Some(0.5)));
+        assert!(!log.0[0].saturated);
+        assert!(log.0[1..]
+            .iter()
+            .all(|r| r.saturated && r.applied == Some(0.5)));
         assert_eq!(s.saturated_steps, 9);
         assert_eq!(s.saturated_fraction(), 0.9);
         assert_eq!(s.peak_command, vec![0.5]);
@@ -425,7 +443,7 @@ mod tests {
         assert_eq!(m1, m2);
         // The gain is 0, so the plant follows the feed-forward exactly whatever the noise: the
         // recorded errors are the true ones (0), the measurements are not.
-        assert!(log1.0.iter().all(|r| r.5[0].abs() < 1e-12));
+        assert!(log1.0.iter().all(|r| r.error[0].abs() < 1e-12));
         assert!(m1
             .iter()
             .enumerate()

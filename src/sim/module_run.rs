@@ -481,4 +481,72 @@ mod tests {
             );
         }
     }
+
+    /// The pre-engine reports of `omniform track-module` (Case 1 and a noisy figure-eight),
+    /// pinned bit for bit: the shared engine must not change today's numbers.
+    #[test]
+    fn module_runs_reproduce_the_pinned_reports() {
+        let offset = [0.05, -0.05, 0.4];
+        let tr = circle();
+        let case1 = ModuleSettings {
+            duration: tr.default_duration(),
+            initial_offset: offset,
+            ..ModuleSettings::default()
+        };
+        let (r, _) = simulate_module(&tr, &case1).unwrap();
+        assert_eq!((r.steps, r.settle_time), (3927, 7.8500000000000005));
+        assert_eq!(
+            r.rms_error,
+            DofError::from([
+                7.035701922561768e-05,
+                4.155698439370998e-05,
+                0.0012559154006746007
+            ])
+        );
+        assert_eq!(
+            r.max_error,
+            DofError::from([
+                0.00043998139502707256,
+                0.00030646708372850107,
+                0.008295832567787542
+            ])
+        );
+        assert_eq!(
+            r.initial_error,
+            DofError::from([0.05, 0.05, 0.40000000000000036])
+        );
+        assert_eq!(
+            (r.max_speed, r.max_steering_rate),
+            (0.04034402721972302, 1.3895496126656774)
+        );
+        let fig8 = Trajectory::parse("figure8").unwrap();
+        let noisy = ModuleSettings {
+            duration: fig8.default_duration(),
+            initial_offset: offset,
+            noise_position: 0.001,
+            seed: 3,
+            ..ModuleSettings::default()
+        };
+        let (r, _) = simulate_module(&fig8, &noisy).unwrap();
+        assert_eq!(
+            r.rms_error,
+            DofError::from([
+                9.80494649376816e-05,
+                7.372048243054772e-05,
+                0.0014415017854105443
+            ])
+        );
+        assert_eq!(
+            r.final_error,
+            DofError::from([
+                6.429378896620878e-06,
+                7.867805206350023e-06,
+                0.001745189645787959
+            ])
+        );
+        assert_eq!(
+            (r.max_speed, r.max_steering_rate),
+            (0.07293436001505307, 1.3840807782164346)
+        );
+    }
 }

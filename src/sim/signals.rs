@@ -19,7 +19,7 @@ impl Gaussian {
     }
 
     /// The next N(0, 1) deviate (dimensionless); deviates come in pairs, the second one is kept.
-    pub fn next(&mut self) -> f64 {
+    pub fn draw(&mut self) -> f64 {
         use rand::Rng;
         if let Some(s) = self.spare.take() {
             return s;
@@ -66,9 +66,9 @@ impl PoseNoise {
         let s = self.settings;
         let mut measured = pose;
         if s.position > 0.0 || s.heading > 0.0 {
-            measured[0] += s.position * self.gaussian.next();
-            measured[1] += s.position * self.gaussian.next();
-            measured[2] += s.heading * self.gaussian.next();
+            measured[0] += s.position * self.gaussian.draw();
+            measured[1] += s.position * self.gaussian.draw();
+            measured[2] += s.heading * self.gaussian.draw();
         }
         measured
     }
@@ -187,7 +187,7 @@ mod tests {
     #[test]
     fn gaussian_has_unit_moments_and_is_seeded() {
         let mut g = Gaussian::new(7);
-        let xs: Vec<f64> = (0..200_000).map(|_| g.next()).collect();
+        let xs: Vec<f64> = (0..200_000).map(|_| g.draw()).collect();
         let mean = xs.iter().sum::<f64>() / xs.len() as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
         assert!(
@@ -195,9 +195,9 @@ mod tests {
             "{mean} {var}"
         );
         let mut h = Gaussian::new(7);
-        assert!(xs[..10].iter().all(|&x| x.to_bits() == h.next().to_bits()));
+        assert!(xs[..10].iter().all(|&x| x.to_bits() == h.draw().to_bits()));
         let mut other = Gaussian::new(8);
-        assert_ne!(xs[0].to_bits(), other.next().to_bits());
+        assert_ne!(xs[0].to_bits(), other.draw().to_bits());
     }
 
     #[test]
@@ -216,9 +216,9 @@ mod tests {
                 b.measure([1.0, 2.0, 3.0]).map(f64::to_bits)
             );
             let want = [
-                1.0 + 0.01 * g.next(),
-                2.0 + 0.01 * g.next(),
-                3.0 + 0.1 * g.next(),
+                1.0 + 0.01 * g.draw(),
+                2.0 + 0.01 * g.draw(),
+                3.0 + 0.1 * g.draw(),
             ];
             assert_eq!(m, want);
         }

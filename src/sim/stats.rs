@@ -103,9 +103,9 @@ impl ErrorStats {
             return;
         }
         self.count += 1;
-        for c in 0..3 {
-            self.sum_sq[c] += e[c] * e[c];
-            self.max[c] = self.max[c].max(e[c].abs());
+        for (c, &x) in e.iter().enumerate() {
+            self.sum_sq[c] += x * x;
+            self.max[c] = self.max[c].max(x.abs());
         }
     }
 

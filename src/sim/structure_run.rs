@@ -579,4 +579,75 @@ mod tests {
             );
         }
     }
+
+    /// The pre-engine reports of `omniform simulate` on the 2×3 rectangle with its optimal
+    /// headings, pinned bit for bit: the shared engine must not change today's kinematic numbers.
+    #[test]
+    fn kinematic_runs_reproduce_the_pinned_reports() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/formations/rectangle-2x3.json");
+        let f = crate::formation::Formation::from_path(std::path::Path::new(path)).unwrap();
+        let headings = [
+            2.094394966523844,
+            5.103883764512318e-07,
+            1.0471973727281787,
+            1.047197729939267,
+            3.141592143475961,
+            2.0943952385373397,
+        ];
+        let s = Structure::new(&f.positions(), &headings, f.wheel_radius).unwrap();
+        // Noise, offset, delay and saturation on a spinning circle.
+        let circle = Trajectory::parse("circle:radius=0.3,spin=0.05").unwrap();
+        let noisy = SimSettings {
+            duration: circle.default_duration(),
+            noise_position: 0.001,
+            noise_heading: 0.01,
+            seed: 5,
+            initial_offset: [0.05, 0.0, 0.2],
+            record: false,
+            ..SimSettings::default()
+        };
+        let (r, _) = simulate(&s, &circle, &noisy).unwrap();
+        assert_eq!((r.steps, r.bound_min_slack), (4712, 0.0));
+        assert_eq!(r.energy, 286.9349222926012);
+        assert_eq!(r.bound_min_relative_slack, 3.432891791590753e-05);
+        assert_eq!(
+            r.rms_error,
+            DofError::from([
+                0.005134808190305746,
+                8.837554609187244e-05,
+                0.020802559826147003
+            ])
+        );
+        assert_eq!(
+            r.final_error,
+            DofError::from([
+                0.00013589129461310297,
+                3.7431614994858995e-05,
+                0.0010459918212899488
+            ])
+        );
+        assert_eq!(r.max_wheel_speed, 1.793585866585952);
+        // The payload lag on the figure-eight.
+        let fig8 = Trajectory::parse("figure8").unwrap();
+        let loaded = SimSettings {
+            duration: 20.0,
+            payload_mass: 1.2,
+            ..SimSettings::default()
+        };
+        let (r, trace) = simulate(&s, &fig8, &loaded).unwrap();
+        assert_eq!(r.energy, 98.45535806699135);
+        assert_eq!(
+            r.max_error,
+            DofError::from([
+                0.006478784423985284,
+                0.006324089043391299,
+                0.010682728541414544
+            ])
+        );
+        assert_eq!(r.max_wheel_speed, 2.090956370125398);
+        assert!(r.bound_holds && r.extras.is_none());
+        // Before the first command arrives Σω² is the empty sum, −0.0, as the CSV always showed.
+        let power = trace.unwrap().power;
+        assert!(power[..2].iter().all(|p| *p == 0.0 && p.is_sign_negative()) && power[2] > 0.0);
+    }
 }
