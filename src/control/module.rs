@@ -238,13 +238,9 @@ impl ModuleController {
 mod tests {
     use super::*;
 
-    fn circle() -> Trajectory {
-        Trajectory::parse("circle:radius=0.25").unwrap()
-    }
-
     #[test]
     fn reference_of_a_circle_is_tangent_with_curvature_one_over_radius() {
-        let tr = circle();
+        let tr = Trajectory::parse("circle:radius=0.25").unwrap();
         for t in [0.0, 3.0, 17.0] {
             let r = tr.at(t);
             let s = tr.sample(t);

@@ -215,16 +215,17 @@ pub fn offset_pose(reference: [f64; 3], offset: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// Writes one CSV row (no newline): `t` then `,value` for each of `values`, numbers in shortest
-/// round-trip form.
+/// Writes one CSV row of a trace (no newline): `t`, the reference, pose and error triples of the
+/// step, then `rest`; numbers in shortest round-trip form.
 pub(crate) fn write_csv_row<'a>(
     out: &mut String,
     t: f64,
-    values: impl IntoIterator<Item = &'a f64>,
+    [reference, pose, error]: [&'a [f64; 3]; 3],
+    rest: impl IntoIterator<Item = &'a f64>,
 ) {
     use std::fmt::Write;
     let _ = write!(out, "{t}");
-    for v in values {
+    for v in reference.iter().chain(pose).chain(error).chain(rest) {
         let _ = write!(out, ",{v}");
     }
 }

@@ -6,8 +6,8 @@ use serde::Serialize;
 
 use super::engine::{self, offset_pose, Actuator, Controller, Observer, RunPlan, StepView};
 use super::plant::UnicyclePlant;
-use super::settings::{check_run, BadSetting};
-use super::signals::{NoiseSettings, Saturation};
+use super::settings::{run_fields, BadSetting};
+use super::signals::Saturation;
 use super::stats::DofError;
 use crate::control::UnicycleReference;
 use crate::control::{ControlError, ModuleCommand, ModuleController, ModuleReference};
@@ -78,31 +78,15 @@ impl ModuleSettings {
     /// Checks every setting; the error names it (as the CLI option) and says what is wrong.
     pub fn validate(&self) -> Result<(), ModuleError> {
         let bad = |(field, message): BadSetting| ModuleError::Config { field, message };
-        check_run(
-            self.duration,
-            self.dt,
-            self.delay,
-            [
-                ("noise", self.noise_position),
-                ("noise-theta", self.noise_heading),
-            ],
-            self.initial_offset,
-            self.record,
-        )
-        .map_err(bad)?;
+        run_fields!(self, "noise-theta").check().map_err(bad)?;
         self.controller.limits.validate()?;
         Ok(self.controller.gains.validate()?)
     }
 
     /// The engine's schedule: steps, delay, noise and the window after [`SETTLING_FRACTION`].
     pub fn plan(&self) -> RunPlan {
-        let plan = RunPlan::new(self.duration, self.dt, self.delay);
+        let plan = run_fields!(self, "noise-theta").plan();
         RunPlan {
-            noise: NoiseSettings {
-                position: self.noise_position,
-                heading: self.noise_heading,
-                seed: self.seed,
-            },
             window_start: ((plan.steps as f64) * SETTLING_FRACTION).floor() as usize,
             ..plan
         }
@@ -158,15 +142,8 @@ impl ModuleTrace {
     pub fn to_csv(&self) -> String {
         let mut s = String::from("t,x_ref,y_ref,theta_ref,x,y,theta,e_x,e_y,e_theta,v,steer\n");
         for k in 0..self.t.len() {
-            engine::write_csv_row(
-                &mut s,
-                self.t[k],
-                self.reference[k]
-                    .iter()
-                    .chain(&self.pose[k])
-                    .chain(&self.error[k])
-                    .chain(&self.command[k]),
-            );
+            let row = [&self.reference[k], &self.pose[k], &self.error[k]];
+            engine::write_csv_row(&mut s, self.t[k], row, &self.command[k]);
             s.push('\n');
         }
         s
@@ -548,5 +525,32 @@ mod tests {
             (r.max_speed, r.max_steering_rate),
             (0.07293436001505307, 1.3840807782164346)
         );
+    }
+
+    /// [`ModuleSim`] is the engine's actuator and plant stepped by hand: it retraces the run.
+    #[test]
+    fn module_sim_steps_exactly_like_the_engine_run() {
+        let tr = circle();
+        let cfg = ModuleSettings {
+            duration: 5.0,
+            initial_offset: [0.02, -0.01, 2.5],
+            ..ModuleSettings::default()
+        };
+        let (rep, trace) = simulate_module(&tr, &cfg).unwrap();
+        let trace = trace.unwrap();
+        assert!(rep.saturated_fraction > 0.0, "{rep:?}");
+        let mut m = ModuleSim::new(trace.pose[0], cfg.controller, cfg.plan().delay_steps);
+        for k in 0..trace.t.len() {
+            assert_eq!(m.pose(), trace.pose[k], "step {k}");
+            let cmd = m.step(&tr.at(trace.t[k]), cfg.dt);
+            assert_eq!([cmd.v, cmd.steer], trace.command[k], "step {k}");
+        }
+        // After clearing the queue nothing is applied for the delay's two steps.
+        m.clear_queue();
+        for _ in 0..2 {
+            let c = m.step(&tr.at(5.0), cfg.dt);
+            assert_eq!((c.v, c.steer, c.saturated), (0.0, 0.0, false));
+        }
+        assert_ne!(m.step(&tr.at(5.0), cfg.dt).v, 0.0);
     }
 }

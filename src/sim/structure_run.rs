@@ -4,8 +4,8 @@
 use super::energy::EnergyAccount;
 use super::engine::{self, offset_pose, Controller, Observer, RunPlan, RunSummary, StepView};
 use super::plant::{KinematicPlant, WheelStep};
-use super::settings::{check_run, require, BadSetting};
-use super::signals::{NoiseSettings, Saturation};
+use super::settings::{require, run_fields, BadSetting, RunFields};
+use super::signals::Saturation;
 use super::stats::DofError;
 use super::{SimError, Structure};
 use crate::control::{PiGains, StructureController};
@@ -65,18 +65,7 @@ impl SimSettings {
     /// Checks every setting; the error names it (as the CLI option) and says what is wrong.
     pub fn validate(&self) -> Result<(), SimError> {
         let bad = |(field, message): BadSetting| SimError::Config { field, message };
-        check_run(
-            self.duration,
-            self.dt,
-            self.delay,
-            [
-                ("noise", self.noise_position),
-                ("noise-psi", self.noise_heading),
-            ],
-            self.initial_offset,
-            self.record,
-        )
-        .map_err(bad)?;
+        self.run_fields().check().map_err(bad)?;
         require("payload", self.payload_mass, false).map_err(bad)?;
         require("max-wheel-speed", self.max_wheel_speed, true).map_err(bad)?;
         self.gains.validate().map_err(|e| SimError::Config {
@@ -87,14 +76,11 @@ impl SimSettings {
 
     /// The engine's schedule: steps, delay and noise of these settings.
     pub fn plan(&self) -> RunPlan {
-        RunPlan {
-            noise: NoiseSettings {
-                position: self.noise_position,
-                heading: self.noise_heading,
-                seed: self.seed,
-            },
-            ..RunPlan::new(self.duration, self.dt, self.delay)
-        }
+        self.run_fields().plan()
+    }
+
+    fn run_fields(&self) -> RunFields {
+        run_fields!(self, "noise-psi")
     }
 
     /// Number of control steps, round(duration / dt) (at least 1).
@@ -163,16 +149,9 @@ impl SimTrace {
         }
         s.push_str(",sum_w2,saturated\n");
         for k in 0..self.t.len() {
-            engine::write_csv_row(
-                &mut s,
-                self.t[k],
-                self.reference[k]
-                    .iter()
-                    .chain(&self.pose[k])
-                    .chain(&self.error[k])
-                    .chain(&self.twist[k])
-                    .chain(self.wheels_at(k)),
-            );
+            let row = [&self.reference[k], &self.pose[k], &self.error[k]];
+            let rest = self.twist[k].iter().chain(self.wheels_at(k));
+            engine::write_csv_row(&mut s, self.t[k], row, rest);
             let _ = writeln!(s, ",{},{}", self.power[k], u8::from(self.saturated[k]));
         }
         s
@@ -327,6 +306,13 @@ mod tests {
     use super::*;
     use crate::sim::structure::tests::rectangle;
 
+    /// The rectangle on the trajectory `spec` with `cfg`: report, trace, structure and settings.
+    fn recorded(spec: &str, cfg: SimSettings) -> (SimReport, SimTrace, Structure, SimSettings) {
+        let s = rectangle();
+        let (rep, trace) = simulate(&s, &Trajectory::parse(spec).unwrap(), &cfg).unwrap();
+        (rep, trace.unwrap(), s, cfg)
+    }
+
     fn ideal(duration: f64) -> SimSettings {
         SimSettings {
             duration,
@@ -408,15 +394,12 @@ mod tests {
 
     #[test]
     fn energy_is_the_sum_of_squared_wheel_speeds_and_the_bound_holds() {
-        let s = rectangle();
-        let tr = Trajectory::parse("figure8").unwrap();
-        let cfg = SimSettings {
+        let noisy = SimSettings {
             noise_position: 0.001,
             noise_heading: 0.01,
             ..SimSettings::default()
         };
-        let (rep, trace) = simulate(&s, &tr, &cfg).unwrap();
-        let trace = trace.unwrap();
+        let (rep, trace, s, cfg) = recorded("figure8", noisy);
         let e: f64 = (0..trace.t.len())
             .map(|k| trace.wheels_at(k).iter().map(|w| w * w).sum::<f64>() * cfg.dt)
             .sum();
@@ -434,14 +417,12 @@ mod tests {
 
     #[test]
     fn delay_holds_the_structure_still_for_the_delay() {
-        let s = rectangle();
-        let tr = Trajectory::parse("line").unwrap();
-        let cfg = SimSettings {
+        let delayed = SimSettings {
             delay: 0.05,
             ..SimSettings::default()
         };
-        let (rep, trace) = simulate(&s, &tr, &cfg).unwrap();
-        let trace = trace.unwrap();
+        let (rep, trace, s, cfg) = recorded("line", delayed);
+        let tr = Trajectory::parse("line").unwrap();
         assert_eq!(rep.delay, 0.05);
         for k in 0..5 {
             assert!(trace.wheels_at(k).iter().all(|&w| w == 0.0));
@@ -457,16 +438,15 @@ mod tests {
 
     #[test]
     fn saturation_scales_all_wheels_and_keeps_the_twist_direction() {
-        let s = rectangle();
         // 0.2 m/s is far beyond what the wheels can do.
-        let tr = Trajectory::parse("line:speed=0.2,direction=0.4").unwrap();
-        let cfg = SimSettings {
+        let fast = "line:speed=0.2,direction=0.4";
+        let short = SimSettings {
             duration: 5.0,
             delay: 0.0,
             ..SimSettings::default()
         };
-        let (rep, trace) = simulate(&s, &tr, &cfg).unwrap();
-        let trace = trace.unwrap();
+        let (rep, trace, _, cfg) = recorded(fast, short);
+        let tr = Trajectory::parse(fast).unwrap();
         assert!(
             rep.saturated_fraction > 0.9
                 && rep.max_wheel_speed <= cfg.max_wheel_speed * (1.0 + 1e-12)
@@ -535,43 +515,18 @@ mod tests {
     fn bad_settings_name_the_option() {
         let s = rectangle();
         let tr = Trajectory::parse("line").unwrap();
-        for (cfg, field) in [
-            (
-                SimSettings {
-                    duration: 0.0,
-                    ..SimSettings::default()
-                },
-                "duration",
-            ),
-            (
-                SimSettings {
-                    dt: -0.01,
-                    ..SimSettings::default()
-                },
-                "dt",
-            ),
-            (
-                SimSettings {
-                    delay: f64::NAN,
-                    ..SimSettings::default()
-                },
-                "delay",
-            ),
-            (
-                SimSettings {
-                    noise_position: -1.0,
-                    ..SimSettings::default()
-                },
-                "noise",
-            ),
-            (
-                SimSettings {
-                    dt: 1e-12,
-                    ..SimSettings::default()
-                },
-                "dt",
-            ),
-        ] {
+        type Spoil = fn(&mut SimSettings);
+        let cases: [(Spoil, &str); 6] = [
+            (|c| c.duration = 0.0, "duration"),
+            (|c| c.dt = -0.01, "dt"),
+            (|c| c.dt = 0.2, "dt"), // coarser than every run accepts
+            (|c| c.delay = f64::NAN, "delay"),
+            (|c| c.noise_position = -1.0, "noise"),
+            (|c| c.dt = 1e-12, "dt"),
+        ];
+        for (spoil, field) in cases {
+            let mut cfg = SimSettings::default();
+            spoil(&mut cfg);
             let e = simulate(&s, &tr, &cfg).unwrap_err();
             assert!(
                 matches!(e, SimError::Config { field: f, .. } if f == field),
