@@ -575,10 +575,10 @@ fn case3(
         .map_err(step("case 3 start"))?;
     let starts =
         aggregate::resolve_start(&start, hex, &trajectory).map_err(step("case 3 start"))?;
-    let options = aggregate::Options {
+    let options = aggregate::AggregateSettings {
         transport_duration: Some(settings.duration(trajectory.default_duration())),
         payload_mass: PAYLOADS[0],
-        ..aggregate::Options::default()
+        ..aggregate::AggregateSettings::default()
     };
     let outcome =
         aggregate::run(hex, &object, &starts, &trajectory, &options).map_err(step("case 3"))?;

@@ -4,10 +4,15 @@
 //! Costs are rounded to whole micrometres (i64) for the exact integer algorithm, so the total is
 //! optimal to within n · 0.5 µm of the true optimum; with more modules than slots the extra
 //! modules stay where they are.
+//!
+//! [`assign_slots`] is the assign stage of the pipeline: it takes the placed slots and the
+//! modules' start positions and returns the [`SlotPlan`] the approach stage follows.
 
 use pathfinding::prelude::{kuhn_munkres_min, Matrix};
 
-use super::AggregateError;
+use super::place::Placement;
+use super::world::World;
+use super::{AggregateError, SlotAssignment};
 
 /// Integer cost units per metre (1 µm resolution).
 pub const COST_SCALE: f64 = 1e6;
@@ -80,6 +85,65 @@ pub fn distance_costs(slots: &[[f64; 2]], starts: &[[f64; 2]]) -> Vec<Vec<f64>> 
                 .collect()
         })
         .collect()
+}
+
+/// The assign stage's result: which module fills which slot, and at what travel distance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlotPlan {
+    /// Module index for each slot.
+    pub module_of_slot: Vec<usize>,
+    /// Slot index for each module (None: the module stays where it is).
+    pub slot_of_module: Vec<Option<usize>>,
+    /// Straight-line distance from every start to every slot, `costs[slot][module]`, m.
+    pub costs: Vec<Vec<f64>>,
+    /// Total travel distance of the assignment, m.
+    pub total: f64,
+}
+
+impl SlotPlan {
+    /// Straight-line distance module `module_of_slot[s]` travels to slot `s`, m.
+    pub fn distance(&self, s: usize) -> f64 {
+        self.costs[s][self.module_of_slot[s]]
+    }
+
+    /// The assignment as the report lists it, one entry per slot.
+    pub fn entries(&self, slot_ids: &[String], ids: &[String]) -> Vec<SlotAssignment> {
+        self.module_of_slot
+            .iter()
+            .enumerate()
+            .map(|(s, &m)| SlotAssignment {
+                slot: slot_ids[s].clone(),
+                module: ids[m].clone(),
+                distance: self.distance(s),
+            })
+            .collect()
+    }
+
+    /// The slot id each module fills (None: it stays put), in module order.
+    pub fn slot_names(&self, slot_ids: &[String]) -> Vec<Option<String>> {
+        self.slot_of_module
+            .iter()
+            .map(|s| s.map(|s| slot_ids[s].clone()))
+            .collect()
+    }
+}
+
+/// Runs the assign stage: every slot of `placement` gets the module that minimizes the total
+/// straight-line travel from the world's current (start) positions.
+pub fn assign_slots(world: &World, placement: &Placement) -> Result<SlotPlan, AggregateError> {
+    let start_xy: Vec<[f64; 2]> = world.poses.iter().map(|p| [p[0], p[1]]).collect();
+    let costs = distance_costs(&placement.slots, &start_xy);
+    let assignment = assign(&costs)?;
+    let mut slot_of_module = vec![None; world.poses.len()];
+    for (s, &m) in assignment.module_of_slot.iter().enumerate() {
+        slot_of_module[m] = Some(s);
+    }
+    Ok(SlotPlan {
+        module_of_slot: assignment.module_of_slot,
+        slot_of_module,
+        costs,
+        total: assignment.total,
+    })
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{Outcome, Stage};
+use super::{Outcome, Phase, Stage, Timeline};
 use crate::control::module::ModuleTrace;
 use crate::plot::series::{colour, module_outline, Grid, Panel, Series};
 use crate::plot::{PlotError, Render};
@@ -77,94 +77,94 @@ pub fn module_tracking_grid(title: &str, trace: &ModuleTrace) -> Grid {
     }
 }
 
-fn stage_colour(stage: Stage) -> RGBColor {
-    match stage {
-        Stage::Approach => colour(0),
-        Stage::Dock => colour(1),
-        Stage::Reorient => colour(4),
-        Stage::Transport => colour(2),
+fn phase_colour(phase: Phase) -> RGBColor {
+    match phase {
+        Phase::Approach => colour(0),
+        Phase::Dock => colour(1),
+        Phase::Reorient => colour(4),
+        Phase::Transport => colour(2),
     }
 }
 
-/// The paths figure (Fig. 7): every module's path coloured by stage (approach, final approach
-/// along the docking face normal, transport), the start contours (grey), the assembled structure,
-/// the object, and the transport reference of the structure origin (dashed).
-pub fn paths_grid(outcome: &Outcome, trajectory: &Trajectory) -> Grid {
-    let tl = &outcome.timeline;
-    let n = tl.ids.len();
-    let mut series: Vec<Series> = Vec::new();
-    let mut labelled = [false; 4];
-    let index = |s: Stage| match s {
-        Stage::Approach => 0,
-        Stage::Dock => 1,
-        Stage::Reorient => 2,
-        Stage::Transport => 3,
-    };
-    for i in 0..n {
-        let mut run: Vec<(f64, f64)> = Vec::new();
-        let mut kind: Option<Stage> = None;
-        let mut flush =
-            |run: &mut Vec<(f64, f64)>, kind: Option<Stage>, series: &mut Vec<Series>| {
-                if let Some(k) = kind {
-                    if run.len() > 1 {
-                        let label = if labelled[index(k)] {
-                            String::new()
-                        } else {
-                            labelled[index(k)] = true;
-                            match k {
-                                Stage::Approach => "approach".to_string(),
-                                Stage::Dock => "final approach (docking)".to_string(),
-                                Stage::Reorient => "reorient".to_string(),
-                                Stage::Transport => "transport".to_string(),
-                            }
-                        };
-                        series.push(Series::solid(
-                            label,
-                            thin(std::mem::take(run), 1500),
-                            stage_colour(k),
-                        ));
-                    }
-                }
-                run.clear();
-            };
-        for f in &tl.frames {
-            let k = match f.stage {
-                s if f.moving == Some(i) => Some(s),
-                _ => None,
-            };
-            let p = (f.poses[i][0], f.poses[i][1]);
-            if k != kind {
-                let last = run.last().copied();
-                flush(&mut run, kind, &mut series);
-                kind = k;
-                if let Some(l) = last {
-                    if k.is_some() {
-                        run.push(l);
-                    }
-                }
-            }
-            if kind.is_some() {
-                run.push(p);
+/// Legend text of a path drawn in `phase`.
+fn phase_label(phase: Phase) -> &'static str {
+    match phase {
+        Phase::Approach => "approach",
+        Phase::Dock => "final approach (docking)",
+        Phase::Reorient => "reorient",
+        Phase::Transport => "transport",
+    }
+}
+
+/// The object's outline at `pose` (x m, y m, ψ rad) as plot points.
+fn object_outline(tl: &Timeline, pose: [f64; 3]) -> Vec<(f64, f64)> {
+    tl.object
+        .outline(pose)
+        .iter()
+        .map(|q| (q[0], q[1]))
+        .collect()
+}
+
+/// Module `i`'s own moves as solid series, one per run of frames in one phase, each phase
+/// labelled the first time it appears (`labelled`, indexed by phase).
+fn module_path_series(tl: &Timeline, i: usize, labelled: &mut [bool; 4], series: &mut Vec<Series>) {
+    let mut flush = |run: &mut Vec<(f64, f64)>, kind: Option<Phase>, series: &mut Vec<Series>| {
+        if let Some(k) = kind {
+            if run.len() > 1 {
+                let label = if labelled[k as usize] {
+                    String::new()
+                } else {
+                    labelled[k as usize] = true;
+                    phase_label(k).to_string()
+                };
+                series.push(Series::solid(
+                    label,
+                    thin(std::mem::take(run), 1500),
+                    phase_colour(k),
+                ));
             }
         }
-        flush(&mut run, kind, &mut series);
+        run.clear();
+    };
+    let mut run: Vec<(f64, f64)> = Vec::new();
+    let mut kind: Option<Phase> = None;
+    for f in &tl.frames {
+        let k = (f.moving == Some(i)).then_some(f.phase);
+        let p = (f.poses[i][0], f.poses[i][1]);
+        if k != kind {
+            let last = run.last().copied();
+            flush(&mut run, kind, series);
+            kind = k;
+            if let Some(l) = last {
+                if k.is_some() {
+                    run.push(l);
+                }
+            }
+        }
+        if kind.is_some() {
+            run.push(p);
+        }
     }
-    // The transport: the structure origin (carrying the object) and its reference.
-    let carried: Vec<(f64, f64)> = tl
+    flush(&mut run, kind, series);
+}
+
+/// The transport: the path of the structure origin (carrying the object) and its reference.
+fn transport_series(outcome: &Outcome, trajectory: &Trajectory, series: &mut Vec<Series>) {
+    let carried: Vec<(f64, f64)> = outcome
+        .timeline
         .frames
         .iter()
-        .filter(|f| f.stage == Stage::Transport)
+        .filter(|f| f.phase == Phase::Transport)
         .map(|f| (f.object[0], f.object[1]))
         .collect();
     if carried.len() > 1 {
         series.push(Series::solid(
             "transport (structure origin)",
             thin(carried, 1500),
-            stage_colour(Stage::Transport),
+            phase_colour(Phase::Transport),
         ));
     }
-    let stages = &outcome.report.stages;
-    if let Some(tr) = stages.iter().find(|s| s.name == "transport") {
+    if let Some(tr) = outcome.report.span(Stage::Transport) {
         let dur = tr.end - tr.start;
         let k = 400usize;
         let pts: Vec<(f64, f64)> = (0..=k)
@@ -175,22 +175,20 @@ pub fn paths_grid(outcome: &Outcome, trajectory: &Trajectory) -> Grid {
             .collect();
         series.push(Series::dashed("transport reference", pts, colour(7)));
     }
+}
+
+/// Contours of the paths figure: the starts (grey) and the object there, then the assembled
+/// structure (end of the reorientation) and the final one (blue), each with the object (red).
+fn path_outlines(tl: &Timeline) -> Vec<(Vec<(f64, f64)>, RGBColor)> {
     let mut outlines = Vec::new();
     if let Some(f0) = tl.frames.first() {
         for p in &f0.poses {
             outlines.push((module_outline((p[0], p[1]), tl.diameter, 0.0), colour(7)));
         }
-        let o: Vec<(f64, f64)> = tl
-            .object
-            .outline(f0.object)
-            .iter()
-            .map(|q| (q[0], q[1]))
-            .collect();
-        outlines.push((o, colour(3)));
+        outlines.push((object_outline(tl, f0.object), colour(3)));
     }
-    // The assembled structure (end of the reorientation) and at the end.
     for f in [
-        tl.frames.iter().rfind(|f| f.stage == Stage::Reorient),
+        tl.frames.iter().rfind(|f| f.phase == Phase::Reorient),
         tl.frames.last(),
     ]
     .into_iter()
@@ -201,14 +199,22 @@ pub fn paths_grid(outcome: &Outcome, trajectory: &Trajectory) -> Grid {
                 outlines.push((module_outline((p[0], p[1]), tl.diameter, 0.0), colour(0)));
             }
         }
-        let o: Vec<(f64, f64)> = tl
-            .object
-            .outline(f.object)
-            .iter()
-            .map(|q| (q[0], q[1]))
-            .collect();
-        outlines.push((o, colour(3)));
+        outlines.push((object_outline(tl, f.object), colour(3)));
     }
+    outlines
+}
+
+/// The paths figure (Fig. 7): every module's path coloured by stage (approach, final approach
+/// along the docking face normal, transport), the start contours (grey), the assembled structure,
+/// the object, and the transport reference of the structure origin (dashed).
+pub fn paths_grid(outcome: &Outcome, trajectory: &Trajectory) -> Grid {
+    let tl = &outcome.timeline;
+    let mut series: Vec<Series> = Vec::new();
+    let mut labelled = [false; 4];
+    for i in 0..tl.ids.len() {
+        module_path_series(tl, i, &mut labelled, &mut series);
+    }
+    transport_series(outcome, trajectory, &mut series);
     let r = &outcome.report;
     Grid {
         title: format!(
@@ -226,7 +232,7 @@ pub fn paths_grid(outcome: &Outcome, trajectory: &Trajectory) -> Grid {
             x_label: "x (m)".into(),
             y_label: "y (m)".into(),
             series,
-            outlines,
+            outlines: path_outlines(tl),
             equal_axes: true,
         }],
     }
@@ -267,8 +273,8 @@ fn draw_frame<DB: DrawingBackend>(
     let f = &tl.frames[frame];
     let (c, half) = bounds;
     root.fill(&WHITE).map_err(draw_err)?;
-    let what = match (f.stage, f.moving) {
-        (Stage::Approach | Stage::Dock, Some(m)) => format!("{} ({})", f.stage.name(), tl.ids[m]),
+    let what = match (f.phase, f.moving) {
+        (Phase::Approach | Phase::Dock, Some(m)) => format!("{} ({})", f.phase.name(), tl.ids[m]),
         (s, _) => s.name().to_string(),
     };
     let mut chart = ChartBuilder::on(root)
@@ -289,25 +295,20 @@ fn draw_frame<DB: DrawingBackend>(
         .light_line_style(RGBColor(240, 240, 240))
         .draw()
         .map_err(draw_err)?;
-    if f.stage == Stage::Transport {
+    if f.phase == Phase::Transport {
         let trail: Vec<(f64, f64)> = tl.frames[..=frame]
             .iter()
-            .filter(|g| g.stage == Stage::Transport)
+            .filter(|g| g.phase == Phase::Transport)
             .map(|g| (g.object[0], g.object[1]))
             .collect();
         chart
             .draw_series(std::iter::once(PathElement::new(
                 thin(trail, 500),
-                stage_colour(Stage::Transport).stroke_width(2),
+                phase_colour(Phase::Transport).stroke_width(2),
             )))
             .map_err(draw_err)?;
     }
-    let o: Vec<(f64, f64)> = tl
-        .object
-        .outline(f.object)
-        .iter()
-        .map(|q| (q[0], q[1]))
-        .collect();
+    let o = object_outline(tl, f.object);
     chart
         .draw_series(std::iter::once(Polygon::new(
             o,
@@ -316,8 +317,8 @@ fn draw_frame<DB: DrawingBackend>(
         .map_err(draw_err)?;
     for (i, p) in f.poses.iter().enumerate() {
         let col = if f.moving == Some(i) {
-            stage_colour(f.stage)
-        } else if (matches!(f.stage, Stage::Transport | Stage::Reorient) && tl.slots[i].is_some())
+            phase_colour(f.phase)
+        } else if (matches!(f.phase, Phase::Transport | Phase::Reorient) && tl.slots[i].is_some())
             || tl.docked_at[i].is_some_and(|t| t <= f.t)
         {
             colour(0)

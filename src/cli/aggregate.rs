@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use super::{read_formation, write_output, Failure};
-use crate::aggregate::{self, plot, Object, Options, StartSpec};
+use crate::aggregate::{self, plot, AggregateSettings, Object, Stage, StartSpec};
 use crate::optimize::DEFAULT_SEED;
 use crate::trajectory::Trajectory;
 
@@ -100,7 +100,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     }
     let spec = StartSpec::parse(&args.start).context("--start")?;
     let starts = aggregate::resolve_start(&spec, &formation, &trajectory).context("--start")?;
-    let options = Options {
+    let settings = AggregateSettings {
         dt: args.dt,
         delay: args.delay,
         payload_mass: args.payload,
@@ -111,9 +111,9 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             ..crate::optimize::Options::default()
         },
         seed: args.seed,
-        ..Options::default()
+        ..AggregateSettings::default()
     };
-    let outcome = aggregate::run(&formation, &object, &starts, &trajectory, &options).map_err(
+    let outcome = aggregate::run(&formation, &object, &starts, &trajectory, &settings).map_err(
         |e| match e {
             aggregate::AggregateError::Config { field, message } => {
                 anyhow::anyhow!("--{field}: {message}")
@@ -141,7 +141,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             grid.save(&p)
                 .with_context(|| format!("cannot draw {}", p.display()))?;
         }
-        if let Some(st) = report.stages.iter().find(|s| s.name == "reorient") {
+        if let Some(st) = report.span(Stage::Reorient) {
             let p = dir.join("assembled.png");
             plot::snapshot(&outcome, st.end, &p)
                 .with_context(|| format!("cannot draw {}", p.display()))?;
@@ -159,13 +159,6 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         }
     }
     write_output(None, &json)?;
-    let stage = |name: &str| {
-        report
-            .stages
-            .iter()
-            .find(|s| s.name == name)
-            .map_or(0.0, |s| s.end - s.start)
-    };
     let tr = &report.transport;
     eprintln!(
         "{}: {} of {} modules docked around {} in {:.1} s (approach; assignment {:.3} m in all), wheels \
@@ -176,9 +169,9 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         report.slots,
         report.modules,
         report.object,
-        stage("approach"),
+        report.stage_duration(Stage::Approach),
         report.assignment_distance,
-        stage("reorient"),
+        report.stage_duration(Stage::Reorient),
         report.headings_source,
         tr.trajectory,
         tr.duration,

@@ -1,0 +1,299 @@
+//! Unit tests of the aggregation pipeline: caging, clearances, docking geometry, headings,
+//! payload and errors.
+
+use super::*;
+
+fn hexagon() -> Formation {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("formations/hexagon-cage.json");
+    Formation::from_path(&p).unwrap()
+}
+
+fn short(payload: f64) -> AggregateSettings {
+    AggregateSettings {
+        payload_mass: payload,
+        transport_duration: Some(3.0),
+        ..AggregateSettings::default()
+    }
+}
+
+#[test]
+fn hexagon_cages_a_cylinder_up_to_its_inner_clearance_and_no_larger() {
+    let f = hexagon();
+    let inner = check_cage(&f, &Object::Cylinder { radius: 0.01 }).inner_clearance_radius;
+    // Centres 0.1 m from the middle, module radius 0.05 m.
+    assert!((inner - 0.05).abs() < 1e-12, "{inner}");
+    for r in [1e-4, 0.02, 0.04, inner] {
+        let c = check_cage(&f, &Object::Cylinder { radius: r });
+        assert!(c.caged && c.fits && c.reason.is_none(), "{r}: {c:?}");
+        assert!((c.clearance - (inner - r)).abs() < 1e-12);
+        assert_eq!(c.escape_gap, Some(0.0), "docked ring: no gap");
+    }
+    for r in [inner + 1e-6, 0.06, 0.2] {
+        let c = check_cage(&f, &Object::Cylinder { radius: r });
+        assert!(!c.caged && !c.fits, "{r}: {c:?}");
+        assert!(c.reason.unwrap().contains("does not fit"));
+    }
+    // A square turns freely inside: its corners must clear, its sides cannot slip out.
+    let sq = Object::parse("polygon:0.03,0.03,-0.03,0.03,-0.03,-0.03,0.03,-0.03").unwrap();
+    assert!(check_cage(&f, &sq).caged);
+    let big = Object::parse("polygon:0.04,0.04,-0.04,0.04,-0.04,-0.04,0.04,-0.04").unwrap();
+    assert!(
+        !check_cage(&f, &big).caged,
+        "corners reach 0.0566 m > 0.05 m"
+    );
+}
+
+/// Minimum clearance recomputed from the timeline alone (independent of the run's meter).
+fn timeline_clearance(tl: &Timeline) -> f64 {
+    let d = tl.diameter;
+    let mut min = f64::INFINITY;
+    for f in &tl.frames {
+        for i in 0..f.poses.len() {
+            for j in i + 1..f.poses.len() {
+                let (a, b) = (f.poses[i], f.poses[j]);
+                min = min.min((a[0] - b[0]).hypot(a[1] - b[1]) - d);
+            }
+            let c = tl
+                .object
+                .signed_distance([f.poses[i][0], f.poses[i][1]], f.object)
+                - 0.5 * d;
+            min = min.min(c);
+        }
+    }
+    min
+}
+
+#[test]
+fn seeded_random_starts_aggregate_without_overlap() {
+    let f = hexagon();
+    let object = Object::Cylinder { radius: 0.045 };
+    let tr = Trajectory::parse("circle").unwrap();
+    for seed in 1..=6u64 {
+        let n = 6 + (seed as usize % 3);
+        let starts = resolve_start(&StartSpec::Random { seed, n: Some(n) }, &f, &tr).unwrap();
+        let out = run(&f, &object, &starts, &tr, &short(0.3)).unwrap();
+        let r = &out.report;
+        assert!(r.overlap_free && r.caged, "seed {seed}: {r:?}");
+        // Undocked bodies never touch; docked contacts and the cage are the only zeros.
+        assert!(
+            r.min_clearance_undocked.clearance > 0.0,
+            "seed {seed}: {:?}",
+            r.min_clearance_undocked
+        );
+        let independent = timeline_clearance(&out.timeline);
+        assert!(
+            independent >= -OVERLAP_TOLERANCE,
+            "seed {seed}: {independent}"
+        );
+        assert!((independent - r.min_clearance).abs() < 1e-12);
+        // Stages follow each other; the bases stand still while the wheels turn.
+        assert_eq!(r.stages.len(), 3);
+        assert!(r.stages.windows(2).all(|w| w[0].end == w[1].start));
+        assert_eq!(r.reorient_base_motion, 0.0);
+        assert_eq!(r.docking.len(), 6);
+        // Each module docks to one already in place (the formation's docks), the first to none.
+        let mut placed: Vec<&str> = Vec::new();
+        for (k, e) in r.docking.iter().enumerate() {
+            assert_eq!(e.docked_to.is_empty(), k == 0, "{e:?}");
+            assert!(e.docked_to.iter().all(|s| placed.contains(&s.as_str())));
+            let slot = f.modules.iter().position(|m| m.id == e.slot).unwrap();
+            for s in &e.docked_to {
+                let j = f.modules.iter().position(|m| &m.id == s).unwrap();
+                assert!(f.docks.contains(&(slot.min(j), slot.max(j))));
+            }
+            assert!(e.snap_distance <= DOCK_ALIGN_RANGE);
+            placed.push(&e.slot);
+        }
+        // Idle modules (n > 6) never move.
+        let first = &out.timeline.frames[0];
+        let last = out.timeline.frames.last().unwrap();
+        for (i, s) in out.timeline.slots.iter().enumerate() {
+            if s.is_none() {
+                assert_eq!(first.poses[i], last.poses[i]);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_final_approach_runs_along_the_docking_face_normal() {
+    let f = hexagon();
+    let tr = Trajectory::parse("line").unwrap();
+    let starts = resolve_start(&StartSpec::Random { seed: 3, n: None }, &f, &tr).unwrap();
+    let out = run(
+        &f,
+        &Object::Cylinder { radius: 0.03 },
+        &starts,
+        &tr,
+        &short(0.0),
+    )
+    .unwrap();
+    let slots = slot_positions(&f, object_start(&tr));
+    let id = |s: &str| f.modules.iter().position(|m| m.id == s).unwrap();
+    for e in &out.report.docking {
+        let g = slots[id(&e.slot)];
+        if !e.docked_to.is_empty() {
+            // Travel direction: the sum of the unit vectors from the slot to its partners.
+            let sum = e.docked_to.iter().fold([0.0, 0.0], |a, s| {
+                let p = slots[id(s)];
+                let l = (p[0] - g[0]).hypot(p[1] - g[1]);
+                [a[0] + (p[0] - g[0]) / l, a[1] + (p[1] - g[1]) / l]
+            });
+            let want = sum[1].atan2(sum[0]);
+            assert!(wrap_angle(want - e.approach_heading).abs() < 1e-9, "{e:?}");
+        }
+        // Every position of the final approach lies on the line through the slot (1 mm).
+        let m = out
+            .timeline
+            .ids
+            .iter()
+            .position(|i| i == &e.module)
+            .unwrap();
+        let (s, c) = e.approach_heading.sin_cos();
+        let dock_frames: Vec<&Frame> = out
+            .timeline
+            .frames
+            .iter()
+            .filter(|fr| fr.moving == Some(m) && fr.phase == Phase::Dock)
+            .collect();
+        assert!(dock_frames.len() > 100, "{}", dock_frames.len());
+        for fr in dock_frames {
+            let p = fr.poses[m];
+            let lateral = -s * (p[0] - g[0]) + c * (p[1] - g[1]);
+            assert!(lateral.abs() < 1e-3, "{e:?}: {lateral}");
+        }
+    }
+}
+
+#[test]
+fn wheels_end_at_the_optimized_headings_and_transport_tracks() {
+    let f = hexagon();
+    let tr = Trajectory::parse("s-curve").unwrap();
+    let starts = resolve_start(&StartSpec::Random { seed: 9, n: None }, &f, &tr).unwrap();
+    let out = run(
+        &f,
+        &Object::Cylinder { radius: 0.05 },
+        &starts,
+        &tr,
+        &short(0.3),
+    )
+    .unwrap();
+    let r = &out.report;
+    let opt = crate::optimize::optimize(
+        &crate::Objective::new(&f.positions(), f.wheel_radius),
+        &crate::optimize::Options::default(),
+    );
+    assert!(
+        (r.objective - opt.objective).abs() < 1e-6,
+        "{} {}",
+        r.objective,
+        opt.objective
+    );
+    for (h, o) in r.headings.iter().zip(&opt.headings) {
+        // The same wheel axis: equal modulo π.
+        let d = (h - o).rem_euclid(std::f64::consts::PI);
+        assert!(d.min(std::f64::consts::PI - d) < 1e-9, "{h} {o}");
+    }
+    // The structure starts on its reference: errors stay at the delay level (mm).
+    assert!(
+        r.transport.max_error[0] < 2e-3 && r.transport.max_error[1] < 2e-3,
+        "{:?}",
+        r.transport
+    );
+    assert!(r.reorient_residual < 0.05);
+}
+
+#[test]
+fn payload_of_1_2_kg_tracks_worse_than_0_3_kg() {
+    let f = hexagon();
+    let tr = Trajectory::parse("figure8").unwrap();
+    let starts = resolve_start(&StartSpec::Random { seed: 2, n: None }, &f, &tr).unwrap();
+    let go = |kg: f64| {
+        let o = AggregateSettings {
+            payload_mass: kg,
+            ..AggregateSettings::default()
+        };
+        run(&f, &Object::Cylinder { radius: 0.04 }, &starts, &tr, &o)
+            .unwrap()
+            .report
+            .transport
+    };
+    let (light, heavy) = (go(0.3), go(1.2));
+    let worst = |t: &TransportReport| t.rms_error[0].hypot(t.rms_error[1]);
+    assert!(worst(&heavy) > 1.2 * worst(&light), "{light:?} {heavy:?}");
+    assert!(
+        heavy.max_error[0].max(heavy.max_error[1]) > light.max_error[0].max(light.max_error[1])
+    );
+}
+
+#[test]
+fn bad_setups_are_errors_that_say_why() {
+    let f = hexagon();
+    let tr = Trajectory::parse("line").unwrap();
+    let starts = resolve_start(
+        &StartSpec::Random {
+            seed: 1,
+            n: Some(4),
+        },
+        &f,
+        &tr,
+    )
+    .unwrap();
+    let e = run(
+        &f,
+        &Object::Cylinder { radius: 0.04 },
+        &starts,
+        &tr,
+        &short(0.3),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            AggregateError::TooFewModules {
+                modules: 4,
+                slots: 6
+            }
+        ),
+        "{e}"
+    );
+    let starts = resolve_start(&StartSpec::Random { seed: 1, n: None }, &f, &tr).unwrap();
+    let e = run(
+        &f,
+        &Object::Cylinder { radius: 0.07 },
+        &starts,
+        &tr,
+        &short(0.3),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("does not cage") && e.to_string().contains("does not fit"),
+        "{e}"
+    );
+    let mut bad = starts.clone();
+    bad[1].pose = [bad[0].pose[0] + 0.05, bad[0].pose[1], 0.0];
+    let e = run(
+        &f,
+        &Object::Cylinder { radius: 0.04 },
+        &bad,
+        &tr,
+        &short(0.3),
+    )
+    .unwrap_err();
+    assert!(matches!(e, AggregateError::StartOverlap { .. }), "{e}");
+    let e = run(
+        &f,
+        &Object::Cylinder { radius: 0.04 },
+        &starts,
+        &tr,
+        &AggregateSettings {
+            dt: 0.0,
+            ..short(0.3)
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, AggregateError::Config { field: "dt", .. }),
+        "{e}"
+    );
+}

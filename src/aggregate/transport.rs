@@ -1,0 +1,87 @@
+//! The transport stage: the assembled structure, its wheels at the reoriented headings, carries
+//! the caged object along the trajectory under the structure controller and the payload model
+//! ([`crate::sim::simulate`], [`crate::sim::payload_response`]). Every simulated step is replayed
+//! into the world (each module rigidly at its slot, the object at the structure origin), so the
+//! clearances are measured and the frames recorded as in the other stages.
+
+use super::assign::SlotPlan;
+use super::reorient::Reorientation;
+use super::timeline::Phase;
+use super::world::World;
+use super::{AggregateError, Stage, TransportReport};
+use crate::sim::{SimConfig, Structure};
+
+/// What the transport stage reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transport {
+    /// Tracking and energy.
+    pub report: TransportReport,
+    /// f = cond(M) + σ_max² of the structure's headings.
+    pub objective: f64,
+    /// cond(M) of the structure's headings.
+    pub cond: f64,
+}
+
+/// Runs the transport stage with the structure of `plan` and `reoriented` headings.
+pub fn transport(
+    world: &mut World,
+    plan: &SlotPlan,
+    reoriented: &Reorientation,
+) -> Result<Transport, AggregateError> {
+    let (formation, settings, trajectory) = (world.formation, world.settings, world.trajectory);
+    let structure = Structure::new(
+        &formation.positions(),
+        &reoriented.headings,
+        formation.wheel_radius,
+    )?;
+    let evaluation = *structure.evaluation();
+    let config = SimConfig {
+        duration: settings
+            .transport_duration
+            .unwrap_or_else(|| trajectory.default_duration()),
+        dt: settings.dt,
+        delay: settings.delay,
+        payload_mass: settings.payload_mass,
+        seed: settings.seed,
+        record: true,
+        ..SimConfig::default()
+    };
+    let (sim, trace) = crate::sim::simulate(&structure, trajectory, &config)?;
+    let trace = trace.ok_or_else(|| AggregateError::Internal("no transport trace".into()))?;
+    let rel = formation.positions();
+    let start = world.t;
+    for k in 0..trace.t.len() {
+        let p = trace.pose[k];
+        let (sn, cs) = p[2].sin_cos();
+        for (s, &m) in plan.module_of_slot.iter().enumerate() {
+            let r = rel[s];
+            world.poses[m] = [
+                p[0] + cs * r[0] - sn * r[1],
+                p[1] + sn * r[0] + cs * r[1],
+                reoriented.headings[s] + p[2],
+            ];
+        }
+        world.t = start + trace.t[k];
+        if k > 0 {
+            world.steps += 1;
+        }
+        world.object_pose = p;
+        world.record(Phase::Transport, None);
+    }
+    world.close_stage(Stage::Transport, start + sim.duration);
+    Ok(Transport {
+        report: TransportReport {
+            trajectory: trajectory.to_string(),
+            payload_mass: settings.payload_mass,
+            duration: sim.duration,
+            rms_error: sim.rms_error,
+            max_error: sim.max_error,
+            final_error: sim.final_error,
+            energy: sim.energy,
+            max_wheel_speed: sim.max_wheel_speed,
+            saturated_fraction: sim.saturated_fraction,
+        },
+        objective: evaluation.objective,
+        cond: evaluation.cond,
+    })
+}
