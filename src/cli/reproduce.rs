@@ -6,7 +6,7 @@ use anyhow::Context;
 
 use super::{write_output, Failure};
 use crate::optimize::DEFAULT_SEED;
-use crate::reproduce::{self, Settings};
+use crate::reproduce::{self, ReproduceSettings};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -36,7 +36,7 @@ pub struct Args {
 
 pub(super) fn run(args: Args) -> Result<(), Failure> {
     let start = std::time::Instant::now();
-    let study = reproduce::run(&Settings {
+    let study = reproduce::run(&ReproduceSettings {
         out: args.out.clone(),
         quick: args.quick,
         seed: args.seed,

@@ -1,0 +1,51 @@
+//! Report section, Case 1 (paper Fig. 5): one lone module, under the module controller, tracks
+//! the 0.25 m circle from an offset.
+
+use super::{offset_text, param, step, Context, ErrorRow, ReproduceError, Section};
+use crate::control::module::{simulate_module, ModuleSimConfig};
+use crate::trajectory::Trajectory;
+
+/// Runs the section.
+pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
+    let mut sec = Section::new("Case 1: one module tracks a 0.25 m circle (paper Fig. 5)");
+    let circle = Trajectory::parse("circle:radius=0.25").map_err(step("trajectory"))?;
+    let config = ModuleSimConfig {
+        duration: ctx.duration(circle.default_duration()),
+        initial_offset: [0.05, -0.05, 0.4],
+        seed: ctx.settings.seed,
+        ..ModuleSimConfig::default()
+    };
+    let (rep, trace) = simulate_module(&circle, &config).map_err(step("case 1"))?;
+    let fig = sec.figure(&ctx.settings.out, "case1.png");
+    crate::aggregate::plot::module_tracking_grid(
+        "Case 1: one module tracks a 0.25 m circle",
+        trace.as_ref().expect("recorded"),
+    )
+    .save(&fig)
+    .map_err(step("case 1 figure"))?;
+    sec.errors.push(ErrorRow {
+        case: "Case 1: one module, 0.25 m circle (after the first 20 %)".into(),
+        rms: [rep.rms_error.x, rep.rms_error.y, rep.rms_error.theta],
+        max: [rep.max_error.x, rep.max_error.y, rep.max_error.theta],
+        energy: None,
+    });
+    sec.body = format!(
+        "A lone module (unicycle: wheel speed and steering rate, |v| ≤ 0.073 m/s) with the module \
+         controller of DESIGN.md §5 starts {} off \
+         the circle (speed {} m/s, {:.0} s, {:.0} ms delay). After the first 20 % of the run: RMS \
+         error x {:.3} mm, y {:.3} mm, heading {:.3}°; max {:.3} mm, {:.3} mm, {:.3}°; final {:.2e} \
+         m.\n\n![case 1](case1.png)\n\n",
+        offset_text(config.initial_offset),
+        param(&circle, "speed"),
+        rep.duration,
+        rep.delay * 1e3,
+        rep.rms_error.x * 1e3,
+        rep.rms_error.y * 1e3,
+        rep.rms_error.theta.to_degrees(),
+        rep.max_error.x * 1e3,
+        rep.max_error.y * 1e3,
+        rep.max_error.theta.to_degrees(),
+        rep.final_error.x.hypot(rep.final_error.y),
+    );
+    Ok(sec)
+}
