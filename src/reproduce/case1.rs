@@ -31,7 +31,7 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     });
     sec.body = format!(
         "A lone module (unicycle: wheel speed and steering rate, |v| ≤ 0.073 m/s) with the module \
-         controller of DESIGN.md §5 starts {} off \
+         controller (Kanayama's tracking law, errors taken in the module's own frame) starts {} off \
          the circle (speed {} m/s, {:.0} s, {:.0} ms delay). After the first 20 % of the run: RMS \
          error x {:.3} mm, y {:.3} mm, heading {:.3}°; max {:.3} mm, {:.3} mm, {:.3}°; final {:.2e} \
          m.\n\n![case 1](case1.png)\n\n",

@@ -81,7 +81,7 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     let mut sec = Section::new("Heading optimization");
     sec.body.push_str(
         "minimize f(θ) = cond(M) + σmax(M)²; LB is the certified lower bound \
-         (DESIGN.md §4), gap = f − LB.\n\n\
+         max(1, √(n / (2 Σ|r_i|²))) + n/(2R²), gap = f − LB.\n\n\
          | formation | n | θ (deg) | cond | σmax² (1/m²) | f | LB | gap | figure |\n\
          |---|---|---|---|---|---|---|---|---|\n",
     );
