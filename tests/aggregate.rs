@@ -140,6 +140,18 @@ fn aggregate_hexagon_writes_report_timeline_figures_and_animation() {
         assert_eq!(f["poses"].as_array().unwrap().len(), 7);
     }
     assert!((last - num(&j["stages"][2], &["end"])).abs() < 0.02);
+    // Frame stages: approach and dock legs per module, then reorient, then transport.
+    let mut kinds: Vec<&str> = frames
+        .iter()
+        .map(|f| f["stage"].as_str().unwrap())
+        .collect();
+    kinds.dedup();
+    assert_eq!(kinds[0], "approach");
+    assert_eq!(kinds[kinds.len() - 2..], ["reorient", "transport"]);
+    assert!(kinds[..kinds.len() - 2]
+        .iter()
+        .all(|k| *k == "approach" || *k == "dock"));
+    assert_eq!(kinds.iter().filter(|k| **k == "dock").count(), 6);
     let png = std::fs::read(dir.join("paths.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let svg = std::fs::read_to_string(dir.join("paths.svg")).unwrap();

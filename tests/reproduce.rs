@@ -44,6 +44,18 @@ fn reproduce_quick_writes_the_report_and_every_linked_figure() {
     ] {
         assert!(report.contains(heading), "report.md lacks {heading:?}");
     }
+    // Sections are numbered 1, 2, ... in the order they appear, and references follow them.
+    let numbers: Vec<usize> = report
+        .lines()
+        .filter_map(|l| l.strip_prefix("## "))
+        .filter_map(|h| h.split_once(". ").and_then(|(n, _)| n.parse().ok()))
+        .collect();
+    assert_eq!(numbers, (1..=6).collect::<Vec<_>>());
+    assert!(report.contains("## 2. Heading configurations") && report.contains("see §2:"));
+    assert!(
+        !report.contains("DESIGN"),
+        "the report cites no internal notes"
+    );
     // Every linked figure exists and is a PNG (or GIF for the animation).
     let mut links = 0;
     for part in report.split("](").skip(1) {

@@ -6,7 +6,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{Outcome, Phase, Stage, Timeline};
+use plotters::coord::types::RangedCoordf64;
+
+use super::{Frame, Outcome, Phase, Stage, Timeline};
 use crate::control::module::ModuleTrace;
 use crate::plot::series::{colour, module_outline, Grid, Panel, Series};
 use crate::plot::{PlotError, Render};
@@ -260,6 +262,55 @@ fn world_bounds(outcome: &Outcome) -> ([f64; 2], f64) {
     ([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])], half)
 }
 
+/// Colour of module `i` in frame `f`: its stage colour while it moves, blue once docked (or
+/// assembled), grey while it waits.
+fn module_colour(tl: &Timeline, f: &Frame, i: usize) -> RGBColor {
+    if f.moving == Some(i) {
+        phase_colour(f.phase)
+    } else if (matches!(f.phase, Phase::Transport | Phase::Reorient) && tl.slots[i].is_some())
+        || tl.docked_at[i].is_some_and(|t| t <= f.t)
+    {
+        colour(0)
+    } else {
+        colour(7)
+    }
+}
+
+/// Draws module `i` of frame `f`: its body in [`module_colour`] and its wheel as a black bar.
+fn draw_module<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    tl: &Timeline,
+    f: &Frame,
+    i: usize,
+) -> Result<(), PlotError> {
+    let p = f.poses[i];
+    let col = module_colour(tl, f, i);
+    let outline = module_outline((p[0], p[1]), tl.diameter, 0.0);
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            outline.clone(),
+            col.mix(0.25).filled(),
+        )))
+        .map_err(draw_err)?;
+    let mut closed = outline;
+    closed.push(closed[0]);
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            closed,
+            col.stroke_width(1),
+        )))
+        .map_err(draw_err)?;
+    let (s, cs) = p[2].sin_cos();
+    let l = 0.3 * tl.diameter;
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            vec![(p[0] - l * cs, p[1] - l * s), (p[0] + l * cs, p[1] + l * s)],
+            BLACK.stroke_width(3),
+        )))
+        .map_err(draw_err)?;
+    Ok(())
+}
+
 /// Draws one instant of the run: object (red), modules (blue once docked, orange or blue while
 /// they move, grey while they wait) with their wheels as black bars, and the trail of the
 /// structure origin during transport.
@@ -315,39 +366,8 @@ fn draw_frame<DB: DrawingBackend>(
             colour(3).mix(0.35).filled(),
         )))
         .map_err(draw_err)?;
-    for (i, p) in f.poses.iter().enumerate() {
-        let col = if f.moving == Some(i) {
-            phase_colour(f.phase)
-        } else if (matches!(f.phase, Phase::Transport | Phase::Reorient) && tl.slots[i].is_some())
-            || tl.docked_at[i].is_some_and(|t| t <= f.t)
-        {
-            colour(0)
-        } else {
-            colour(7)
-        };
-        let outline = module_outline((p[0], p[1]), tl.diameter, 0.0);
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                outline.clone(),
-                col.mix(0.25).filled(),
-            )))
-            .map_err(draw_err)?;
-        let mut closed = outline;
-        closed.push(closed[0]);
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                closed,
-                col.stroke_width(1),
-            )))
-            .map_err(draw_err)?;
-        let (s, cs) = p[2].sin_cos();
-        let l = 0.3 * tl.diameter;
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(p[0] - l * cs, p[1] - l * s), (p[0] + l * cs, p[1] + l * s)],
-                BLACK.stroke_width(3),
-            )))
-            .map_err(draw_err)?;
+    for i in 0..f.poses.len() {
+        draw_module(&mut chart, tl, f, i)?;
     }
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! payload and errors.
 
 use super::*;
+use crate::trajectory::wrap_angle;
 
 fn hexagon() -> Formation {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("formations/hexagon-cage.json");
@@ -296,4 +297,185 @@ fn bad_setups_are_errors_that_say_why() {
         matches!(e, AggregateError::Config { field: "dt", .. }),
         "{e}"
     );
+}
+
+#[test]
+fn stages_serialize_to_their_names_and_phases_belong_to_stages() {
+    let names: Vec<serde_json::Value> = Stage::ALL
+        .iter()
+        .map(|s| serde_json::to_value(s).unwrap())
+        .collect();
+    assert_eq!(names, ["approach", "reorient", "transport"]);
+    for s in Stage::ALL {
+        assert_eq!(s.to_string(), s.name());
+    }
+    let phases = [
+        Phase::Approach,
+        Phase::Dock,
+        Phase::Reorient,
+        Phase::Transport,
+    ];
+    let stages: Vec<Stage> = phases.iter().map(|p| p.stage()).collect();
+    assert_eq!(
+        stages,
+        [
+            Stage::Approach,
+            Stage::Approach,
+            Stage::Reorient,
+            Stage::Transport
+        ]
+    );
+    for p in phases {
+        assert_eq!(serde_json::to_value(p).unwrap(), p.name());
+    }
+}
+
+#[test]
+fn the_report_lists_the_stages_in_enum_order_and_frames_follow_it() {
+    let f = hexagon();
+    let tr = Trajectory::parse("circle").unwrap();
+    let starts = resolve_start(&StartSpec::Random { seed: 7, n: None }, &f, &tr).unwrap();
+    let out = run(
+        &f,
+        &Object::Cylinder { radius: 0.04 },
+        &starts,
+        &tr,
+        &short(0.3),
+    )
+    .unwrap();
+    let r = &out.report;
+    let order: Vec<Stage> = r.stages.iter().map(|s| s.name).collect();
+    assert_eq!(order, Stage::ALL);
+    assert_eq!(r.stages[0].start, 0.0);
+    assert_eq!(r.duration, r.stages[2].end);
+    for s in Stage::ALL {
+        let span = r.span(s).unwrap();
+        assert!(span.end > span.start, "{s}: {span:?}");
+        assert_eq!(r.stage_duration(s), span.end - span.start);
+    }
+    // Every frame lies in its stage's span, and the stages never go back.
+    let rank = |s: Stage| Stage::ALL.iter().position(|&x| x == s).unwrap();
+    let mut last = 0;
+    for fr in &out.timeline.frames {
+        let s = fr.phase.stage();
+        assert!(rank(s) >= last, "t = {}: {s} after a later stage", fr.t);
+        last = rank(s);
+        let span = r.span(s).unwrap();
+        assert!(
+            fr.t >= span.start - 1e-9 && fr.t <= span.end + 1e-9,
+            "{fr:?}"
+        );
+    }
+    assert_eq!(
+        out.timeline.frames.len(),
+        r.steps + 2,
+        "t = 0, then one per step"
+    );
+}
+
+/// Three lone modules near the start of `tr`: a and b 0.13 m apart (a 3 cm gap), c far away.
+fn three_modules(tr: &Trajectory) -> Vec<StartPose> {
+    let p = object_start(tr);
+    let at = |id: &str, dx: f64, dy: f64| StartPose {
+        id: id.into(),
+        pose: [p[0] + dx, p[1] + dy, 0.0],
+    };
+    vec![at("a", 0.3, 0.0), at("b", 0.3, 0.13), at("c", -0.4, 0.0)]
+}
+
+#[test]
+fn recording_a_frame_measures_every_clearance_of_that_instant() {
+    let f = hexagon();
+    let tr = Trajectory::parse("line").unwrap();
+    let (starts, p) = (three_modules(&tr), object_start(&tr));
+    let (object, settings) = (
+        Object::Cylinder { radius: 0.045 },
+        AggregateSettings::default(),
+    );
+    let mut world = World::new(&f, &object, &starts, &tr, &settings);
+    assert!(world.frames.is_empty());
+    world.record(Phase::Approach, None);
+    assert_eq!(world.frames.len(), 1);
+    assert_eq!(world.frames[0].poses, world.poses);
+    assert_eq!(world.frames[0].object, p);
+    let c = &world.clearance;
+    assert!((c.min_all - 0.03).abs() < 1e-12, "{}", c.min_all);
+    assert!((c.min_undocked.clearance - 0.03).abs() < 1e-12);
+    assert_eq!(c.min_undocked.between, ["a".to_string(), "b".to_string()]);
+    // b comes within 0.5 mm of a, then docks onto a: the magnets close the gap, and the contact
+    // no longer counts against the undocked clearance.
+    let a = world.poses[0];
+    world.t = 1.0;
+    world.poses[1] = [a[0], a[1] + 0.1005, 0.0];
+    world.record(Phase::Dock, Some(1));
+    world.dock(1, [a[0], a[1] + 0.1], &[0]);
+    assert_eq!(world.frames.len(), 2, "docking adds no frame");
+    assert_eq!(world.frames[1].poses[1], [a[0], a[1] + 0.1, 0.0]);
+    assert_eq!(world.docked_at[1], Some(1.0));
+    let c = &world.clearance;
+    assert!(c.min_all.abs() < 1e-12, "{}", c.min_all);
+    assert!((c.min_undocked.clearance - 0.0005).abs() < 1e-12);
+    assert_eq!(c.min_undocked.t, 1.0);
+    // Pressing the docked pair 1 cm together is an overlap, but not an undocked one.
+    world.t = 2.0;
+    world.poses[1] = [a[0], a[1] + 0.09, 0.0];
+    world.record(Phase::Reorient, None);
+    assert!((world.clearance.min_all + 0.01).abs() < 1e-12);
+    assert!(!world.clearance.overlap_free());
+    assert_eq!(world.clearance.min_undocked.t, 1.0);
+    // The recorder agrees with an independent pass over the recorded frames.
+    let min_all = world.clearance.min_all;
+    let tl = world.into_timeline(vec![None; 3]);
+    assert_eq!(tl.frames.len(), 3);
+    assert!((timeline_clearance(&tl) - min_all).abs() < 1e-15);
+}
+
+#[test]
+fn each_stage_returns_its_part_and_advances_the_world() {
+    let f = hexagon();
+    let tr = Trajectory::parse("line").unwrap();
+    let starts = resolve_start(
+        &StartSpec::Random {
+            seed: 4,
+            n: Some(7),
+        },
+        &f,
+        &tr,
+    )
+    .unwrap();
+    let object = Object::Cylinder { radius: 0.03 };
+    let settings = short(0.3);
+    let mut world = World::new(&f, &object, &starts, &tr, &settings);
+    let placement = place::place(&world).unwrap();
+    assert_eq!(placement.headings.len(), 6);
+    assert_eq!(placement.slots.len(), 6);
+    assert_eq!(placement.source, "optimized");
+    assert!(
+        world.frames.is_empty() && world.spans.is_empty(),
+        "place takes no time"
+    );
+    let plan = assign::assign_slots(&world, &placement).unwrap();
+    assert_eq!(plan.module_of_slot.len(), 6);
+    assert_eq!(
+        plan.slot_of_module.iter().filter(|s| s.is_none()).count(),
+        1
+    );
+    assert!(plan.total > 0.0);
+    let docking = approach::approach(&mut world, &placement, &plan).unwrap();
+    assert_eq!(docking.len(), 6);
+    assert_eq!(world.spans.len(), 1);
+    let after_approach = world.frames.len();
+    assert!(after_approach > 100);
+    let reoriented = reorient::reorient(&mut world, &placement, &plan);
+    assert_eq!(reoriented.headings.len(), 6);
+    assert_eq!(reoriented.base_motion, 0.0);
+    assert!(world.frames.len() > after_approach);
+    let carried = transport::transport(&mut world, &plan, &reoriented).unwrap();
+    assert!((carried.report.duration - 3.0).abs() < 1e-9);
+    assert!(carried.report.energy > 0.0 && carried.cond >= 1.0);
+    let spans: Vec<Stage> = world.spans.iter().map(|s| s.name).collect();
+    assert_eq!(spans, Stage::ALL);
+    let last = world.frames.last().unwrap();
+    assert_eq!(last.phase, Phase::Transport);
+    assert_eq!(last.object, world.object_pose);
 }

@@ -1,12 +1,12 @@
 //! `omniform aggregate`: lone modules gather around an object, dock, reorient their wheels and
 //! carry the object (the paper's Cases 3 and 4).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
 use super::{read_formation, write_output, Failure};
-use crate::aggregate::{self, plot, AggregateSettings, Object, Stage, StartSpec};
+use crate::aggregate::{self, plot, AggregateReport, AggregateSettings, Object, Stage, StartSpec};
 use crate::optimize::DEFAULT_SEED;
 use crate::trajectory::Trajectory;
 
@@ -87,20 +87,9 @@ pub struct Args {
     no_animation: bool,
 }
 
-pub(super) fn run(args: Args) -> Result<(), Failure> {
-    let formation = read_formation(&args.formation)?;
-    let object = Object::parse(&args.object).context("--object")?;
-    let trajectory = Trajectory::parse(&args.trajectory).context("--trajectory")?;
-    if !(args.frame_interval.is_finite() && args.frame_interval > 0.0) {
-        return Err(anyhow::anyhow!(
-            "--frame-interval {}: must be a finite number > 0 (s)",
-            args.frame_interval
-        )
-        .into());
-    }
-    let spec = StartSpec::parse(&args.start).context("--start")?;
-    let starts = aggregate::resolve_start(&spec, &formation, &trajectory).context("--start")?;
-    let settings = AggregateSettings {
+/// The settings of the run from the command line.
+fn settings(args: &Args) -> AggregateSettings {
+    AggregateSettings {
         dt: args.dt,
         delay: args.delay,
         payload_mass: args.payload,
@@ -112,55 +101,52 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         },
         seed: args.seed,
         ..AggregateSettings::default()
-    };
-    let outcome = aggregate::run(&formation, &object, &starts, &trajectory, &settings).map_err(
-        |e| match e {
-            aggregate::AggregateError::Config { field, message } => {
-                anyhow::anyhow!("--{field}: {message}")
-            }
-            other => anyhow::Error::from(other).context(format!("{}", args.formation.display())),
-        },
-    )?;
-    let report = &outcome.report;
-    let json = serde_json::to_string_pretty(report).context("cannot encode the report")? + "\n";
-    if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        let write = |name: &str, text: &str| -> anyhow::Result<()> {
-            let p = dir.join(name);
-            crate::io::write_atomic(&p, text.as_bytes())
-                .with_context(|| format!("cannot write {}", p.display()))
-        };
-        write("report.json", &json)?;
-        write(
-            "timeline.json",
-            &outcome.timeline.to_json(args.frame_interval),
-        )?;
-        let grid = plot::paths_grid(&outcome, &trajectory);
-        for name in ["paths.png", "paths.svg"] {
-            let p = dir.join(name);
-            grid.save(&p)
-                .with_context(|| format!("cannot draw {}", p.display()))?;
-        }
-        if let Some(st) = report.span(Stage::Reorient) {
-            let p = dir.join("assembled.png");
-            plot::snapshot(&outcome, st.end, &p)
-                .with_context(|| format!("cannot draw {}", p.display()))?;
-        }
-        if !args.no_animation {
-            let p = dir.join("aggregation.gif");
-            plot::animate(
-                &outcome,
-                &p,
-                args.animation_frames as usize,
-                (480, 480),
-                100,
-            )
-            .with_context(|| format!("cannot write {}", p.display()))?;
-        }
     }
-    write_output(None, &json)?;
+}
+
+/// Writes `dir`/report.json (`json`), timeline.json, the paths figure, the assembled structure
+/// and (unless turned off) the animation.
+fn write_files(
+    args: &Args,
+    dir: &Path,
+    outcome: &aggregate::Outcome,
+    trajectory: &Trajectory,
+    json: &str,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let write = |name: &str, text: &str| -> anyhow::Result<()> {
+        let p = dir.join(name);
+        crate::io::write_atomic(&p, text.as_bytes())
+            .with_context(|| format!("cannot write {}", p.display()))
+    };
+    write("report.json", json)?;
+    write(
+        "timeline.json",
+        &outcome.timeline.to_json(args.frame_interval),
+    )?;
+    let grid = plot::paths_grid(outcome, trajectory);
+    for name in ["paths.png", "paths.svg"] {
+        let p = dir.join(name);
+        grid.save(&p)
+            .with_context(|| format!("cannot draw {}", p.display()))?;
+    }
+    if let Some(st) = outcome.report.span(Stage::Reorient) {
+        let p = dir.join("assembled.png");
+        plot::snapshot(outcome, st.end, &p)
+            .with_context(|| format!("cannot draw {}", p.display()))?;
+    }
+    if !args.no_animation {
+        let p = dir.join("aggregation.gif");
+        plot::animate(outcome, &p, args.animation_frames as usize, (480, 480), 100)
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    Ok(())
+}
+
+/// The one-line summary printed on stderr (`out`: the output directory, if any).
+fn summary_line(report: &AggregateReport, out: Option<&Path>) -> String {
     let tr = &report.transport;
-    eprintln!(
+    format!(
         "{}: {} of {} modules docked around {} in {:.1} s (approach; assignment {:.3} m in all), wheels \
          reoriented in {:.1} s ({} headings), transport on {} for {:.1} s with {} kg: RMS error x {:.2} mm, \
          y {:.2} mm, psi {:.2} deg, energy {:.2} rad²/s; min clearance {:.2} mm between {} and {} \
@@ -190,11 +176,42 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         },
         report.steps,
         report.elapsed_s,
-        match &args.out {
+        match out {
             Some(d) => format!("; wrote {}", d.display()),
             None => String::new(),
         }
-    );
+    )
+}
+
+pub(super) fn run(args: Args) -> Result<(), Failure> {
+    let formation = read_formation(&args.formation)?;
+    let object = Object::parse(&args.object).context("--object")?;
+    let trajectory = Trajectory::parse(&args.trajectory).context("--trajectory")?;
+    if !(args.frame_interval.is_finite() && args.frame_interval > 0.0) {
+        return Err(anyhow::anyhow!(
+            "--frame-interval {}: must be a finite number > 0 (s)",
+            args.frame_interval
+        )
+        .into());
+    }
+    let spec = StartSpec::parse(&args.start).context("--start")?;
+    let starts = aggregate::resolve_start(&spec, &formation, &trajectory).context("--start")?;
+    let settings = settings(&args);
+    let outcome = aggregate::run(&formation, &object, &starts, &trajectory, &settings).map_err(
+        |e| match e {
+            aggregate::AggregateError::Config { field, message } => {
+                anyhow::anyhow!("--{field}: {message}")
+            }
+            other => anyhow::Error::from(other).context(format!("{}", args.formation.display())),
+        },
+    )?;
+    let report = &outcome.report;
+    let json = serde_json::to_string_pretty(report).context("cannot encode the report")? + "\n";
+    if let Some(dir) = &args.out {
+        write_files(&args, dir, &outcome, &trajectory, &json)?;
+    }
+    write_output(None, &json)?;
+    eprintln!("{}", summary_line(report, args.out.as_deref()));
     if report.overlap_free {
         Ok(())
     } else {
