@@ -300,15 +300,21 @@ fn draw_module<DB: DrawingBackend>(
             col.stroke_width(1),
         )))
         .map_err(draw_err)?;
-    let (s, cs) = p[2].sin_cos();
-    let l = 0.3 * tl.diameter;
+    let bar = wheel_bar(p, 0.3 * tl.diameter);
     chart
         .draw_series(std::iter::once(PathElement::new(
-            vec![(p[0] - l * cs, p[1] - l * s), (p[0] + l * cs, p[1] + l * s)],
+            bar,
             BLACK.stroke_width(3),
         )))
         .map_err(draw_err)?;
     Ok(())
+}
+
+/// The wheel of a module at `pose` (x m, y m, θ rad) as a bar of half-length `half` (m) along θ.
+fn wheel_bar(pose: [f64; 3], half: f64) -> Vec<(f64, f64)> {
+    let (s, c) = pose[2].sin_cos();
+    let (dx, dy) = (half * c, half * s);
+    vec![(pose[0] - dx, pose[1] - dy), (pose[0] + dx, pose[1] + dy)]
 }
 
 /// Draws one instant of the run: object (red), modules (blue once docked, orange or blue while

@@ -17,6 +17,20 @@ fn short(payload: f64) -> AggregateSettings {
     }
 }
 
+/// `n` (None: one per slot) seeded random starts around `f` placed for `tr`.
+fn random(f: &Formation, tr: &Trajectory, seed: u64, n: Option<usize>) -> Vec<StartPose> {
+    resolve_start(&StartSpec::Random { seed, n }, f, tr).unwrap()
+}
+
+/// Aggregates the hexagon cage around a cylinder of `radius` (m), from the seeded random starts
+/// `seed` (one module per slot), then transports along `trajectory` with `settings`.
+fn hexagon_run(trajectory: &str, seed: u64, radius: f64, settings: &AggregateSettings) -> Outcome {
+    let f = hexagon();
+    let tr = Trajectory::parse(trajectory).unwrap();
+    let starts = random(&f, &tr, seed, None);
+    run(&f, &Object::Cylinder { radius }, &starts, &tr, settings).unwrap()
+}
+
 #[test]
 fn hexagon_cages_a_cylinder_up_to_its_inner_clearance_and_no_larger() {
     let f = hexagon();
@@ -71,7 +85,7 @@ fn seeded_random_starts_aggregate_without_overlap() {
     let tr = Trajectory::parse("circle").unwrap();
     for seed in 1..=6u64 {
         let n = 6 + (seed as usize % 3);
-        let starts = resolve_start(&StartSpec::Random { seed, n: Some(n) }, &f, &tr).unwrap();
+        let starts = random(&f, &tr, seed, Some(n));
         let out = run(&f, &object, &starts, &tr, &short(0.3)).unwrap();
         let r = &out.report;
         assert!(r.overlap_free && r.caged, "seed {seed}: {r:?}");
@@ -119,17 +133,8 @@ fn seeded_random_starts_aggregate_without_overlap() {
 #[test]
 fn the_final_approach_runs_along_the_docking_face_normal() {
     let f = hexagon();
-    let tr = Trajectory::parse("line").unwrap();
-    let starts = resolve_start(&StartSpec::Random { seed: 3, n: None }, &f, &tr).unwrap();
-    let out = run(
-        &f,
-        &Object::Cylinder { radius: 0.03 },
-        &starts,
-        &tr,
-        &short(0.0),
-    )
-    .unwrap();
-    let slots = slot_positions(&f, object_start(&tr));
+    let out = hexagon_run("line", 3, 0.03, &short(0.0));
+    let slots = slot_positions(&f, object_start(&Trajectory::parse("line").unwrap()));
     let id = |s: &str| f.modules.iter().position(|m| m.id == s).unwrap();
     for e in &out.report.docking {
         let g = slots[id(&e.slot)];
@@ -169,16 +174,7 @@ fn the_final_approach_runs_along_the_docking_face_normal() {
 #[test]
 fn wheels_end_at_the_optimized_headings_and_transport_tracks() {
     let f = hexagon();
-    let tr = Trajectory::parse("s-curve").unwrap();
-    let starts = resolve_start(&StartSpec::Random { seed: 9, n: None }, &f, &tr).unwrap();
-    let out = run(
-        &f,
-        &Object::Cylinder { radius: 0.05 },
-        &starts,
-        &tr,
-        &short(0.3),
-    )
-    .unwrap();
+    let out = hexagon_run("s-curve", 9, 0.05, &short(0.3));
     let r = &out.report;
     let opt = crate::optimize::optimize(
         &crate::Objective::new(&f.positions(), f.wheel_radius),
@@ -206,18 +202,12 @@ fn wheels_end_at_the_optimized_headings_and_transport_tracks() {
 
 #[test]
 fn payload_of_1_2_kg_tracks_worse_than_0_3_kg() {
-    let f = hexagon();
-    let tr = Trajectory::parse("figure8").unwrap();
-    let starts = resolve_start(&StartSpec::Random { seed: 2, n: None }, &f, &tr).unwrap();
     let go = |kg: f64| {
         let o = AggregateSettings {
             payload_mass: kg,
             ..AggregateSettings::default()
         };
-        run(&f, &Object::Cylinder { radius: 0.04 }, &starts, &tr, &o)
-            .unwrap()
-            .report
-            .transport
+        hexagon_run("figure8", 2, 0.04, &o).report.transport
     };
     let (light, heavy) = (go(0.3), go(1.2));
     let worst = |t: &TransportReport| t.rms_error[0].hypot(t.rms_error[1]);
@@ -231,23 +221,10 @@ fn payload_of_1_2_kg_tracks_worse_than_0_3_kg() {
 fn bad_setups_are_errors_that_say_why() {
     let f = hexagon();
     let tr = Trajectory::parse("line").unwrap();
-    let starts = resolve_start(
-        &StartSpec::Random {
-            seed: 1,
-            n: Some(4),
-        },
-        &f,
-        &tr,
-    )
-    .unwrap();
-    let e = run(
-        &f,
-        &Object::Cylinder { radius: 0.04 },
-        &starts,
-        &tr,
-        &short(0.3),
-    )
-    .unwrap_err();
+    let fail = |radius: f64, starts: &[StartPose], settings: &AggregateSettings| {
+        run(&f, &Object::Cylinder { radius }, starts, &tr, settings).unwrap_err()
+    };
+    let e = fail(0.04, &random(&f, &tr, 1, Some(4)), &short(0.3));
     assert!(
         matches!(
             e,
@@ -258,41 +235,21 @@ fn bad_setups_are_errors_that_say_why() {
         ),
         "{e}"
     );
-    let starts = resolve_start(&StartSpec::Random { seed: 1, n: None }, &f, &tr).unwrap();
-    let e = run(
-        &f,
-        &Object::Cylinder { radius: 0.07 },
-        &starts,
-        &tr,
-        &short(0.3),
-    )
-    .unwrap_err();
+    let starts = random(&f, &tr, 1, None);
+    let e = fail(0.07, &starts, &short(0.3));
     assert!(
         e.to_string().contains("does not cage") && e.to_string().contains("does not fit"),
         "{e}"
     );
     let mut bad = starts.clone();
     bad[1].pose = [bad[0].pose[0] + 0.05, bad[0].pose[1], 0.0];
-    let e = run(
-        &f,
-        &Object::Cylinder { radius: 0.04 },
-        &bad,
-        &tr,
-        &short(0.3),
-    )
-    .unwrap_err();
+    let e = fail(0.04, &bad, &short(0.3));
     assert!(matches!(e, AggregateError::StartOverlap { .. }), "{e}");
-    let e = run(
-        &f,
-        &Object::Cylinder { radius: 0.04 },
-        &starts,
-        &tr,
-        &AggregateSettings {
-            dt: 0.0,
-            ..short(0.3)
-        },
-    )
-    .unwrap_err();
+    let zero_dt = AggregateSettings {
+        dt: 0.0,
+        ..short(0.3)
+    };
+    let e = fail(0.04, &starts, &zero_dt);
     assert!(
         matches!(e, AggregateError::Config { field: "dt", .. }),
         "{e}"
@@ -332,17 +289,7 @@ fn stages_serialize_to_their_names_and_phases_belong_to_stages() {
 
 #[test]
 fn the_report_lists_the_stages_in_enum_order_and_frames_follow_it() {
-    let f = hexagon();
-    let tr = Trajectory::parse("circle").unwrap();
-    let starts = resolve_start(&StartSpec::Random { seed: 7, n: None }, &f, &tr).unwrap();
-    let out = run(
-        &f,
-        &Object::Cylinder { radius: 0.04 },
-        &starts,
-        &tr,
-        &short(0.3),
-    )
-    .unwrap();
+    let out = hexagon_run("circle", 7, 0.04, &short(0.3));
     let r = &out.report;
     let order: Vec<Stage> = r.stages.iter().map(|s| s.name).collect();
     assert_eq!(order, Stage::ALL);
@@ -434,15 +381,7 @@ fn recording_a_frame_measures_every_clearance_of_that_instant() {
 fn each_stage_returns_its_part_and_advances_the_world() {
     let f = hexagon();
     let tr = Trajectory::parse("line").unwrap();
-    let starts = resolve_start(
-        &StartSpec::Random {
-            seed: 4,
-            n: Some(7),
-        },
-        &f,
-        &tr,
-    )
-    .unwrap();
+    let starts = random(&f, &tr, 4, Some(7));
     let object = Object::Cylinder { radius: 0.03 };
     let settings = short(0.3);
     let mut world = World::new(&f, &object, &starts, &tr, &settings);

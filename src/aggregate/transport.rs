@@ -8,7 +8,7 @@ use super::assign::SlotPlan;
 use super::reorient::Reorientation;
 use super::timeline::Phase;
 use super::world::World;
-use super::{AggregateError, Stage, TransportReport};
+use super::{AggregateError, AggregateSettings, Stage, TransportReport};
 use crate::sim::{SimConfig, Structure};
 
 /// What the transport stage reports.
@@ -28,21 +28,27 @@ pub fn transport(
     plan: &SlotPlan,
     reoriented: &Reorientation,
 ) -> Result<Transport, AggregateError> {
-    let (formation, settings, trajectory) = (world.formation, world.settings, world.trajectory);
+    let (formation, trajectory) = (world.formation, world.trajectory);
     let structure = Structure::new(
         &formation.positions(),
         &reoriented.headings,
         formation.wheel_radius,
     )?;
     let evaluation = *structure.evaluation();
+    let &AggregateSettings {
+        dt,
+        delay,
+        payload_mass,
+        seed,
+        transport_duration,
+        ..
+    } = world.settings;
     let config = SimConfig {
-        duration: settings
-            .transport_duration
-            .unwrap_or_else(|| trajectory.default_duration()),
-        dt: settings.dt,
-        delay: settings.delay,
-        payload_mass: settings.payload_mass,
-        seed: settings.seed,
+        duration: transport_duration.unwrap_or_else(|| trajectory.default_duration()),
+        dt,
+        delay,
+        payload_mass,
+        seed,
         record: true,
         ..SimConfig::default()
     };
@@ -72,7 +78,7 @@ pub fn transport(
     Ok(Transport {
         report: TransportReport {
             trajectory: trajectory.to_string(),
-            payload_mass: settings.payload_mass,
+            payload_mass,
             duration: sim.duration,
             rms_error: sim.rms_error,
             max_error: sim.max_error,

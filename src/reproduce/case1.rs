@@ -1,7 +1,7 @@
 //! Report section, Case 1 (paper Fig. 5): one lone module, under the module controller, tracks
 //! the 0.25 m circle from an offset.
 
-use super::{offset_text, param, step, Context, ErrorRow, ReproduceError, Section};
+use super::{mm_deg, offset_text, param, step, Context, ErrorRow, ReproduceError, Section};
 use crate::control::module::{simulate_module, ModuleSimConfig};
 use crate::trajectory::Trajectory;
 
@@ -23,29 +23,25 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     )
     .save(&fig)
     .map_err(step("case 1 figure"))?;
-    sec.errors.push(ErrorRow {
+    let row = ErrorRow {
         case: "Case 1: one module, 0.25 m circle (after the first 20 %)".into(),
         rms: [rep.rms_error.x, rep.rms_error.y, rep.rms_error.theta],
         max: [rep.max_error.x, rep.max_error.y, rep.max_error.theta],
         energy: None,
-    });
+    };
+    let ([rx, ry, rh], [mx, my, mh]) = (mm_deg(row.rms), mm_deg(row.max));
     sec.body = format!(
         "A lone module (unicycle: wheel speed and steering rate, |v| ≤ 0.073 m/s) with the module \
          controller (Kanayama's tracking law, errors taken in the module's own frame) starts {} off \
          the circle (speed {} m/s, {:.0} s, {:.0} ms delay). After the first 20 % of the run: RMS \
-         error x {:.3} mm, y {:.3} mm, heading {:.3}°; max {:.3} mm, {:.3} mm, {:.3}°; final {:.2e} \
-         m.\n\n![case 1](case1.png)\n\n",
+         error x {rx:.3} mm, y {ry:.3} mm, heading {rh:.3}°; max {mx:.3} mm, {my:.3} mm, {mh:.3}°; \
+         final {:.2e} m.\n\n![case 1](case1.png)\n\n",
         offset_text(config.initial_offset),
         param(&circle, "speed"),
         rep.duration,
         rep.delay * 1e3,
-        rep.rms_error.x * 1e3,
-        rep.rms_error.y * 1e3,
-        rep.rms_error.theta.to_degrees(),
-        rep.max_error.x * 1e3,
-        rep.max_error.y * 1e3,
-        rep.max_error.theta.to_degrees(),
         rep.final_error.x.hypot(rep.final_error.y),
     );
+    sec.errors.push(row);
     Ok(sec)
 }

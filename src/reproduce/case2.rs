@@ -30,15 +30,8 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
         title: "Case 2: 2×3 rectangle, translate while turning (3-DoF)",
         step: "case 2 figure",
     };
-    draw_simulation(
-        &mut sec,
-        ctx,
-        figure,
-        &structure,
-        trace.as_ref(),
-        &cfg,
-        rect.module_diameter,
-    )?;
+    let d = rect.module_diameter;
+    draw_simulation(&mut sec, ctx, figure, &structure, trace.as_ref(), &cfg, d)?;
     sec.errors
         .push(ErrorRow::of("Case 2: rectangle, spin-translate", &rep));
     let _ = writeln!(

@@ -50,15 +50,8 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
                 title: &format!("Case 4: hexagon cage on the s-curve carrying {mass} kg"),
                 step: "case 4 figure",
             };
-            draw_simulation(
-                &mut sec,
-                ctx,
-                figure,
-                &structure,
-                trace.as_ref(),
-                &cfg,
-                hex.module_diameter,
-            )?;
+            let d = hex.module_diameter;
+            draw_simulation(&mut sec, ctx, figure, &structure, trace.as_ref(), &cfg, d)?;
             sec.errors.push(ErrorRow::of(
                 &format!("Case 4: hexagon, s-curve, {mass} kg"),
                 &rep,

@@ -21,18 +21,14 @@ fn table(sec: &mut Section, duration: f64, rows: &[Row], skipped: &[Skipped]) {
          | configuration | cond | σmax² | energy | RMS xy (mm) | worst_tr | mean_tr | rot |\n|---|---|---|---|---|---|---|---|"
     );
     for r in rows {
-        let rep = &r.report;
+        let (name, rep, sweep) = (&r.configuration.name, &r.report, &r.sweep);
+        let cond = r.structure.evaluation().cond;
+        let sigma2 = r.structure.sigma_max_sq();
+        let rms_xy = rep.rms_error[0].hypot(rep.rms_error[1]) * 1e3;
         let _ = writeln!(
             sec.body,
-            "| {} | {:.3} | {:.1} | {:.2} | {:.3} | {:.1} | {:.1} | {:.2} |",
-            r.configuration.name,
-            r.structure.evaluation().cond,
-            r.structure.sigma_max_sq(),
-            rep.energy,
-            rep.rms_error[0].hypot(rep.rms_error[1]) * 1e3,
-            r.sweep.translation_max_exact,
-            r.sweep.translation_mean,
-            r.sweep.rotation
+            "| {name} | {cond:.3} | {sigma2:.1} | {:.2} | {rms_xy:.3} | {:.1} | {:.1} | {:.2} |",
+            rep.energy, sweep.translation_max_exact, sweep.translation_mean, sweep.rotation
         );
     }
     for s in skipped {

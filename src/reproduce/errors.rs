@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde_json::{json, Value};
 
-use super::{Context, ReproduceError, Section};
+use super::{mm_deg, Context, ReproduceError, Section};
 
 /// Runs the section on the rows the earlier sections produced.
 pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
@@ -15,17 +15,12 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
          |---|---|---|---|---|---|---|---|\n",
     );
     for e in &ctx.errors {
+        let ([rx, ry, rh], [mx, my, mh]) = (mm_deg(e.rms), mm_deg(e.max));
+        let energy = e.energy.map_or("—".to_string(), |v| format!("{v:.2}"));
         let _ = writeln!(
             sec.body,
-            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
-            e.case,
-            e.rms[0] * 1e3,
-            e.rms[1] * 1e3,
-            e.rms[2].to_degrees(),
-            e.max[0] * 1e3,
-            e.max[1] * 1e3,
-            e.max[2].to_degrees(),
-            e.energy.map_or("—".to_string(), |v| format!("{v:.2}"))
+            "| {} | {rx:.3} | {ry:.3} | {rh:.3} | {mx:.3} | {my:.3} | {mh:.3} | {energy} |",
+            e.case
         );
     }
     sec.body.push('\n');

@@ -273,6 +273,11 @@ impl Context<'_> {
     }
 }
 
+/// An error triple (x m, y m, heading rad) in table units: mm, mm, degrees.
+fn mm_deg(e: [f64; 3]) -> [f64; 3] {
+    [e[0] * 1e3, e[1] * 1e3, e[2].to_degrees()]
+}
+
 /// `[x, y, ψ]` offsets as "(x mm, y mm, ψ rad)".
 fn offset_text(o: [f64; 3]) -> String {
     format!("({:.0} mm, {:.0} mm, {} rad)", o[0] * 1e3, o[1] * 1e3, o[2])
