@@ -53,7 +53,7 @@ fn reproduce_quick_writes_the_report_and_every_linked_figure() {
     assert_eq!(numbers, (1..=6).collect::<Vec<_>>());
     assert!(report.contains("## 2. Heading configurations") && report.contains("see §2:"));
     assert!(
-        !report.contains("DESIGN"),
+        !report.contains(".md §"),
         "the report cites no internal notes"
     );
     // Every linked figure exists and is a PNG (or GIF for the animation).

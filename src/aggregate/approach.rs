@@ -208,29 +208,10 @@ impl Progress<'_> {
         let (s, dir) = (trip.slot, trip.dir);
         let m = self.plan.module_of_slot[s];
         let g = self.placement.slots[s];
-        let dt = world.settings.dt;
         let stop = [g[0] + DOCK_STANDOFF * dir[0], g[1] + DOCK_STANDOFF * dir[1]];
         let reference = ApproachPlan::new(world.poses[m][2], &trip.path, stop);
-        let mut sim = ModuleSim::new(
-            world.poses[m],
-            world.settings.controller,
-            world.delay_steps(),
-        );
-        let n_steps = ((reference.duration() + SETTLE_TIME) / dt).ceil() as usize;
         let t_start = world.t;
-        for k in 0..n_steps {
-            let local = k as f64 * dt;
-            sim.step(&reference.at(local), dt);
-            world.poses[m] = sim.pose;
-            world.t = t_start + (k + 1) as f64 * dt;
-            world.steps += 1;
-            let phase = if local >= reference.final_leg_start {
-                Phase::Dock
-            } else {
-                Phase::Approach
-            };
-            world.record(phase, Some(m));
-        }
+        follow(world, m, &reference);
         let ids = &self.placement.slot_ids;
         let miss = (world.poses[m][0] - g[0]).hypot(world.poses[m][1] - g[1]);
         if miss > DOCK_ALIGN_RANGE {
@@ -259,6 +240,32 @@ impl Progress<'_> {
             path_length: reference.length,
             snap_distance: miss,
         })
+    }
+}
+
+/// Module `m` follows `reference` under the module controller until it has settled, every step
+/// recorded (as the final approach once the reference is on its last leg).
+fn follow(world: &mut World, m: usize, reference: &ApproachPlan) {
+    let dt = world.settings.dt;
+    let mut sim = ModuleSim::new(
+        world.poses[m],
+        world.settings.controller,
+        world.delay_steps(),
+    );
+    let n_steps = ((reference.duration() + SETTLE_TIME) / dt).ceil() as usize;
+    let t_start = world.t;
+    for k in 0..n_steps {
+        let local = k as f64 * dt;
+        sim.step(&reference.at(local), dt);
+        world.poses[m] = sim.pose;
+        world.t = t_start + (k + 1) as f64 * dt;
+        world.steps += 1;
+        let phase = if local >= reference.final_leg_start {
+            Phase::Dock
+        } else {
+            Phase::Approach
+        };
+        world.record(phase, Some(m));
     }
 }
 

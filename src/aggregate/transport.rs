@@ -9,7 +9,7 @@ use super::reorient::Reorientation;
 use super::timeline::Phase;
 use super::world::World;
 use super::{AggregateError, AggregateSettings, Stage, TransportReport};
-use crate::sim::{SimConfig, Structure};
+use crate::sim::{SimConfig, Structure, Trace};
 
 /// What the transport stage reports.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,6 +20,31 @@ pub struct Transport {
     pub objective: f64,
     /// cond(M) of the structure's headings.
     pub cond: f64,
+}
+
+/// Replays the simulated `trace` into the world from its current time: every module of `plan`
+/// rigidly at its slot with its wheel at `headings` (rad, structure frame), one frame a step.
+fn replay(world: &mut World, plan: &SlotPlan, headings: &[f64], trace: &Trace) {
+    let rel = world.formation.positions();
+    let start = world.t;
+    for k in 0..trace.t.len() {
+        let p = trace.pose[k];
+        let (sn, cs) = p[2].sin_cos();
+        for (s, &m) in plan.module_of_slot.iter().enumerate() {
+            let r = rel[s];
+            world.poses[m] = [
+                p[0] + cs * r[0] - sn * r[1],
+                p[1] + sn * r[0] + cs * r[1],
+                headings[s] + p[2],
+            ];
+        }
+        world.t = start + trace.t[k];
+        if k > 0 {
+            world.steps += 1;
+        }
+        world.object_pose = p;
+        world.record(Phase::Transport, None);
+    }
 }
 
 /// Runs the transport stage with the structure of `plan` and `reoriented` headings.
@@ -54,26 +79,8 @@ pub fn transport(
     };
     let (sim, trace) = crate::sim::simulate(&structure, trajectory, &config)?;
     let trace = trace.ok_or_else(|| AggregateError::Internal("no transport trace".into()))?;
-    let rel = formation.positions();
     let start = world.t;
-    for k in 0..trace.t.len() {
-        let p = trace.pose[k];
-        let (sn, cs) = p[2].sin_cos();
-        for (s, &m) in plan.module_of_slot.iter().enumerate() {
-            let r = rel[s];
-            world.poses[m] = [
-                p[0] + cs * r[0] - sn * r[1],
-                p[1] + sn * r[0] + cs * r[1],
-                reoriented.headings[s] + p[2],
-            ];
-        }
-        world.t = start + trace.t[k];
-        if k > 0 {
-            world.steps += 1;
-        }
-        world.object_pose = p;
-        world.record(Phase::Transport, None);
-    }
+    replay(world, plan, &reoriented.headings, &trace);
     world.close_stage(Stage::Transport, start + sim.duration);
     Ok(Transport {
         report: TransportReport {
