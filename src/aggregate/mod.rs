@@ -57,7 +57,7 @@ use crate::sim::SimError;
 use crate::trajectory::Trajectory;
 
 /// Docking align range, m (paper Table I): a module that stops this close to its slot is pulled in.
-pub const DOCK_ALIGN_RANGE: f64 = 0.010;
+pub use crate::params::DOCK_ALIGN_RANGE;
 /// Length of the straight final approach along the docking face normal, m.
 pub const FINAL_APPROACH: f64 = 0.06;
 /// Clearance the free-space paths keep from other modules and the object, m.
@@ -190,8 +190,8 @@ pub struct AggregateSettings {
 impl Default for AggregateSettings {
     fn default() -> Self {
         AggregateSettings {
-            dt: 0.01,
-            delay: 0.02,
+            dt: crate::params::DEFAULT_DT,
+            delay: crate::params::DEFAULT_DELAY,
             payload_mass: 0.3,
             transport_duration: None,
             margin: SAFETY_MARGIN,
@@ -209,7 +209,7 @@ impl AggregateSettings {
             field,
             message: format!("{v} must be {want}"),
         };
-        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.1) {
+        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= crate::params::MAX_DT) {
             return Err(bad("dt", self.dt, "in (0, 0.1] s"));
         }
         if !(self.delay.is_finite() && (0.0..=1.0).contains(&self.delay)) {
