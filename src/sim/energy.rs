@@ -46,6 +46,7 @@ impl EnergyAccount {
 }
 
 impl Observer<WheelStep> for EnergyAccount {
+    #[inline]
     fn observe(&mut self, step: &StepView<'_, WheelStep>) {
         let rec = step.plant;
         let (v, power) = (rec.twist, rec.power);

@@ -103,6 +103,25 @@ impl<S, A: Observer<S>> Observer<S> for Option<A> {
     }
 }
 
+/// An observer of the largest |applied command| per channel (units of the channel).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CommandPeaks(pub Vec<f64>);
+
+impl CommandPeaks {
+    /// Zero peaks for `channels` channels.
+    pub fn new(channels: usize) -> CommandPeaks {
+        CommandPeaks(vec![0.0; channels])
+    }
+}
+
+impl<S> Observer<S> for CommandPeaks {
+    fn observe(&mut self, step: &StepView<'_, S>) {
+        for (p, u) in self.0.iter_mut().zip(step.applied.unwrap_or(&[])) {
+            *p = p.max(u.abs());
+        }
+    }
+}
+
 /// The controller-to-plant path: the command buffer, its saturation and the delay line.
 #[derive(Debug, Clone)]
 pub struct Actuator {
@@ -127,6 +146,7 @@ impl Actuator {
     }
 
     /// Saturates this step's command, queues it and returns the command applied now.
+    #[inline]
     pub fn release(&mut self) -> Option<Applied<'_>> {
         let saturated = self.saturation.apply(&mut self.command);
         self.delay.push(&self.command, saturated)
@@ -178,8 +198,6 @@ pub struct RunSummary {
     pub delay_steps: usize,
     /// The tracking-error statistics.
     pub errors: ErrorSummary,
-    /// Largest |applied command| per channel (units of the channel).
-    pub peak_command: Vec<f64>,
     /// Steps whose applied command had been limited by the saturation.
     pub saturated_steps: usize,
 }
@@ -250,7 +268,6 @@ where
     let mut noise = PoseNoise::new(plan.noise);
     let mut errors = ErrorStats::new(plan.window_start);
     let mut record = plant.blank_step();
-    let mut peak = vec![0.0f64; n];
     let mut saturated_steps = 0usize;
     for k in 0..plan.steps {
         let t = k as f64 * dt;
@@ -263,9 +280,6 @@ where
         let values = applied.map(|a| a.values);
         let saturated = applied.is_some_and(|a| a.saturated);
         plant.step(values, dt, &mut record);
-        for (p, u) in peak.iter_mut().zip(values.unwrap_or(&[])) {
-            *p = p.max(u.abs());
-        }
         saturated_steps += usize::from(saturated);
         observer.observe(&StepView {
             k,
@@ -285,7 +299,6 @@ where
         dt,
         delay_steps: plan.delay_steps,
         errors: errors.finish(pose_error(end, plant.pose())),
-        peak_command: peak,
         saturated_steps,
     }
 }
@@ -399,14 +412,15 @@ mod tests {
     #[test]
     fn saturation_counts_the_applied_steps_and_peaks_are_per_channel() {
         let plan = RunPlan::new(1.0, 0.1, 0.1);
-        let mut log = Log::default();
+        let mut seen = (Log::default(), CommandPeaks::new(1));
         let s = run(
             &plan,
             &mut ramp(),
             &mut Integrator { x: 0.0 },
             Saturation::Clip(vec![0.5]),
-            &mut log,
+            &mut seen,
         );
+        let (log, peaks) = seen;
         // Every command (1 m/s) is clipped to 0.5; the first step applies nothing.
         assert!(!log.0[0].saturated);
         assert!(log.0[1..]
@@ -414,7 +428,7 @@ mod tests {
             .all(|r| r.saturated && r.applied == Some(0.5)));
         assert_eq!(s.saturated_steps, 9);
         assert_eq!(s.saturated_fraction(), 0.9);
-        assert_eq!(s.peak_command, vec![0.5]);
+        assert_eq!(peaks.0, vec![0.5]);
         // The final error is the ramp at 1 s minus 9 steps at 0.5 m/s.
         assert!((s.errors.final_error.x - (1.0 - 0.45)).abs() < 1e-12);
     }

@@ -4,7 +4,9 @@
 
 use serde::Serialize;
 
-use super::engine::{self, offset_pose, Actuator, Controller, Observer, RunPlan, StepView};
+use super::engine::{
+    self, offset_pose, Actuator, CommandPeaks, Controller, Observer, RunPlan, StepView,
+};
 use super::plant::UnicyclePlant;
 use super::settings::{run_fields, BadSetting};
 use super::signals::Saturation;
@@ -278,14 +280,22 @@ pub fn simulate_module(
         reference,
         current: None,
     };
-    let mut trace = settings.record.then(|| ModuleTrace {
+    let trace = settings.record.then(|| ModuleTrace {
         t: Vec::with_capacity(plan.steps),
         reference: Vec::with_capacity(plan.steps),
         pose: Vec::with_capacity(plan.steps),
         error: Vec::with_capacity(plan.steps),
         command: Vec::with_capacity(plan.steps),
     });
-    let run = engine::run(&plan, &mut tracker, &mut plant, clipping(&law), &mut trace);
+    let mut observer = (CommandPeaks::new(2), trace);
+    let run = engine::run(
+        &plan,
+        &mut tracker,
+        &mut plant,
+        clipping(&law),
+        &mut observer,
+    );
+    let (CommandPeaks(peak), trace) = observer;
     let report = ModuleReport {
         steps: run.steps,
         dt: run.dt,
@@ -296,8 +306,8 @@ pub fn simulate_module(
         max_error: run.errors.max,
         final_error: run.errors.final_error,
         initial_error: run.errors.initial,
-        max_speed: run.peak_command[0],
-        max_steering_rate: run.peak_command[1],
+        max_speed: peak[0],
+        max_steering_rate: peak[1],
         saturated_fraction: run.saturated_fraction(),
     };
     Ok((report, trace))

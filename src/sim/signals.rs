@@ -62,6 +62,7 @@ impl PoseNoise {
     }
 
     /// The measured pose (m, m, rad) of the true `pose`: three deviates per call, x, y then heading.
+    #[inline]
     pub fn measure(&mut self, pose: [f64; 3]) -> [f64; 3] {
         let s = self.settings;
         let mut measured = pose;
@@ -89,6 +90,7 @@ pub enum Saturation {
 
 impl Saturation {
     /// Limits `u` in place; returns whether any channel changed.
+    #[inline]
     pub fn apply(&self, u: &mut [f64]) -> bool {
         match self {
             Saturation::Off => false,
@@ -159,6 +161,7 @@ impl DelayLine {
 
     /// Queues this step's `command` (with its saturation flag) and returns the command pushed d
     /// steps ago, or `None` while fewer than d + 1 commands have been pushed.
+    #[inline]
     pub fn push(&mut self, command: &[f64], saturated: bool) -> Option<Applied<'_>> {
         let (n, k, d) = (self.width, self.pushed, self.delay);
         let slot = k % (d + 1);

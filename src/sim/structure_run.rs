@@ -159,6 +159,7 @@ impl SimTrace {
 }
 
 impl Observer<WheelStep> for SimTrace {
+    #[inline]
     fn observe(&mut self, s: &StepView<'_, WheelStep>) {
         self.t.push(s.t);
         self.reference.push(s.reference);

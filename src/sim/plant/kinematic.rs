@@ -93,6 +93,7 @@ impl Plant for KinematicPlant<'_> {
         WheelStep::new(self.structure.len())
     }
 
+    #[inline]
     fn step(&mut self, applied: Option<&[f64]>, dt: f64, out: &mut WheelStep) {
         match applied {
             Some(omega) => {
