@@ -37,7 +37,7 @@ pub use plant::{integrate_unicycle, payload_response};
 pub use signals::Gaussian;
 pub use stats::{DofError, ErrorStats};
 pub use structure::Structure;
-pub use structure_run::{simulate, SimReport, SimSettings, SimTrace};
+pub use structure_run::{simulate, simulate_on, SimReport, SimSettings, SimTrace};
 
 /// Why a simulation cannot run.
 #[derive(Debug, thiserror::Error)]

@@ -2,7 +2,9 @@
 //! engine (saturation, delay, noise) on the kinematic plant, with the energy account.
 
 use super::energy::EnergyAccount;
-use super::engine::{self, offset_pose, Controller, Observer, RunPlan, RunSummary, StepView};
+use super::engine::{
+    self, offset_pose, Controller, Observer, Plant, RunPlan, RunSummary, StepView,
+};
 use super::plant::{KinematicPlant, WheelStep};
 use super::settings::{require, run_fields, BadSetting, RunFields};
 use super::signals::Saturation;
@@ -81,6 +83,11 @@ impl SimSettings {
 
     fn run_fields(&self) -> RunFields {
         run_fields!(self, "noise-psi")
+    }
+
+    /// The initial pose on `trajectory`: its pose at t = 0 plus `initial_offset` (m, m, rad).
+    pub fn start_pose(&self, trajectory: &Trajectory) -> [f64; 3] {
+        offset_pose(trajectory.sample(0.0).pose, self.initial_offset)
     }
 
     /// Number of control steps, round(duration / dt) (at least 1).
@@ -270,10 +277,22 @@ pub fn simulate(
     trajectory: &Trajectory,
     settings: &SimSettings,
 ) -> Result<(SimReport, Option<SimTrace>), SimError> {
+    let start = settings.start_pose(trajectory);
+    let mut plant = KinematicPlant::new(structure, start, settings.payload_mass);
+    simulate_on(structure, trajectory, settings, &mut plant)
+}
+
+/// [`simulate`] with any wheel plant in place of the kinematic one (e.g. a dynamic model that
+/// sub-steps its motors): the same controller, saturation, delay, noise, energy account and
+/// trace. The plant must start at [`SimSettings::start_pose`]; its payload model is its own.
+pub fn simulate_on<P: Plant<Step = WheelStep>>(
+    structure: &Structure,
+    trajectory: &Trajectory,
+    settings: &SimSettings,
+    plant: &mut P,
+) -> Result<(SimReport, Option<SimTrace>), SimError> {
     settings.validate()?;
     let plan = settings.plan();
-    let start = offset_pose(trajectory.sample(0.0).pose, settings.initial_offset);
-    let mut plant = KinematicPlant::new(structure, start, settings.payload_mass);
     let mut controller = WheelSpeedController {
         law: StructureController::new(settings.gains),
         structure,
@@ -291,13 +310,7 @@ pub fn simulate(
             .record
             .then(|| SimTrace::with_capacity(structure.len(), plan.steps)),
     );
-    let run = engine::run(
-        &plan,
-        &mut controller,
-        &mut plant,
-        saturation,
-        &mut observer,
-    );
+    let run = engine::run(&plan, &mut controller, plant, saturation, &mut observer);
     let (account, trace) = observer;
     Ok((SimReport::new(&run, &account), trace))
 }
@@ -605,5 +618,45 @@ mod tests {
         // Before the first command arrives Σω² is the empty sum, −0.0, as the CSV always showed.
         let power = trace.unwrap().power;
         assert!(power[..2].iter().all(|p| *p == 0.0 && p.is_sign_negative()) && power[2] > 0.0);
+    }
+
+    /// A stand-in for a dynamic plant: the kinematic plant that also reports a constant 2 W draw.
+    struct Drawing<'a>(KinematicPlant<'a>);
+
+    impl Plant for Drawing<'_> {
+        type Step = WheelStep;
+        fn pose(&self) -> [f64; 3] {
+            self.0.pose()
+        }
+        fn blank_step(&self) -> WheelStep {
+            self.0.blank_step()
+        }
+        fn step(&mut self, applied: Option<&[f64]>, dt: f64, out: &mut WheelStep) {
+            self.0.step(applied, dt, out);
+            out.extras = Some(crate::sim::plant::PlantExtras {
+                electrical_power: 2.0,
+                currents: vec![0.1; 6],
+                ..Default::default()
+            });
+        }
+    }
+
+    #[test]
+    fn another_wheel_plant_plugs_in_and_its_extras_are_totalled() {
+        let s = rectangle();
+        let tr = Trajectory::parse("figure8").unwrap();
+        let cfg = SimSettings {
+            duration: 10.0,
+            initial_offset: [0.01, 0.0, 0.1],
+            ..SimSettings::default()
+        };
+        let (a, _) = simulate(&s, &tr, &cfg).unwrap();
+        let mut plant = Drawing(KinematicPlant::new(&s, cfg.start_pose(&tr), 0.0));
+        let (b, _) = simulate_on(&s, &tr, &cfg, &mut plant).unwrap();
+        assert_eq!((a.energy, a.rms_error), (b.energy, b.rms_error));
+        assert!(a.extras.is_none());
+        let x = b.extras.unwrap();
+        assert!((x.electrical_energy - 20.0).abs() < 1e-9, "{x:?}");
+        assert_eq!((x.peak_current, x.dock_failures), (0.1, 0));
     }
 }
