@@ -21,6 +21,7 @@ pub mod io;
 pub mod kinematics;
 pub mod objective;
 pub mod optimize;
+pub mod physics;
 pub mod plot;
 pub mod report;
 pub mod reproduce;

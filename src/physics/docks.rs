@@ -1,0 +1,223 @@
+//! Magnetic dock loads: statics on the dock graph.
+//!
+//! Every module j is a node loaded by a wrench W_j = (f_x, f_y, τ) about its own centre r_j:
+//! wheel traction and rolling resistance, contact forces from the object, and its d'Alembert
+//! inertial force −m_j a_j and torque −I_j α. A dock e between modules a and b transmits a
+//! wrench w_e = (f, τ) at its face point p_e = (r_a + r_b)/2: +w_e on b, −w_e on a, so node
+//! b's equation gains f and τ + (p_e − r_b) × f. Equilibrium of every node is A w = −W
+//! (3n equations, 3E unknowns). On a tree the solution is unique; on a graph with cycles it is
+//! statically indeterminate and we take the least-norm solution, with each dock moment divided
+//! by the module radius so forces and moments weigh alike. A is constant in the structure
+//! frame, so its pseudo-inverse is computed once.
+//!
+//! Per dock we report the tension −f·û_ab (û_ab the unit vector from a to b: positive when a
+//! pulls b towards itself; compression is carried by the faces and never fails) and the
+//! bending ("shear") moment |τ|, and compare them with the paper's 1.29 N and 8.39 N·mm.
+//! The shear *force* along the face has no limit in the paper and is not checked.
+
+use nalgebra::DMatrix;
+
+use super::PhysicsError;
+
+/// One dock's load at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DockLoad {
+    /// Tensile force pulling the two modules apart, N (negative: compression).
+    pub tension: f64,
+    /// Magnitude of the bending moment across the dock, N·m.
+    pub shear_torque: f64,
+}
+
+/// The dock graph of a structure and its static solve.
+#[derive(Debug, Clone)]
+pub struct DockGraph {
+    /// Docked pairs (a, b), a < b, in the order loads are reported.
+    pub pairs: Vec<[usize; 2]>,
+    /// Unit vectors from a to b in the structure frame.
+    axes: Vec<[f64; 2]>,
+    /// −A⁺ with moment unknowns scaled back to N·m: 3E × 3n.
+    solve: DMatrix<f64>,
+}
+
+/// Pairs of modules whose centres are one diameter apart within `tolerance`·d.
+pub fn infer_docks(positions: &[[f64; 2]], diameter: f64, tolerance: f64) -> Vec<[usize; 2]> {
+    let mut pairs = Vec::new();
+    for a in 0..positions.len() {
+        for b in a + 1..positions.len() {
+            let d = (positions[b][0] - positions[a][0]).hypot(positions[b][1] - positions[a][1]);
+            if (d - diameter).abs() <= tolerance * diameter {
+                pairs.push([a, b]);
+            }
+        }
+    }
+    pairs
+}
+
+/// Whether the pairs connect all `n` modules.
+fn connected(n: usize, pairs: &[[usize; 2]]) -> bool {
+    let mut seen = vec![false; n];
+    let mut stack = vec![0];
+    seen[0] = true;
+    while let Some(j) = stack.pop() {
+        for p in pairs {
+            let other = if p[0] == j {
+                p[1]
+            } else if p[1] == j {
+                p[0]
+            } else {
+                continue;
+            };
+            if !seen[other] {
+                seen[other] = true;
+                stack.push(other);
+            }
+        }
+    }
+    seen.into_iter().all(|s| s)
+}
+
+impl DockGraph {
+    /// Builds the graph for modules at `positions` (structure frame, m) of diameter `diameter` m.
+    ///
+    /// Errors when a pair names a missing module, pairs a module with itself, or the docks do
+    /// not connect every module (a single rigid body needs a connected dock graph).
+    pub fn new(
+        positions: &[[f64; 2]],
+        pairs: &[[usize; 2]],
+        diameter: f64,
+    ) -> Result<DockGraph, PhysicsError> {
+        let n = positions.len();
+        let bad = |message: String| PhysicsError::Structure { message };
+        let mut sorted = Vec::with_capacity(pairs.len());
+        for &[a, b] in pairs {
+            if a >= n || b >= n || a == b {
+                return Err(bad(format!(
+                    "dock [{a}, {b}] does not join two of the {n} modules"
+                )));
+            }
+            sorted.push([a.min(b), a.max(b)]);
+        }
+        sorted.sort_unstable();
+        sorted.dedup();
+        if n > 1 && !connected(n, &sorted) {
+            return Err(bad(
+                "the docks do not connect every module into one structure".into(),
+            ));
+        }
+        let lever = 0.5 * diameter;
+        let e = sorted.len();
+        let mut a = DMatrix::<f64>::zeros(3 * n, 3 * e);
+        let mut axes = Vec::with_capacity(e);
+        for (k, &[ia, ib]) in sorted.iter().enumerate() {
+            let (ra, rb) = (positions[ia], positions[ib]);
+            let mid = [0.5 * (ra[0] + rb[0]), 0.5 * (ra[1] + rb[1])];
+            for (node, sign) in [(ib, 1.0), (ia, -1.0)] {
+                let arm = [mid[0] - positions[node][0], mid[1] - positions[node][1]];
+                a[(3 * node, 3 * k)] = sign;
+                a[(3 * node + 1, 3 * k + 1)] = sign;
+                // τ + arm × f, with the moment unknown scaled by the lever.
+                a[(3 * node + 2, 3 * k)] = -sign * arm[1];
+                a[(3 * node + 2, 3 * k + 1)] = sign * arm[0];
+                a[(3 * node + 2, 3 * k + 2)] = sign * lever;
+            }
+            let len = (rb[0] - ra[0]).hypot(rb[1] - ra[1]);
+            axes.push([(rb[0] - ra[0]) / len, (rb[1] - ra[1]) / len]);
+        }
+        let mut solve = if e == 0 {
+            DMatrix::zeros(0, 3 * n)
+        } else {
+            -a.pseudo_inverse(1e-12)
+                .map_err(|m| bad(format!("dock statics: {m}")))?
+        };
+        for k in 0..e {
+            for c in 0..3 * n {
+                solve[(3 * k + 2, c)] *= lever;
+            }
+        }
+        Ok(DockGraph {
+            pairs: sorted,
+            axes,
+            solve,
+        })
+    }
+
+    /// Dock loads for node wrenches `wrenches` (structure frame: N, N, N·m about each centre); writes `out`.
+    pub fn loads(&self, wrenches: &[[f64; 3]], out: &mut [DockLoad]) {
+        for (k, load) in out.iter_mut().enumerate() {
+            let mut w = [0.0; 3];
+            for (r, wk) in w.iter_mut().enumerate() {
+                let row = 3 * k + r;
+                *wk = wrenches
+                    .iter()
+                    .enumerate()
+                    .map(|(j, wj)| {
+                        self.solve[(row, 3 * j)] * wj[0]
+                            + self.solve[(row, 3 * j + 1)] * wj[1]
+                            + self.solve[(row, 3 * j + 2)] * wj[2]
+                    })
+                    .sum();
+            }
+            let u = self.axes[k];
+            *load = DockLoad {
+                tension: -(w[0] * u[0] + w[1] * u[1]),
+                shear_torque: w[2].abs(),
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_chain_carries_the_end_loads_exactly() {
+        // Three modules on the x axis; the end modules pulled outwards by 1 N, the middle held.
+        let p = [[-0.1, 0.0], [0.0, 0.0], [0.1, 0.0]];
+        let g = DockGraph::new(&p, &infer_docks(&p, 0.1, 0.01), 0.1).unwrap();
+        assert_eq!(g.pairs, vec![[0, 1], [1, 2]]);
+        let mut out = [DockLoad::default(); 2];
+        g.loads(
+            &[[-1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]],
+            &mut out,
+        );
+        for l in out {
+            assert!((l.tension - 1.0).abs() < 1e-9, "{l:?}");
+            assert!(l.shear_torque < 1e-9);
+        }
+        // A sideways force on module 2 balanced at module 0: the moment grows towards module 0.
+        g.loads(
+            &[[0.0, -1.0, -0.2], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            &mut out,
+        );
+        assert!((out[1].shear_torque - 0.05).abs() < 1e-9, "{:?}", out[1]);
+        assert!((out[0].shear_torque - 0.15).abs() < 1e-9, "{:?}", out[0]);
+    }
+
+    #[test]
+    fn a_ring_splits_its_load_symmetrically_and_a_disconnected_set_is_rejected() {
+        let d = 0.1;
+        let p: Vec<[f64; 2]> = (0..6)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::FRAC_PI_3;
+                [d * a.cos(), d * a.sin()]
+            })
+            .collect();
+        let pairs = infer_docks(&p, d, 0.01);
+        assert_eq!(pairs.len(), 6);
+        let g = DockGraph::new(&p, &pairs, d).unwrap();
+        // Opposite modules 0 and 3 pulled apart: both paths around the ring share the load.
+        let mut w = vec![[0.0; 3]; 6];
+        w[0] = [1.0, 0.0, 0.0];
+        w[3] = [-1.0, 0.0, 0.0];
+        let mut out = vec![DockLoad::default(); 6];
+        g.loads(&w, &mut out);
+        let t01 = out[g.pairs.iter().position(|p| *p == [0, 1]).unwrap()];
+        let t05 = out[g.pairs.iter().position(|p| *p == [0, 5]).unwrap()];
+        assert!((t01.tension - t05.tension).abs() < 1e-9);
+        assert!((t01.shear_torque - t05.shear_torque).abs() < 1e-9);
+        assert!(t01.tension > 0.0);
+        let far = [[0.0, 0.0], [0.1, 0.0], [0.5, 0.0]];
+        assert!(DockGraph::new(&far, &infer_docks(&far, 0.1, 0.01), 0.1).is_err());
+    }
+}
