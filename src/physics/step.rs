@@ -270,10 +270,9 @@ impl DynamicStructure {
     fn account_body(&mut self, before: &BodyState, after: &BodyState) {
         let mass = [self.mass, self.mass, self.inertia];
         let ledger = &mut self.totals.energy;
-        for k in 0..3 {
-            let (v0, v1) = (before.twist[k], after.twist[k]);
-            ledger.body_kinetic += 0.5 * mass[k] * (v1 * v1 - v0 * v0);
-            ledger.body_numerical += 0.5 * mass[k] * (v1 - v0) * (v1 - v0);
+        for ((m, v0), v1) in mass.iter().zip(before.twist).zip(after.twist) {
+            ledger.body_kinetic += 0.5 * m * (v1 * v1 - v0 * v0);
+            ledger.body_numerical += 0.5 * m * (v1 - v0) * (v1 - v0);
         }
     }
 

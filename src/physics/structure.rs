@@ -19,7 +19,7 @@ use super::motor::{MotorModel, SpeedLoop};
 use super::object::{ObjectShape, ObjectSpec};
 use super::traction::{Grip, WheelContact};
 use super::{PhysicsError, PhysicsSettings};
-use crate::formation::DOCK_TOLERANCE;
+use crate::formation::{Formation, DOCK_TOLERANCE};
 
 /// The object's body in the world.
 pub(super) struct ObjectBody {
@@ -312,6 +312,37 @@ impl DynamicStructure {
             collider,
             inertia,
         })
+    }
+
+    /// A plant for a formation that has headings: its positions, wheel radius, docks and module
+    /// diameter (which overrides `settings.module_diameter`); the other arguments as in [`Self::new`].
+    pub fn from_formation(
+        formation: &Formation,
+        settings: &PhysicsSettings,
+        initial_pose: [f64; 3],
+        carried_payload: f64,
+        object: Option<ObjectSpec>,
+    ) -> Result<DynamicStructure, PhysicsError> {
+        let headings = formation
+            .headings()
+            .ok_or_else(|| PhysicsError::Structure {
+                message: format!("formation \"{}\" has no wheel headings", formation.name),
+            })?;
+        let settings = PhysicsSettings {
+            module_diameter: formation.module_diameter,
+            ..settings.clone()
+        };
+        let docks: Vec<[usize; 2]> = formation.docks.iter().map(|&(a, b)| [a, b]).collect();
+        Self::new(
+            &formation.positions(),
+            &headings,
+            formation.wheel_radius,
+            &settings,
+            initial_pose,
+            carried_payload,
+            object,
+        )?
+        .with_docks(&docks)
     }
 
     /// Replaces the inferred docks by explicit pairs of module indices (e.g. a formation's `docks`).

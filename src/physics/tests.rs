@@ -14,7 +14,8 @@ pub(super) fn rectangle() -> (Vec<[f64; 2]>, Vec<f64>) {
             p.push([x, y]);
         }
     }
-    (p, vec![2.094, 0.0, 1.047, 1.047, 3.1416, 2.094])
+    let degrees = [120.0f64, 0.0, 60.0, 60.0, 180.0, 120.0];
+    (p, degrees.iter().map(|d| d.to_radians()).collect())
 }
 
 /// Ω = M V for a structure-frame twist V.
@@ -270,4 +271,45 @@ fn bad_inputs_are_rejected() {
     let loaded = DynamicStructure::new(&p, &th, R, &s, [0.0; 3], 1.2, None).unwrap();
     assert!((loaded.mass() - heavy.mass() - 1.2).abs() < 1e-12);
     assert!(loaded.inertia() > heavy.inertia());
+}
+
+#[test]
+fn a_formation_builds_the_same_plant() {
+    let f = crate::formation::families::grid(2, 3).unwrap();
+    assert!(
+        DynamicStructure::from_formation(&f, &PhysicsSettings::default(), [0.0; 3], 0.0, None)
+            .is_err()
+    );
+    let (p, th) = rectangle();
+    // grid(2, 3) lists its modules in its own order: match headings by position.
+    let headings: Vec<f64> = f
+        .positions()
+        .iter()
+        .map(|q| {
+            th[p.iter()
+                .position(|r| (r[0] - q[0]).hypot(r[1] - q[1]) < 1e-9)
+                .unwrap()]
+        })
+        .collect();
+    let mut a = DynamicStructure::from_formation(
+        &f.with_headings(&headings),
+        &PhysicsSettings::default(),
+        [0.0; 3],
+        0.0,
+        None,
+    )
+    .unwrap();
+    assert_eq!(a.docks().len(), 7);
+    let mut b = plant(&PhysicsSettings::default());
+    let v = [0.02, 0.01, 0.1];
+    let (wa, wb) = (speeds(&f.positions(), &headings, v), speeds(&p, &th, v));
+    for _ in 0..100 {
+        a.advance(&wa, DT).unwrap();
+        b.advance(&wb, DT).unwrap();
+    }
+    let (pa, pb) = (a.pose(), b.pose());
+    assert!(
+        (pa[0] - pb[0]).hypot(pa[1] - pb[1]) < 1e-9 && (pa[2] - pb[2]).abs() < 1e-9,
+        "{pa:?} vs {pb:?}"
+    );
 }

@@ -101,35 +101,35 @@ fn body_twist(
 ) -> [f64; 3] {
     let mut a = [[0.0; 3]; 3];
     let mut b = [0.0; 3];
-    for k in 0..3 {
-        a[k][k] = mass[k] / h;
-        b[k] = mass[k] * twist[k] / h;
+    for (k, (row, bk)) in a.iter_mut().zip(b.iter_mut()).enumerate() {
+        row[k] = mass[k] / h;
+        *bk = mass[k] * twist[k] / h;
     }
     for (w, g) in wheels.iter().zip(grip) {
-        for r in 0..3 {
-            for c in 0..3 {
-                a[r][c] += w.lateral_damping * w.lateral[r] * w.lateral[c];
-            }
-        }
-        match g {
+        add_outer(&mut a, w.lateral_damping, w.lateral);
+        // Sticking: F = κ (R a − j·V⁺) puts κ j jᵀ on the left and κ R a j on the right.
+        let force = match g {
             Grip::Stick => {
                 let kappa = sticking_gain(w, radius);
-                for r in 0..3 {
-                    b[r] += kappa * radius * w.free_speed * w.drive[r];
-                    for c in 0..3 {
-                        a[r][c] += kappa * w.drive[r] * w.drive[c];
-                    }
-                }
+                add_outer(&mut a, kappa, w.drive);
+                kappa * radius * w.free_speed
             }
-            Grip::SlipForward | Grip::SlipBackward => {
-                let f = sliding_force(w, *g);
-                for r in 0..3 {
-                    b[r] += f * w.drive[r];
-                }
-            }
+            Grip::SlipForward | Grip::SlipBackward => sliding_force(w, *g),
+        };
+        for (bk, dk) in b.iter_mut().zip(w.drive) {
+            *bk += force * dk;
         }
     }
     solve3(a, b)
+}
+
+/// a += k x xᵀ.
+fn add_outer(a: &mut [[f64; 3]; 3], k: f64, x: [f64; 3]) {
+    for (row, xr) in a.iter_mut().zip(x) {
+        for (v, xc) in row.iter_mut().zip(x) {
+            *v += k * xr * xc;
+        }
+    }
 }
 
 /// κ_i = C_i / (1 + C_i R β_i), N·s/m.
@@ -282,7 +282,7 @@ mod tests {
     #[test]
     fn gentle_drive_sticks_and_hard_fight_slides() {
         let (h, r, mass) = (0.002, 0.028, [0.76, 0.76, 0.002]);
-        let dirs = [[1.0, 0.0, 0.05], [0.0, 1.0, -0.08], [-0.7071, 0.7071, 0.03]];
+        let dirs = [[1.0, 0.0, 0.05], [0.0, 1.0, -0.08], [-0.6, 0.8, 0.03]];
         // Wheel speeds consistent with rest: tiny forces, all stick.
         let wheels: Vec<_> = dirs.iter().map(|&d| wheel(d, 2.0, 0.01)).collect();
         let mut grip = vec![Grip::Stick; 3];
