@@ -27,6 +27,13 @@
 //!   ground friction, touching the modules only through rapier contacts.
 //! - **Ledger** ([`ledger`]): electrical energy, copper loss and every other term, closing exactly.
 //!
+//! What the defaults imply (see the tests): the paper's magnets are weak next to the wheels'
+//! μN ≈ 2 N. Driving the 2×3 rectangle on a figure-eight at up to ≈ 0.05 m/s peaks near 7 N·mm
+//! of the 8.39 N·mm dock limit; three wheels pushing against each other break a dock at once,
+//! and a hexagon ring pushing a 0.3 kg cylinder (μ = 0.4, 1.2 N of friction) overloads its
+//! docks while still caging it. The gearbox and axle friction dominate the electrical energy,
+//! so the joules track Σω² closely.
+//!
 //! Plant-shaped API: [`DynamicStructure::new`], then [`DynamicStructure::advance`] once per
 //! control period with the wheel-speed setpoints Ω (rad/s); it returns a [`DynamicStep`].
 //! Deterministic: rapier's `enhanced-determinism`, no threads, no hash-order dependence; the

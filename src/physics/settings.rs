@@ -191,16 +191,8 @@ impl PhysicsSettings {
             field,
             message,
         };
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-            bad(
-                ".".into(),
-                format!(
-                    "malformed JSON at line {}, column {}: {e}",
-                    e.line(),
-                    e.column()
-                ),
-            )
-        })?;
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| bad(".".into(), syntax_message(&e)))?;
         if !value.is_object() {
             return Err(bad(".".into(), "expected a JSON object".into()));
         }
@@ -222,6 +214,15 @@ impl PhysicsSettings {
     pub fn normal_force(&self, payload_share: f64) -> f64 {
         self.gravity * (self.module_mass + payload_share)
     }
+}
+
+/// A JSON syntax error with its position.
+fn syntax_message(e: &serde_json::Error) -> String {
+    format!(
+        "malformed JSON at line {}, column {}: {e}",
+        e.line(),
+        e.column()
+    )
 }
 
 /// The field named in serde's "unknown field `x`, expected ..." message.

@@ -50,6 +50,18 @@ struct BodyState {
     twist: [f64; 3],
 }
 
+/// World position, drive and lateral directions of the wheel at `r` (structure frame) driving along `drive`.
+fn wheel_frame(st: &BodyState, r: [f64; 2], drive: [f64; 2]) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    let (s, c) = st.angle.sin_cos();
+    let arm = rotate(r, s, c);
+    let e = rotate(drive, s, c);
+    (
+        [st.origin[0] + arm[0], st.origin[1] + arm[1]],
+        e,
+        [-e[1], e[0]],
+    )
+}
+
 impl DynamicStructure {
     /// Runs one control period of `dt_control` s with these wheel-speed setpoints (rad/s, one per module).
     ///
@@ -115,22 +127,13 @@ impl DynamicStructure {
         }
     }
 
-    /// World position, drive and lateral directions of wheel `i` at state `st`.
-    fn wheel_frame(&self, st: &BodyState, i: usize) -> ([f64; 2], [f64; 2], [f64; 2]) {
-        let (s, c) = st.angle.sin_cos();
-        let r = rotate(self.positions[i], s, c);
-        let p = [st.origin[0] + r[0], st.origin[1] + r[1]];
-        let e = rotate(self.drive[i], s, c);
-        (p, e, [-e[1], e[0]])
-    }
-
     /// The wheels' contacts for the traction solve, after their PI loops set the voltages.
     fn prepare_wheels(&mut self, setpoints: &[f64], st: &BodyState) {
         let s = &self.settings;
         let h = self.h;
         self.wheels.clear();
         for (i, &setpoint) in setpoints.iter().enumerate() {
-            let (p, e, nrm) = self.wheel_frame(st, i);
+            let (p, e, nrm) = wheel_frame(st, self.positions[i], self.drive[i]);
             let a = [p[0] - st.com[0], p[1] - st.com[1]];
             let drive = [e[0], e[1], a[0] * e[1] - a[1] * e[0]];
             let lateral = [nrm[0], nrm[1], a[0] * nrm[1] - a[1] * nrm[0]];
@@ -160,12 +163,11 @@ impl DynamicStructure {
 
     /// Puts the wheel forces on the structure and the ground friction on the object.
     fn apply_forces(&mut self, sol: &TractionSolution, st: &BodyState) -> ([f64; 2], f64) {
-        let n = self.positions.len();
-        let frames: Vec<_> = (0..n).map(|i| self.wheel_frame(st, i)).collect();
         let b = &mut self.world.bodies[self.body];
         b.reset_forces(true);
         b.reset_torques(true);
-        for (i, (p, e, nrm)) in frames.into_iter().enumerate() {
+        for (i, (&r, &drive)) in self.positions.iter().zip(&self.drive).enumerate() {
+            let (p, e, nrm) = wheel_frame(st, r, drive);
             let (f, l) = (sol.traction[i], sol.lateral[i]);
             let force = Vector::new(f * e[0] + l * nrm[0], f * e[1] + l * nrm[1]);
             b.add_force_at_point(force, Vector::new(p[0], p[1]), true);

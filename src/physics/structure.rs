@@ -71,13 +71,11 @@ pub struct DynamicStructure {
     pub(super) wrenches: Vec<[f64; 3]>,
 }
 
-fn check_inputs(
+/// Sizes, finiteness and overlaps of the modules (`diameter` in m).
+fn check_modules(
     positions: &[[f64; 2]],
     headings: &[f64],
-    wheel_radius: f64,
-    settings: &PhysicsSettings,
-    initial_pose: [f64; 3],
-    carried_payload: f64,
+    diameter: f64,
 ) -> Result<(), PhysicsError> {
     let bad = |message: String| PhysicsError::Structure { message };
     if positions.is_empty() {
@@ -98,29 +96,35 @@ fn check_inputs(
     {
         return Err(bad("positions and headings must be finite".into()));
     }
-    if initial_pose.iter().any(|v| !v.is_finite()) {
-        return Err(bad(format!("initial pose {initial_pose:?} must be finite")));
-    }
-    if !(wheel_radius.is_finite() && wheel_radius > 0.0) {
-        return Err(bad(format!("wheel radius {wheel_radius} must be > 0")));
-    }
-    let d = settings.module_diameter;
     for a in 0..positions.len() {
         for b in a + 1..positions.len() {
             let dist = (positions[b][0] - positions[a][0]).hypot(positions[b][1] - positions[a][1]);
-            if dist < d * (1.0 - DOCK_TOLERANCE) {
+            if dist < diameter * (1.0 - DOCK_TOLERANCE) {
                 return Err(bad(format!(
-                    "modules {a} and {b} overlap: centres {dist:.4} m apart, closer than the diameter {d} m"
+                    "modules {a} and {b} overlap: centres {dist:.4} m apart, closer than the diameter {diameter} m"
                 )));
             }
         }
     }
-    let max = settings.max_payload_per_module * positions.len() as f64;
-    if !(carried_payload.is_finite() && carried_payload >= 0.0 && carried_payload <= max) {
-        return Err(PhysicsError::Payload {
-            mass: carried_payload,
-            max,
-        });
+    Ok(())
+}
+
+/// The wheel radius (m), the initial pose and the carried payload (kg, at most `max`).
+fn check_scalars(
+    wheel_radius: f64,
+    pose: [f64; 3],
+    payload: f64,
+    max: f64,
+) -> Result<(), PhysicsError> {
+    let bad = |message: String| PhysicsError::Structure { message };
+    if pose.iter().any(|v| !v.is_finite()) {
+        return Err(bad(format!("initial pose {pose:?} must be finite")));
+    }
+    if !(wheel_radius.is_finite() && wheel_radius > 0.0) {
+        return Err(bad(format!("wheel radius {wheel_radius} must be > 0")));
+    }
+    if !(payload.is_finite() && (0.0..=max).contains(&payload)) {
+        return Err(PhysicsError::Payload { mass: payload, max });
     }
     Ok(())
 }
@@ -182,15 +186,10 @@ impl DynamicStructure {
         object: Option<ObjectSpec>,
     ) -> Result<DynamicStructure, PhysicsError> {
         settings.validate()?;
-        check_inputs(
-            positions,
-            headings,
-            wheel_radius,
-            settings,
-            initial_pose,
-            carried_payload,
-        )?;
+        check_modules(positions, headings, settings.module_diameter)?;
         let n = positions.len();
+        let max_payload = settings.max_payload_per_module * n as f64;
+        check_scalars(wheel_radius, initial_pose, carried_payload, max_payload)?;
         let h = 1.0 / settings.motor_rate;
         let share = carried_payload / n as f64;
         let module_mass = settings.module_mass + share;

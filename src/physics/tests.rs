@@ -313,3 +313,31 @@ fn a_formation_builds_the_same_plant() {
         "{pa:?} vs {pb:?}"
     );
 }
+
+#[test]
+fn a_thousandfold_stiffer_tyre_stays_stable_at_the_motor_step() {
+    // traction_slip_speed 5 µm/s: C h / m ≈ 1.6e4 per module, far past explicit stability.
+    let stiff = PhysicsSettings {
+        traction_slip_speed: 5e-6,
+        ..PhysicsSettings::default()
+    };
+    let (p, th) = rectangle();
+    let mut a = plant(&stiff);
+    let mut b = plant(&PhysicsSettings::default());
+    for k in 0..500 {
+        let w = speeds(&p, &th, figure_eight(k as f64 * DT));
+        let sa = a.advance(&w, DT).unwrap();
+        b.advance(&w, DT).unwrap();
+        assert!(
+            sa.twist.iter().all(|v| v.abs() < 1.0),
+            "blew up at period {k}: {:?}",
+            sa.twist
+        );
+    }
+    let (pa, pb) = (a.pose(), b.pose());
+    assert!(
+        (pa[0] - pb[0]).hypot(pa[1] - pb[1]) < 1e-3,
+        "{pa:?} vs {pb:?}"
+    );
+    assert!(a.totals().energy.wheel_residual().abs() < 1e-9 * a.totals().energy.electrical);
+}
