@@ -19,6 +19,7 @@ pub mod control;
 pub mod formation;
 pub mod io;
 pub mod kinematics;
+pub mod linalg;
 pub mod objective;
 pub mod optimize;
 pub mod plot;

@@ -11,6 +11,7 @@
 use faer::Mat;
 
 use crate::kinematics;
+use crate::linalg::{sym3_add_outer, sym3_eigenvalues, Sym3};
 
 /// Above this condition number the fast Gram path hands over to the SVD (relative error ≲ 1e-11).
 pub const FAST_PATH_MAX_COND: f64 = 100.0;
@@ -119,7 +120,7 @@ impl Objective {
 
     /// R² G = Σ m̂_i m̂_iᵀ as [g00, g01, g02, g11, g12, g22] (m̂_i = R·m_i, units 1, 1, m).
     #[inline]
-    pub fn scaled_gram(&self, theta: &[f64]) -> [f64; 6] {
+    pub fn scaled_gram(&self, theta: &[f64]) -> Sym3 {
         debug_assert_eq!(theta.len(), self.x.len());
         let mut g = [0.0; 6];
         // Sines and cosines a block at a time (a loop without reductions, which vectorizes),
@@ -133,13 +134,7 @@ impl Objective {
             let (sb, cb) = (&mut sb[..chunk.len()], &mut cb[..chunk.len()]);
             sin_cos_block(chunk, sb, cb);
             for (((&s, &c), &x), &y) in sb.iter().zip(cb.iter()).zip(xs).zip(ys) {
-                let k = x * s - y * c;
-                g[0] += c * c;
-                g[1] += c * s;
-                g[2] += c * k;
-                g[3] += s * s;
-                g[4] += s * k;
-                g[5] += k * k;
+                sym3_add_outer(&mut g, kinematics::unit_row([x, y], s, c));
             }
         }
         g
@@ -314,108 +309,6 @@ pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
     cond_floor + n / (2.0 * wheel_radius * wheel_radius)
 }
 
-/// Eigenvalues λ₁ ≥ λ₂ ≥ λ₃ of the symmetric 3×3 matrix [a00, a01, a02, a11, a12, a22].
-///
-/// The trigonometric (Cardano) form gives the root that is well separated — λ₁ when the
-/// angle φ = acos(det(B)/2)/3 is below π/6, else λ₃ — to a few ε·‖A‖ (the acos is
-/// ill-conditioned only for the coalescing pair). Its eigenvector v is the largest cross product of
-/// two rows of A − λI; the other two eigenvalues are those of A compressed to v⊥, a 2×2 problem
-/// whose half-difference √(h² + c01²) stays accurate when they coincide (as λ₁ and λ₂ do at the
-/// optimum of f).
-#[inline]
-pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
-    let [a00, a01, a02, a11, a12, a22] = a;
-    let q = (a00 + a11 + a22) / 3.0;
-    let (b00, b11, b22) = (a00 - q, a11 - q, a22 - q);
-    let p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12);
-    if p2 <= (f64::EPSILON * q).powi(2) {
-        return [q, q, q];
-    }
-    let p = (p2 / 6.0).sqrt();
-    let det_b = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
-        + a02 * (a01 * a12 - b11 * a02);
-    let r = (det_b / (2.0 * p * p * p)).clamp(-1.0, 1.0);
-    // The roots are q + 2p·c with 4c³ − 3c = r (c = cos φ, cos(φ ± 2π/3)). The isolated one is the
-    // largest when r ≥ 0 (φ < π/6), else the smallest; by symmetry c(−r) = −c(r), so solve for
-    // |r| on [√3/2, 1]: a degree-5 least-squares fit of c(|r|) (error < 6e-7) and one Halley step
-    // (cubic convergence, to rounding), cheaper than acos and cos.
-    let top_isolated = r >= 0.0;
-    let ar = r.abs();
-    let mut c = 0.866_025_975_118_050_2
-        + ar * (0.166_622_688_717_669_1
-            + ar * (-0.047_554_202_376_050_105
-                + ar * (0.021_978_823_880_043_387
-                    + ar * (-0.009_054_930_881_651_118 + ar * 0.001_982_080_980_308_356_4))));
-    let f = c * (4.0 * c * c - 3.0) - ar;
-    let fp = 12.0 * c * c - 3.0;
-    c -= 2.0 * f * fp / (2.0 * fp * fp - f * 24.0 * c);
-    let lam = if top_isolated {
-        q + 2.0 * p * c
-    } else {
-        q - 2.0 * p * c
-    };
-    // Eigenvector of the isolated root: null vector of A − λI.
-    let r0 = [a00 - lam, a01, a02];
-    let r1 = [a01, a11 - lam, a12];
-    let r2 = [a02, a12, a22 - lam];
-    let mut v = cross(r0, r1);
-    for c in [cross(r0, r2), cross(r1, r2)] {
-        if dot(c, c) > dot(v, v) {
-            v = c;
-        }
-    }
-    let vv = dot(v, v);
-    let (hi, lo) = if vv > 0.0 && vv.is_finite() {
-        // Orthogonal basis (e, f) of v⊥, unnormalized: e = v × k̂ (k̂ a unit axis not close to v),
-        // f = v × e, so |f|² = |v|²|e|². The 2×2 compression of A has entries eᵀAe/|e|²,
-        // eᵀAf/(|e||f|), fᵀAf/|f|², and its eigenvalues are mid ± rad with mid = (tr A − λ)/2.
-        let pick = if v[0] * v[0] < 0.36 * vv {
-            [1.0, 0.0, 0.0]
-        } else {
-            [0.0, 1.0, 0.0]
-        };
-        let e = cross(v, pick);
-        let f = cross(v, e);
-        let mul = |x: [f64; 3]| {
-            [
-                a00 * x[0] + a01 * x[1] + a02 * x[2],
-                a01 * x[0] + a11 * x[1] + a12 * x[2],
-                a02 * x[0] + a12 * x[1] + a22 * x[2],
-            ]
-        };
-        let (ae, af) = (mul(e), mul(f));
-        let (eae, eaf, faf) = (dot(e, ae), dot(e, af), dot(f, af));
-        // rad = √(h² + c01²) with h = (eᵀAe/|e|² − fᵀAf/|f|²)/2, c01 = eᵀAf/(|e||f|), |f|² = |v|²|e|².
-        let h = 0.5 * (eae * vv - faf);
-        let rad = (h * h + eaf * eaf * vv).sqrt() / (vv * dot(e, e));
-        let mid = 0.5 * (3.0 * q - lam);
-        (mid + rad, mid - rad)
-    } else {
-        // A − λI has rank ≤ 1: the other two eigenvalues coincide.
-        let other = 0.5 * (3.0 * q - lam);
-        (other, other)
-    };
-    if top_isolated {
-        [lam, hi, lo]
-    } else {
-        [hi, lo, lam]
-    }
-}
-
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -487,39 +380,6 @@ mod tests {
                 "{i}"
             );
         }
-    }
-
-    #[test]
-    fn eigenvalues_are_accurate_for_rotated_double_roots() {
-        // Q diag(λ) Qᵀ with a double top pair and a double bottom pair, rotated off the axes.
-        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
-        let (c2, s2) = (1.1f64.cos(), 1.1f64.sin());
-        let q = [[c, -s * c2, s * s2], [s, c * c2, -c * s2], [0.0, s2, c2]];
-        for lam in [
-            [3827.0, 3827.0, 76.5],
-            [3827.0, 76.5, 76.5],
-            [5.0, 5.0 - 1e-7, 1.0],
-        ] {
-            let m = |i: usize, j: usize| (0..3).map(|k| q[i][k] * lam[k] * q[j][k]).sum::<f64>();
-            let e = sym3_eigenvalues([m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)]);
-            for k in 0..3 {
-                assert!((e[k] - lam[k]).abs() < 1e-12 * lam[0], "{e:?} vs {lam:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn eigenvalues_of_diagonal_and_double_cases() {
-        let e = sym3_eigenvalues([3.0, 0.0, 0.0, 3.0, 0.0, 0.5]);
-        assert!(
-            (e[0] - 3.0).abs() < 1e-14 && (e[1] - 3.0).abs() < 1e-14 && (e[2] - 0.5).abs() < 1e-14
-        );
-        let e = sym3_eigenvalues([2.0, 0.0, 0.0, 0.1, 0.0, 0.1]);
-        assert!(
-            (e[0] - 2.0).abs() < 1e-14 && (e[1] - 0.1).abs() < 1e-14 && (e[2] - 0.1).abs() < 1e-14
-        );
-        let e = sym3_eigenvalues([1.0, 0.0, 0.0, 1.0, 0.0, 1.0]);
-        assert_eq!(e, [1.0, 1.0, 1.0]);
     }
 
     #[test]

@@ -309,7 +309,7 @@ mod tests {
         let bad = check("r.json", &f, &[0.0; 6], None);
         assert_eq!(bad.evaluation.rank, 2);
         assert!(bad.failure.is_some());
-        let t = crate::optimize::tangential(&Objective::new(&f.positions(), f.wheel_radius));
+        let t = crate::kinematics::tangential_headings(&f.positions());
         let good = check("r.json", &f, &t, None);
         assert!(good.failure.is_none(), "{good:?}");
         let strict = check("r.json", &f, &t, Some(2.0));

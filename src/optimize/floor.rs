@@ -1,7 +1,7 @@
 //! The structured polish: f restricted to its energy floor σ_max² = n/(2R²).
 //!
 //! With u_i = 2θ_i, w_i = e^{j u_i} and p_i = x_i + j y_i (structure frame), G = MᵀM satisfies
-//! R²G ≼ (n/2)·I exactly when (DESIGN.md §4: the translation block has trace n)
+//! R²G ≼ (n/2)·I exactly when (the translation block of R²G has trace n, docs/design.md#the-floor)
 //!
 //! ```text
 //! Σ w_i = 0,    Σ p̄_i w_i = Σ p_i,    K = Σ k_i² = ½(Σ|p_i|² − Re Σ p̄_i² w_i) ≤ n/2.
@@ -21,27 +21,8 @@
 // Small dense linear algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
-use super::sqp::{solve_small, SeparableEval, SeparableProblem, MAX_CONSTRAINTS};
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct C {
-    re: f64,
-    im: f64,
-}
-
-impl C {
-    #[inline]
-    fn mul(self, o: C) -> C {
-        C {
-            re: self.re * o.re - self.im * o.im,
-            im: self.re * o.im + self.im * o.re,
-        }
-    }
-    #[inline]
-    fn abs(self) -> f64 {
-        (self.re * self.re + self.im * self.im).sqrt()
-    }
-}
+use super::sqp::{SeparableEval, SeparableProblem, MAX_CONSTRAINTS};
+use crate::linalg::{gauss_solve, Complex as C};
 
 /// What the floor problem optimizes.
 #[derive(Debug, Clone)]
@@ -67,16 +48,12 @@ impl FloorProblem {
     pub fn new(positions: &[[f64; 2]]) -> FloorProblem {
         let pc: Vec<C> = positions
             .iter()
-            .map(|p| C {
-                re: p[0],
-                im: -p[1],
-            })
+            .map(|p| C::new(p[0], p[1]).conj())
             .collect();
         let a = pc.iter().map(|&z| z.mul(z)).collect();
-        let sum_p = positions.iter().fold(C { re: 0.0, im: 0.0 }, |s, p| C {
-            re: s.re + p[0],
-            im: s.im + p[1],
-        });
+        let sum_p = positions
+            .iter()
+            .fold(C::ZERO, |s, p| s.add(C::new(p[0], p[1])));
         let sum_rho2 = positions.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum();
         FloorProblem {
             pc,
@@ -179,7 +156,7 @@ impl FloorProblem {
     /// g_i = a_i + α + β p̄_i for dual variables y = (Re α, Im α, Re β, Im β).
     #[inline]
     fn dual_g(&self, i: usize, y: &[f64; 4]) -> C {
-        let bp = C { re: y[2], im: y[3] }.mul(self.pc[i]);
+        let bp = C::new(y[2], y[3]).mul(self.pc[i]);
         C {
             re: self.a[i].re + y[0] + bp.re,
             im: self.a[i].im + y[1] + bp.im,
@@ -201,7 +178,7 @@ impl FloorProblem {
     #[inline]
     fn term(&self, i: usize, ui: f64) -> Term {
         let (s, co) = super::sin_cos(ui);
-        let w = C { re: co, im: s };
+        let w = C::from_sin_cos(s, co);
         let pw = self.pc[i].mul(w);
         let aw = self.a[i].mul(w);
         let (phi, grad, hess) = match &self.mode {
@@ -248,24 +225,16 @@ pub fn dual_candidate(problem: &FloorProblem, iterations: &mut u64) -> Option<Ve
                 return None;
             }
             let pc = problem.pc[i];
-            let dirs = [
-                C { re: 1.0, im: 0.0 },
-                C { re: 0.0, im: 1.0 },
-                pc,
-                C {
-                    re: -pc.im,
-                    im: pc.re,
-                },
-            ];
+            let dirs = [C::new(1.0, 0.0), C::new(0.0, 1.0), pc, pc.times_j()];
             // ∂|g|/∂y_k = Re(ḡ δ_k)/|g|;  ∂²|g|/∂y_k∂y_l = (Re(δ̄_k δ_l) − ∂_k|g| ∂_l|g|)/|g|.
             let mut d1 = [0.0; 4];
             for k in 0..4 {
-                d1[k] = (g.re * dirs[k].re + g.im * dirs[k].im) / r;
+                d1[k] = g.dot(dirs[k]) / r;
                 grad[k] += d1[k];
             }
             for k in 0..4 {
                 for l in 0..4 {
-                    let dd = dirs[k].re * dirs[l].re + dirs[k].im * dirs[l].im;
+                    let dd = dirs[k].dot(dirs[l]);
                     h[k][l] += (dd - d1[k] * d1[l]) / r;
                 }
             }
@@ -279,7 +248,7 @@ pub fn dual_candidate(problem: &FloorProblem, iterations: &mut u64) -> Option<Ve
             row[k] += 1e-12 * tr;
         }
         let neg = [-grad[0], -grad[1], -grad[2], -grad[3], 0.0];
-        let step = solve_small(h, neg, 4)?;
+        let step = gauss_solve(h, neg, 4)?;
         let slope: f64 = (0..4).map(|k| step[k] * grad[k]).sum();
         let mut t = 1.0;
         let mut improved = false;

@@ -26,6 +26,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
+use crate::kinematics::tangential_headings;
 use crate::objective::{Evaluation, Objective};
 use floor::FloorProblem;
 use problem::HeadingCost;
@@ -357,12 +358,16 @@ fn run_task(
             let u = floor::dual_candidate(floor, &mut it);
             let theta = u
                 .map(|u| u.iter().map(|u| u / 2.0).collect())
-                .unwrap_or_else(|| tangential(objective));
+                .unwrap_or_else(|| tangential_headings(&objective.positions()));
             let mut c = polish_candidate(objective, floor, theta, Origin::Dual, 0, options.polish);
             c.polish_iterations += it;
             return c;
         }
-        Task::Tangential => (tangential(objective), Origin::Tangential, 0),
+        Task::Tangential => (
+            tangential_headings(&objective.positions()),
+            Origin::Tangential,
+            0,
+        ),
         Task::KinkStart(k) => {
             let mut rng = StdRng::seed_from_u64(start_seed(options.seed, 4, k));
             let theta = random_theta(&mut rng, n);
@@ -448,21 +453,6 @@ fn floor_polish(
     let theta: Vec<f64> = u.iter().map(|u| 0.5 * u).collect();
     let value = objective.penalized(&theta);
     Some((theta, value, iterations))
-}
-
-/// Tangential headings θ_i = atan2(r_iy, r_ix) + π/2 (0 for a module on the origin).
-pub fn tangential(objective: &Objective) -> Vec<f64> {
-    objective
-        .positions()
-        .iter()
-        .map(|p| {
-            if p[0] == 0.0 && p[1] == 0.0 {
-                0.0
-            } else {
-                p[1].atan2(p[0]) + PI / 2.0
-            }
-        })
-        .collect()
 }
 
 /// One argmin Nelder-Mead run from `x0` with an axis simplex of size `step` radians.

@@ -10,6 +10,8 @@
 // Small dense linear algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
+use crate::linalg::{gauss_solve, spd_solve_ridged};
+
 /// Largest number of equality constraints a [`SeparableProblem`] may have.
 pub const MAX_CONSTRAINTS: usize = 5;
 
@@ -146,7 +148,7 @@ impl Sqp {
                     s[l][k] = s[k][l];
                 }
             }
-            let mut new_lam = solve_spd(&mut s, rhs, m);
+            let mut new_lam = spd_solve_ridged(&s, rhs, m);
             for i in 0..n {
                 let mut r = ev.grad[i];
                 for k in 0..m {
@@ -246,7 +248,7 @@ fn exact_kkt_step(
             }
         }
     }
-    let new_lam = solve_small(s, rhs, m)?;
+    let new_lam = gauss_solve(s, rhs, m)?;
     for i in 0..n {
         let mut r = ev.grad[i];
         for k in 0..m {
@@ -258,83 +260,6 @@ fn exact_kkt_step(
         }
     }
     Some(new_lam)
-}
-
-/// Gaussian elimination with partial pivoting for an m × m system (m ≤ 5); None if singular.
-pub(crate) fn solve_small(
-    mut a: [[f64; MAX_CONSTRAINTS]; MAX_CONSTRAINTS],
-    mut b: [f64; MAX_CONSTRAINTS],
-    m: usize,
-) -> Option<[f64; MAX_CONSTRAINTS]> {
-    let scale = (0..m)
-        .fold(0.0f64, |acc, i| acc.max(a[i][i].abs()))
-        .max(1e-300);
-    for col in 0..m {
-        let piv = (col..m).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[piv][col].abs() <= 1e-14 * scale {
-            return None;
-        }
-        a.swap(col, piv);
-        b.swap(col, piv);
-        for row in col + 1..m {
-            let f = a[row][col] / a[col][col];
-            for k in col..m {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = [0.0; MAX_CONSTRAINTS];
-    for i in (0..m).rev() {
-        let mut v = b[i];
-        for k in i + 1..m {
-            v -= a[i][k] * x[k];
-        }
-        x[i] = v / a[i][i];
-    }
-    Some(x)
-}
-
-/// Solves the symmetric positive (semi)definite m × m system S x = b by Cholesky with a tiny ridge.
-fn solve_spd(
-    s: &mut [[f64; MAX_CONSTRAINTS]; MAX_CONSTRAINTS],
-    mut b: [f64; MAX_CONSTRAINTS],
-    m: usize,
-) -> [f64; MAX_CONSTRAINTS] {
-    let trace: f64 = (0..m).map(|k| s[k][k]).sum();
-    let ridge = 1e-14 * trace.max(1e-300);
-    for k in 0..m {
-        s[k][k] += ridge;
-    }
-    // In-place Cholesky: lower triangle holds L.
-    for j in 0..m {
-        let mut dj = s[j][j];
-        for k in 0..j {
-            dj -= s[j][k] * s[j][k];
-        }
-        let dj = dj.max(ridge).sqrt();
-        s[j][j] = dj;
-        for i in j + 1..m {
-            let mut v = s[i][j];
-            for k in 0..j {
-                v -= s[i][k] * s[j][k];
-            }
-            s[i][j] = v / dj;
-        }
-    }
-    for i in 0..m {
-        for k in 0..i {
-            b[i] -= s[i][k] * b[k];
-        }
-        b[i] /= s[i][i];
-    }
-    for i in (0..m).rev() {
-        for k in i + 1..m {
-            b[i] -= s[k][i] * b[k];
-        }
-        b[i] /= s[i][i];
-    }
-    b
 }
 
 #[cfg(test)]
