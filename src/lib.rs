@@ -26,6 +26,7 @@ pub mod plot;
 pub mod report;
 pub mod reproduce;
 pub mod sim;
+pub mod spec;
 pub mod sweep;
 pub mod trajectory;
 

@@ -5,6 +5,7 @@
 //! metres, in order, around the origin).
 
 use super::AggregateError;
+use crate::spec::{numbers, split_name, Domain, ParamError, Params};
 
 /// The object to cage.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,47 +70,18 @@ fn inside(p: [f64; 2], v: &[[f64; 2]]) -> bool {
 impl Object {
     /// Parses `cylinder:radius=R` or `polygon:x1,y1,x2,y2,...` (metres).
     pub fn parse(spec: &str) -> Result<Object, AggregateError> {
-        let (name, rest) = spec.split_once(':').unwrap_or((spec, ""));
-        match name.trim() {
-            "cylinder" => {
-                let mut radius = None;
-                for item in rest.split(',').filter(|s| !s.trim().is_empty()) {
-                    let (k, v) = item.split_once('=').ok_or_else(|| {
-                        spec_err(spec, format!("\"{item}\": expected key=value (keys: radius)"))
-                    })?;
-                    if k.trim() != "radius" {
-                        return Err(spec_err(
-                            spec,
-                            format!("unknown parameter \"{}\" (keys: radius)", k.trim()),
-                        ));
-                    }
-                    let r: f64 = v.trim().parse().map_err(|_| {
-                        spec_err(spec, format!("radius \"{}\" is not a number", v.trim()))
-                    })?;
-                    if !(r.is_finite() && r > 0.0) {
-                        return Err(spec_err(spec, format!("radius {r} must be a finite number > 0 (metres)")));
-                    }
-                    radius = Some(r);
-                }
-                let radius = radius.ok_or_else(|| {
-                    spec_err(spec, "give the radius: cylinder:radius=R (metres)")
-                })?;
+        let bad = |e: ParamError| spec_err(spec, e.to_string());
+        match split_name(spec) {
+            ("cylinder", body) => {
+                let params = Params::parse(body, &["radius"]).map_err(bad)?;
+                let radius = params
+                    .number("radius", Domain::Positive)
+                    .map_err(bad)?
+                    .ok_or_else(|| bad(ParamError::missing("radius", "cylinder:radius=R (metres)")))?;
                 Ok(Object::Cylinder { radius })
             }
-            "polygon" => {
-                let nums = rest
-                    .split(',')
-                    .map(|s| {
-                        let v: f64 = s.trim().parse().map_err(|_| {
-                            spec_err(spec, format!("\"{}\" is not a number", s.trim()))
-                        })?;
-                        if v.is_finite() {
-                            Ok(v)
-                        } else {
-                            Err(spec_err(spec, format!("{v} is not finite")))
-                        }
-                    })
-                    .collect::<Result<Vec<f64>, _>>()?;
+            ("polygon", body) => {
+                let nums = numbers(body.unwrap_or("")).map_err(bad)?;
                 if nums.len() % 2 != 0 || nums.len() < 6 {
                     return Err(spec_err(
                         spec,
@@ -122,7 +94,7 @@ impl Object {
                 let vertices: Vec<[f64; 2]> = nums.chunks(2).map(|c| [c[0], c[1]]).collect();
                 Object::polygon(vertices).map_err(|m| spec_err(spec, m))
             }
-            other => Err(spec_err(
+            (other, _) => Err(spec_err(
                 spec,
                 format!("unknown object \"{other}\" (known: cylinder:radius=R, polygon:x1,y1,x2,y2,...)"),
             )),

@@ -11,6 +11,7 @@ use serde::Deserialize;
 
 use super::{AggregateError, Object};
 use crate::formation::DOCK_TOLERANCE;
+use crate::spec::{split_name, ParamError, Params};
 
 /// One lone module's starting pose.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,38 +39,23 @@ pub enum StartSpec {
 impl StartSpec {
     /// Parses `random:seed=S[,n=N]` (or `random`, with the default seed); anything else is a file.
     pub fn parse(spec: &str) -> Result<StartSpec, AggregateError> {
-        let (name, rest) = spec.split_once(':').unwrap_or((spec, ""));
+        let (name, body) = split_name(spec);
         if name != "random" {
             return Ok(StartSpec::File(PathBuf::from(spec)));
         }
-        let err = |m: String| AggregateError::StartSpec {
+        let bad = |e: ParamError| AggregateError::StartSpec {
             spec: spec.to_string(),
-            message: m,
+            message: e.to_string(),
         };
-        let mut seed = crate::optimize::DEFAULT_SEED;
-        let mut n = None;
-        for item in rest.split(',').filter(|s| !s.trim().is_empty()) {
-            let (k, v) = item
-                .split_once('=')
-                .ok_or_else(|| err(format!("\"{item}\": expected key=value (keys: seed, n)")))?;
-            let v: u64 = v.trim().parse().map_err(|_| {
-                err(format!(
-                    "{}: \"{}\" is not a whole number",
-                    k.trim(),
-                    v.trim()
-                ))
-            })?;
-            match k.trim() {
-                "seed" => seed = v,
-                "n" if (1..=1000).contains(&v) => n = Some(v as usize),
-                "n" => return Err(err(format!("n = {v} must be in 1..=1000"))),
-                other => {
-                    return Err(err(format!(
-                        "unknown parameter \"{other}\" (keys: seed, n)"
-                    )))
-                }
-            }
-        }
+        let params = Params::parse(body, &["seed", "n"]).map_err(bad)?;
+        let seed = params
+            .whole("seed", 0..=u64::MAX)
+            .map_err(bad)?
+            .unwrap_or(crate::optimize::DEFAULT_SEED);
+        let n = params
+            .whole("n", 1..=1000)
+            .map_err(bad)?
+            .map(|n| n as usize);
         Ok(StartSpec::Random { seed, n })
     }
 }

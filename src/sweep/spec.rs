@@ -10,6 +10,7 @@ use std::ops::RangeInclusive;
 
 use super::enumerate::{centers, for_each_free, Lattice};
 use crate::formation::{families, Formation, FormationError, DEFAULT_MODULE_DIAMETER};
+use crate::spec::{parse_range, split_name, ParamError, Params};
 
 /// Largest n accepted for the exhaustive families (polyhex n = 12 already has 505,861 shapes).
 pub const MAX_ANIMAL_N: usize = 12;
@@ -83,63 +84,25 @@ impl Spec {
             spec: s.to_string(),
             message: m,
         };
-        let (family, rest) = s
-            .split_once(':')
-            .ok_or_else(|| err("expected FAMILY:PARAMS".into()))?;
-        let params = parse_params(rest).map_err(err)?;
-        let get = |key: &str, min: usize, max: usize| -> Result<RangeInclusive<usize>, SpecError> {
-            let unknown: Vec<&str> = params
-                .iter()
-                .map(|(k, _)| k.as_str())
-                .filter(|k| *k != key)
-                .collect();
-            if !unknown.is_empty() {
-                return Err(err(format!(
-                    "unknown parameter `{}` for {family} (expected `{key}`)",
-                    unknown[0]
-                )));
-            }
-            let (_, r) = params
-                .iter()
-                .find(|(k, _)| k == key)
-                .ok_or_else(|| err(format!("missing parameter `{key}=`")))?;
-            check_range(r, key, min, max).map_err(err)?;
-            Ok(r.clone())
+        let bad = |e: ParamError| err(e.to_string());
+        let (family, Some(body)) = split_name(s) else {
+            return Err(err("expected FAMILY:PARAMS".into()));
+        };
+        // One range-valued key per family (grid has two, or the RxC shorthand).
+        let single = |key: &str, allowed: RangeInclusive<usize>| {
+            let params = Params::parse(Some(body), &[key]).map_err(bad)?;
+            params
+                .range(key, allowed)
+                .map_err(bad)?
+                .ok_or_else(|| bad(ParamError::missing(key, &format!("{family}:{key}=a..b"))))
         };
         match family {
-            "ring" => Ok(Spec::Ring(get("n", 3, MAX_CHAIN_N)?)),
-            "line" => Ok(Spec::Line(get("n", 3, MAX_CHAIN_N)?)),
-            "hexdisc" => Ok(Spec::Hexdisc(get("radius", 1, MAX_HEXDISC_RADIUS)?)),
-            "polyhex" => Ok(Spec::Polyhex(get("n", 3, MAX_ANIMAL_N)?)),
-            "polyomino" => Ok(Spec::Polyomino(get("n", 3, MAX_ANIMAL_N)?)),
-            "grid" => {
-                // `grid:2x3` shorthand.
-                if let Some((a, b)) = rest.split_once('x') {
-                    if !rest.contains('=') {
-                        let rows = parse_value(a).map_err(err)?;
-                        let cols = parse_value(b).map_err(err)?;
-                        check_range(&rows, "rows", 1, MAX_GRID_SIDE).map_err(err)?;
-                        check_range(&cols, "cols", 1, MAX_GRID_SIDE).map_err(err)?;
-                        return grid_spec(rows, cols).map_err(err);
-                    }
-                }
-                for (k, _) in &params {
-                    if k != "rows" && k != "cols" {
-                        return Err(err(format!(
-                            "unknown parameter `{k}` for grid (expected `rows` and `cols`, or RxC)"
-                        )));
-                    }
-                }
-                let find = |key: &str| -> Result<RangeInclusive<usize>, SpecError> {
-                    let (_, r) = params
-                        .iter()
-                        .find(|(k, _)| k == key)
-                        .ok_or_else(|| err(format!("missing parameter `{key}=`")))?;
-                    check_range(r, key, 1, MAX_GRID_SIDE).map_err(err)?;
-                    Ok(r.clone())
-                };
-                grid_spec(find("rows")?, find("cols")?).map_err(err)
-            }
+            "ring" => Ok(Spec::Ring(single("n", 3..=MAX_CHAIN_N)?)),
+            "line" => Ok(Spec::Line(single("n", 3..=MAX_CHAIN_N)?)),
+            "hexdisc" => Ok(Spec::Hexdisc(single("radius", 1..=MAX_HEXDISC_RADIUS)?)),
+            "polyhex" => Ok(Spec::Polyhex(single("n", 3..=MAX_ANIMAL_N)?)),
+            "polyomino" => Ok(Spec::Polyomino(single("n", 3..=MAX_ANIMAL_N)?)),
+            "grid" => grid(body).map_err(bad),
             other => Err(err(format!(
                 "unknown family `{other}` (expected one of {})",
                 FAMILIES.join(", ")
@@ -185,10 +148,30 @@ impl Spec {
     }
 }
 
-fn grid_spec(rows: RangeInclusive<usize>, cols: RangeInclusive<usize>) -> Result<Spec, String> {
+/// `grid:RxC` or `grid:rows=a..b,cols=c..d`, at least one grid of 3 or more modules.
+fn grid(body: &str) -> Result<Spec, ParamError> {
+    let sides = 1..=MAX_GRID_SIDE;
+    let (rows, cols) = match body.split_once('x') {
+        Some((a, b)) if !body.contains('=') => (
+            parse_range("rows", a, sides.clone())?,
+            parse_range("cols", b, sides)?,
+        ),
+        _ => {
+            let params = Params::parse(Some(body), &["rows", "cols"])?;
+            let side = |key: &str| {
+                params
+                    .range(key, sides.clone())?
+                    .ok_or_else(|| ParamError::missing(key, "grid:rows=a..b,cols=c..d or grid:RxC"))
+            };
+            (side("rows")?, side("cols")?)
+        }
+    };
     let any = rows.clone().any(|a| cols.clone().any(|b| a * b >= 3));
     if !any {
-        return Err("every grid in this range has fewer than 3 modules".into());
+        return Err(ParamError::new(
+            "",
+            "every grid in this range has fewer than 3 modules",
+        ));
     }
     Ok(Spec::Grid { rows, cols })
 }
@@ -211,54 +194,6 @@ fn animals(
         }
     }
     Ok(())
-}
-
-fn check_range(r: &RangeInclusive<usize>, key: &str, min: usize, max: usize) -> Result<(), String> {
-    if r.start() > r.end() {
-        return Err(format!("`{key}` range {}..{} is empty", r.start(), r.end()));
-    }
-    if *r.start() < min || *r.end() > max {
-        return Err(format!("`{key}` must be within {min}..{max}"));
-    }
-    Ok(())
-}
-
-fn parse_params(rest: &str) -> Result<Vec<(String, RangeInclusive<usize>)>, String> {
-    let mut out: Vec<(String, RangeInclusive<usize>)> = Vec::new();
-    if rest.trim().is_empty() {
-        return Err("no parameters".into());
-    }
-    // `grid:2x3` has no `=`; it is handled by the caller.
-    if !rest.contains('=') {
-        return Ok(out);
-    }
-    for part in rest.split(',') {
-        let (k, v) = part
-            .split_once('=')
-            .ok_or_else(|| format!("expected KEY=VALUE, found `{part}`"))?;
-        let k = k.trim();
-        if out.iter().any(|(key, _)| key == k) {
-            return Err(format!("parameter `{k}` given twice"));
-        }
-        out.push((k.to_string(), parse_value(v)?));
-    }
-    Ok(out)
-}
-
-fn parse_value(v: &str) -> Result<RangeInclusive<usize>, String> {
-    let v = v.trim();
-    let num = |s: &str| -> Result<usize, String> {
-        s.trim()
-            .parse::<usize>()
-            .map_err(|_| format!("`{s}` is not a non-negative integer"))
-    };
-    if let Some((a, b)) = v.split_once("..") {
-        let b = b.strip_prefix('=').unwrap_or(b);
-        Ok(num(a)?..=num(b)?)
-    } else {
-        let k = num(v)?;
-        Ok(k..=k)
-    }
 }
 
 #[cfg(test)]
