@@ -7,13 +7,14 @@
 
 pub mod families;
 pub mod file;
+mod validate;
 
-use std::collections::HashMap;
 use std::path::Path;
 
 use serde_json::{Map, Value};
 
-pub use file::{Attach, FormationFile, ModuleEntry, SCHEMA_VERSION};
+pub use file::{parse_file, Attach, FormationFile, ModuleEntry, SCHEMA_VERSION};
+pub use validate::{face_position, infer_docks};
 
 /// Default omni-wheel radius R, metres (paper Table I).
 pub const DEFAULT_WHEEL_RADIUS: f64 = 0.028;
@@ -98,7 +99,12 @@ pub struct Formation {
     pub energy_check: Option<Map<String, Value>>,
 }
 
-fn field_err(file: &str, field: impl Into<String>, message: impl Into<String>) -> FormationError {
+/// A [`FormationError::Field`] for `field` of `file`.
+pub(crate) fn field_err(
+    file: &str,
+    field: impl Into<String>,
+    message: impl Into<String>,
+) -> FormationError {
     FormationError::Field {
         file: file.to_string(),
         field: field.into(),
@@ -139,216 +145,6 @@ impl Formation {
     pub fn from_json_str(text: &str, file: &str, stem: &str) -> Result<Formation, FormationError> {
         let raw = parse_file(text, file)?;
         Self::from_file_model(raw, file, stem)
-    }
-
-    /// Validates an already-parsed file model.
-    pub fn from_file_model(
-        raw: FormationFile,
-        file: &str,
-        stem: &str,
-    ) -> Result<Formation, FormationError> {
-        if let Some(v) = raw.schema_version {
-            if v != SCHEMA_VERSION {
-                return Err(field_err(
-                    file,
-                    "schema_version",
-                    format!("version {v} is not supported (this omniform reads version {SCHEMA_VERSION})"),
-                ));
-            }
-        }
-        let wheel_radius = positive(file, "wheel_radius", raw.wheel_radius, DEFAULT_WHEEL_RADIUS)?;
-        let module_diameter = positive(
-            file,
-            "module_diameter",
-            raw.module_diameter,
-            DEFAULT_MODULE_DIAMETER,
-        )?;
-        if let Some(o) = raw.origin {
-            for (k, v) in o.iter().enumerate() {
-                if !v.is_finite() {
-                    return Err(field_err(
-                        file,
-                        format!("origin[{k}]"),
-                        "must be a finite number (metres)",
-                    ));
-                }
-            }
-        }
-        let n = raw.modules.len();
-        if n < 3 {
-            return Err(field_err(
-                file,
-                "modules",
-                format!("a structure needs at least 3 modules, found {n}"),
-            ));
-        }
-        // Ids and positions; `attach` refers to earlier modules only.
-        let mut index: HashMap<String, usize> = HashMap::with_capacity(n);
-        let mut modules: Vec<Module> = Vec::with_capacity(n);
-        let mut attach_docks: Vec<(usize, usize)> = Vec::new();
-        for (i, m) in raw.modules.iter().enumerate() {
-            let id = m.id.clone().unwrap_or_else(|| i.to_string());
-            if id.is_empty() {
-                return Err(field_err(
-                    file,
-                    format!("modules[{i}].id"),
-                    "must not be empty",
-                ));
-            }
-            if let Some(&j) = index.get(&id) {
-                return Err(field_err(
-                    file,
-                    format!("modules[{i}].id"),
-                    format!("duplicate id \"{id}\" (already used by modules[{j}])"),
-                ));
-            }
-            let (x, y) = match (&m.attach, m.x, m.y) {
-                (Some(a), None, None) => {
-                    let Some(&j) = index.get(&a.to) else {
-                        return Err(field_err(
-                            file,
-                            format!("modules[{i}].attach.to"),
-                            format!("\"{}\" is not the id of an earlier module", a.to),
-                        ));
-                    };
-                    if !(0..FACES).contains(&a.face) {
-                        return Err(field_err(
-                            file,
-                            format!("modules[{i}].attach.face"),
-                            format!("face {} is out of range 0..=23 (faces every 15°)", a.face),
-                        ));
-                    }
-                    let (x, y) = face_position(modules[j].x, modules[j].y, a.face, module_diameter);
-                    attach_docks.push((j.min(i), j.max(i)));
-                    (x, y)
-                }
-                (Some(_), _, _) => {
-                    return Err(field_err(
-                        file,
-                        format!("modules[{i}]"),
-                        "give either `x` and `y` or `attach`, not both",
-                    ))
-                }
-                (None, Some(x), Some(y)) => (
-                    finite(file, &format!("modules[{i}].x"), x)?,
-                    finite(file, &format!("modules[{i}].y"), y)?,
-                ),
-                (None, None, _) => {
-                    return Err(field_err(
-                        file,
-                        format!("modules[{i}].x"),
-                        "missing: give `x` and `y` in metres, or `attach`",
-                    ))
-                }
-                (None, _, None) => {
-                    return Err(field_err(
-                        file,
-                        format!("modules[{i}].y"),
-                        "missing: give `x` and `y` in metres, or `attach`",
-                    ))
-                }
-            };
-            let heading = match m.heading {
-                Some(h) => Some(finite(file, &format!("modules[{i}].heading"), h)?),
-                None => None,
-            };
-            index.insert(id.clone(), i);
-            modules.push(Module { id, x, y, heading });
-        }
-        let tol = DOCK_TOLERANCE * module_diameter;
-        // Overlap: any two centers closer than d − tol.
-        for i in 0..n {
-            for j in i + 1..n {
-                let dist = distance(&modules[i], &modules[j]);
-                if dist < module_diameter - tol {
-                    return Err(field_err(
-                        file,
-                        format!("modules[{j}]"),
-                        format!(
-                            "\"{}\" overlaps \"{}\": centers {:.4} m apart, less than the module diameter {:.4} m",
-                            modules[j].id, modules[i].id, dist, module_diameter
-                        ),
-                    ));
-                }
-            }
-        }
-        let docks_declared = raw.docks.is_some();
-        let mut docks: Vec<(usize, usize)> = Vec::new();
-        if let Some(list) = &raw.docks {
-            for (k, [a, b]) in list.iter().enumerate() {
-                let lookup = |name: &String, side: usize| {
-                    index.get(name).copied().ok_or_else(|| {
-                        field_err(
-                            file,
-                            format!("docks[{k}][{side}]"),
-                            format!("\"{name}\" is not a module id"),
-                        )
-                    })
-                };
-                let i = lookup(a, 0)?;
-                let j = lookup(b, 1)?;
-                if i == j {
-                    return Err(field_err(
-                        file,
-                        format!("docks[{k}]"),
-                        format!("docks \"{a}\" to itself"),
-                    ));
-                }
-                let dist = distance(&modules[i], &modules[j]);
-                if (dist - module_diameter).abs() > tol {
-                    return Err(field_err(
-                        file,
-                        format!("docks[{k}]"),
-                        format!(
-                            "\"{a}\" and \"{b}\" are {dist:.4} m apart; docked modules are {module_diameter:.4} m ± {tol:.4} m apart"
-                        ),
-                    ));
-                }
-                let pair = (i.min(j), i.max(j));
-                if docks.contains(&pair) {
-                    return Err(field_err(
-                        file,
-                        format!("docks[{k}]"),
-                        format!("\"{a}\"–\"{b}\" is declared twice"),
-                    ));
-                }
-                docks.push(pair);
-            }
-            for p in attach_docks {
-                if !docks.contains(&p) {
-                    docks.push(p);
-                }
-            }
-        } else {
-            docks = infer_docks(&modules, module_diameter);
-        }
-        if let Some(unreached) = first_unconnected(n, &docks) {
-            let how = if docks_declared {
-                "declared"
-            } else {
-                "inferred from contact distance"
-            };
-            return Err(field_err(
-                file,
-                "docks",
-                format!(
-                    "the docking graph ({how}) is not connected: \"{}\" cannot be reached from \"{}\"",
-                    modules[unreached].id, modules[0].id
-                ),
-            ));
-        }
-        let name = raw.name.unwrap_or_else(|| stem.to_string());
-        Ok(Formation {
-            name,
-            wheel_radius,
-            module_diameter,
-            origin: raw.origin,
-            modules,
-            docks,
-            docks_declared,
-            optimization: raw.optimization,
-            energy_check: raw.energy_check,
-        })
     }
 
     /// Builds a formation from module centers (metres) with default R and d; docks are inferred.
@@ -471,166 +267,6 @@ impl Formation {
         s.push('\n');
         s
     }
-}
-
-/// Parses formation JSON into the file model, naming the field of any type error.
-///
-/// Two phases: the text is parsed as JSON (syntax errors carry line and column), then the
-/// shape is checked (objects where the schema has objects: serde would otherwise accept a
-/// positional array for a struct) and the value is deserialized with the path of any error.
-pub fn parse_file(text: &str, file: &str) -> Result<FormationFile, FormationError> {
-    let value: Value = serde_json::from_str(text).map_err(|e| json_error(file, ".", e))?;
-    require_objects(&value, file)?;
-    serde_path_to_error::deserialize(&value).map_err(|e| {
-        let path = e.path().to_string();
-        json_error(file, &path, e.into_inner())
-    })
-}
-
-/// The schema's objects must be JSON objects: the top level, each module and each `attach`.
-fn require_objects(value: &Value, file: &str) -> Result<(), FormationError> {
-    let kind = |v: &Value| match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "an array",
-        Value::Object(_) => "an object",
-    };
-    let Value::Object(top) = value else {
-        return Err(field_err(
-            file,
-            "(top level)",
-            format!("a formation must be a JSON object, found {}", kind(value)),
-        ));
-    };
-    if let Some(Value::Array(modules)) = top.get("modules") {
-        for (i, m) in modules.iter().enumerate() {
-            match m {
-                Value::Object(fields) => {
-                    if let Some(a) = fields.get("attach") {
-                        if !a.is_object() {
-                            return Err(field_err(
-                                file,
-                                format!("modules[{i}].attach"),
-                                format!(
-                                    "must be an object {{\"to\": id, \"face\": k}}, found {}",
-                                    kind(a)
-                                ),
-                            ));
-                        }
-                    }
-                }
-                other => {
-                    return Err(field_err(
-                        file,
-                        format!("modules[{i}]"),
-                        format!(
-                            "a module must be an object with `x`, `y` (or `attach`), found {}",
-                            kind(other)
-                        ),
-                    ))
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
-fn json_error(file: &str, path: &str, e: serde_json::Error) -> FormationError {
-    use serde_json::error::Category;
-    match e.classify() {
-        Category::Syntax | Category::Eof | Category::Io => FormationError::Syntax {
-            file: file.to_string(),
-            line: e.line(),
-            column: e.column(),
-            message: strip_position(&e.to_string()),
-        },
-        Category::Data => {
-            let field = if path == "." || path.is_empty() {
-                "(top level)".to_string()
-            } else {
-                path.to_string()
-            };
-            field_err(file, field, strip_position(&e.to_string()))
-        }
-    }
-}
-
-fn strip_position(msg: &str) -> String {
-    match msg.rfind(" at line ") {
-        Some(k) => msg[..k].to_string(),
-        None => msg.to_string(),
-    }
-}
-
-fn positive(file: &str, field: &str, v: Option<f64>, default: f64) -> Result<f64, FormationError> {
-    match v {
-        None => Ok(default),
-        Some(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Some(v) => Err(field_err(
-            file,
-            field,
-            format!("must be a positive number of metres, got {v}"),
-        )),
-    }
-}
-
-fn finite(file: &str, field: &str, v: f64) -> Result<f64, FormationError> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(field_err(
-            file,
-            field,
-            format!("must be a finite number, got {v}"),
-        ))
-    }
-}
-
-fn distance(a: &Module, b: &Module) -> f64 {
-    (a.x - b.x).hypot(a.y - b.y)
-}
-
-/// Center of a module docked on face `face` (every 15° CCW from +x) of a module at (x, y), metres.
-pub fn face_position(x: f64, y: f64, face: i64, diameter: f64) -> (f64, f64) {
-    let a = (face.rem_euclid(FACES) as f64) * std::f64::consts::PI / 12.0;
-    (x + diameter * a.cos(), y + diameter * a.sin())
-}
-
-/// Docks inferred from contact: pairs whose centers are d apart within the dock tolerance.
-pub fn infer_docks(modules: &[Module], diameter: f64) -> Vec<(usize, usize)> {
-    let tol = DOCK_TOLERANCE * diameter;
-    let mut docks = Vec::new();
-    for i in 0..modules.len() {
-        for j in i + 1..modules.len() {
-            if (distance(&modules[i], &modules[j]) - diameter).abs() <= tol {
-                docks.push((i, j));
-            }
-        }
-    }
-    docks
-}
-
-/// First module index not reachable from module 0 through `docks`, if any.
-fn first_unconnected(n: usize, docks: &[(usize, usize)]) -> Option<usize> {
-    let mut adj = vec![Vec::new(); n];
-    for &(i, j) in docks {
-        adj[i].push(j);
-        adj[j].push(i);
-    }
-    let mut seen = vec![false; n];
-    let mut stack = vec![0];
-    seen[0] = true;
-    while let Some(i) = stack.pop() {
-        for &j in &adj[i] {
-            if !seen[j] {
-                seen[j] = true;
-                stack.push(j);
-            }
-        }
-    }
-    seen.iter().position(|s| !s)
 }
 
 #[cfg(test)]
