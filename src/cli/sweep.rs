@@ -103,17 +103,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         return Err(anyhow!("--resume needs --out FILE (the output to continue)").into());
     }
     if let Some(p) = &args.plot {
-        let ext = p
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        if !matches!(ext.as_deref(), Some("svg") | Some("png")) {
-            return Err(anyhow!(
-                "{}: unsupported figure format (the file name must end in .svg or .png)",
-                p.display()
-            )
-            .into());
-        }
+        check_figure_path(p)?;
     }
     let threads = super::threads(args.threads.map(|t| t as usize));
     let pool = rayon::ThreadPoolBuilder::new()
@@ -131,56 +121,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     let mut summary = Summary::new();
     let mut plot_rows: Vec<Row> = Vec::new();
     let mut done: HashSet<String> = HashSet::new();
-    // Open the output.
-    let mut writer: Box<dyn Write> = match &args.out {
-        Some(p) if p.as_os_str() != "-" => {
-            if args.resume && p.exists() {
-                let existing = run::read_rows(p, format, true)?;
-                if existing.partial_bytes > 0 {
-                    eprintln!(
-                        "sweep: {}: dropped a trailing partial line ({} bytes)",
-                        p.display(),
-                        existing.partial_bytes
-                    );
-                }
-                for r in &existing.rows {
-                    summary.add(r);
-                    done.insert(r.name.clone());
-                }
-                if args.plot.is_some() {
-                    plot_rows.extend(existing.rows.iter().cloned());
-                }
-                let mut f = std::fs::OpenOptions::new()
-                    .append(true)
-                    .open(p)
-                    .with_context(|| format!("cannot append to {}", p.display()))?;
-                if format == Format::Csv && !existing.header {
-                    f.write_all(csv_header().as_bytes())
-                        .with_context(|| format!("cannot write {}", p.display()))?;
-                }
-                eprintln!(
-                    "sweep: resuming {}: {} rows already there",
-                    p.display(),
-                    existing.rows.len()
-                );
-                Box::new(f)
-            } else {
-                let mut f = std::fs::File::create(p)
-                    .with_context(|| format!("cannot create {}", p.display()))?;
-                if format == Format::Csv {
-                    f.write_all(csv_header().as_bytes())
-                        .with_context(|| format!("cannot write {}", p.display()))?;
-                }
-                Box::new(f)
-            }
-        }
-        _ => {
-            let mut out = std::io::stdout();
-            out.write_all(csv_header().as_bytes())
-                .context("cannot write to stdout")?;
-            Box::new(out)
-        }
-    };
+    let mut writer = open_output(&args, format, &mut summary, &mut done, &mut plot_rows)?;
     if let Some(dir) = &args.results {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create directory {}", dir.display()))?;
@@ -254,6 +195,82 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     } else {
         Err(Failure::CheckFailed)
     }
+}
+
+/// Errors unless the figure file name ends in .svg or .png.
+fn check_figure_path(p: &Path) -> anyhow::Result<()> {
+    let ext = p
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("svg") | Some("png")) {
+        return Err(anyhow!(
+            "{}: unsupported figure format (the file name must end in .svg or .png)",
+            p.display()
+        ));
+    }
+    Ok(())
+}
+
+/// Opens the row output (a new file with its CSV header, the file to resume, or stdout); when
+/// resuming, the rows already there go into `summary`, `done` and (with --plot) `plot_rows`.
+fn open_output(
+    args: &Args,
+    format: Format,
+    summary: &mut Summary,
+    done: &mut HashSet<String>,
+    plot_rows: &mut Vec<Row>,
+) -> anyhow::Result<Box<dyn Write>> {
+    let writer: Box<dyn Write> = match &args.out {
+        Some(p) if p.as_os_str() != "-" => {
+            if args.resume && p.exists() {
+                let existing = run::read_rows(p, format, true)?;
+                if existing.partial_bytes > 0 {
+                    eprintln!(
+                        "sweep: {}: dropped a trailing partial line ({} bytes)",
+                        p.display(),
+                        existing.partial_bytes
+                    );
+                }
+                for r in &existing.rows {
+                    summary.add(r);
+                    done.insert(r.name.clone());
+                }
+                if args.plot.is_some() {
+                    plot_rows.extend(existing.rows.iter().cloned());
+                }
+                let mut f = std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(p)
+                    .with_context(|| format!("cannot append to {}", p.display()))?;
+                if format == Format::Csv && !existing.header {
+                    f.write_all(csv_header().as_bytes())
+                        .with_context(|| format!("cannot write {}", p.display()))?;
+                }
+                eprintln!(
+                    "sweep: resuming {}: {} rows already there",
+                    p.display(),
+                    existing.rows.len()
+                );
+                Box::new(f)
+            } else {
+                let mut f = std::fs::File::create(p)
+                    .with_context(|| format!("cannot create {}", p.display()))?;
+                if format == Format::Csv {
+                    f.write_all(csv_header().as_bytes())
+                        .with_context(|| format!("cannot write {}", p.display()))?;
+                }
+                Box::new(f)
+            }
+        }
+        _ => {
+            let mut out = std::io::stdout();
+            out.write_all(csv_header().as_bytes())
+                .context("cannot write to stdout")?;
+            Box::new(out)
+        }
+    };
+    Ok(writer)
 }
 
 fn write_summary(p: &Path, summary: &Summary) -> anyhow::Result<()> {

@@ -4,6 +4,7 @@
 //! pixels along x and y (equal axis scale); the data ranges are then widened to fill the plotting
 //! area exactly.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -46,6 +47,9 @@ const ARROW_LEN: f64 = 0.8;
 const AXIS_LEN: f64 = 0.4;
 /// Padding around the drawing as a fraction of d.
 const PAD: f64 = 0.15;
+
+/// The chart a figure is drawn on: metres along both axes.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Maps a plotters error into [`PlotError::Draw`].
 pub(super) fn draw_err<E: std::error::Error + Send + Sync>(
@@ -255,6 +259,14 @@ impl Figure {
             .draw()
             .map_err(draw_err)?;
 
+        self.draw_modules(&mut chart)?;
+        self.draw_headings(&mut chart)?;
+        self.draw_origin_axes(&mut chart)?;
+        self.draw_ids(&mut chart)
+    }
+
+    /// Module contours (light fill, then outline) and dock edges.
+    fn draw_modules<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
         let d = self.diameter;
         let module_px = d * self.scale;
         let thin = ShapeStyle {
@@ -291,7 +303,16 @@ impl Figure {
                 PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], dock_style)
             }))
             .map_err(draw_err)?;
+        Ok(())
+    }
 
+    /// Wheel headings: an arrow of length 0.8·d through each module center.
+    fn draw_headings<DB: DrawingBackend>(
+        &self,
+        chart: &mut Chart<'_, DB>,
+    ) -> Result<(), PlotError> {
+        let d = self.diameter;
+        let module_px = d * self.scale;
         // Wheel headings: an arrow of length 0.8·d through the module center.
         let arrow_w = (module_px / 45.0).round().clamp(1.0, 3.0) as u32;
         let arrow_style = ShapeStyle {
@@ -319,7 +340,16 @@ impl Figure {
                 .draw_series([Polygon::new(head, ARROW.filled())])
                 .map_err(draw_err)?;
         }
+        Ok(())
+    }
 
+    /// The structure origin and its x/y axes, over the arrows; labels beside the tips.
+    fn draw_origin_axes<DB: DrawingBackend>(
+        &self,
+        chart: &mut Chart<'_, DB>,
+    ) -> Result<(), PlotError> {
+        let d = self.diameter;
+        let module_px = d * self.scale;
         // Structure origin and its x/y axes, over the arrows; labels beside the tips.
         let o = self.origin;
         let axis_style = ShapeStyle {
@@ -350,7 +380,13 @@ impl Figure {
         chart
             .draw_series([Circle::new((o[0], o[1]), 3, AXES.filled())])
             .map_err(draw_err)?;
+        Ok(())
+    }
 
+    /// Module ids at the centers, on a small white disk so the arrow does not hide them.
+    fn draw_ids<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
+        let d = self.diameter;
+        let module_px = d * self.scale;
         // Module ids at the centers, on a small white disk so the arrow does not hide them.
         let id_px = (module_px * 0.17).clamp(9.0, 16.0);
         let id_font = FontDesc::new(FontFamily::SansSerif, id_px, FontStyle::Normal);

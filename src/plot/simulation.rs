@@ -65,6 +65,28 @@ pub fn simulation_grid(
     diameter: f64,
     max_wheel_speed: f64,
 ) -> Grid {
+    let path = path_panel(structure, trace, diameter);
+    let [ex, ey, epsi] = error_panels(trace);
+    let power = power_panel(structure, trace);
+    let twist = twist_panel(trace);
+    let wheels = wheel_panel(trace, max_wheel_speed);
+    let energy = Panel {
+        title: "cumulative energy Σ Σω² Δt".into(),
+        x_label: "t (s)".into(),
+        y_label: "E (rad²/s)".into(),
+        series: vec![Series::solid("E", cumulative_energy(trace, dt), colour(4))],
+        ..Panel::default()
+    };
+    Grid {
+        title: title.to_string(),
+        cols: 4,
+        panel_size: (460, 380),
+        panels: vec![path, ex, ey, epsi, twist, wheels, power, energy],
+    }
+}
+
+/// The XY path: reference dashed, actual solid, the structure's outline at five instants.
+fn path_panel(structure: &Structure, trace: &Trace, diameter: f64) -> Panel {
     let s = stride(trace.t.len());
     let every = |f: &dyn Fn(usize) -> (f64, f64)| -> Vec<(f64, f64)> {
         (0..trace.t.len()).step_by(s).map(f).collect()
@@ -96,7 +118,11 @@ pub fn simulation_grid(
         every(&|k| (trace.reference[k][0], trace.reference[k][1])),
         colour(0),
     ));
-    // One panel per DoF, as in the paper's figures.
+    path
+}
+
+/// One error panel per DoF, as in the paper's figures: x and y in mm, heading in deg.
+fn error_panels(trace: &Trace) -> [Panel; 3] {
     let dof = |title: &str, label: &str, unit: &str, k: usize, scale: f64, c: usize| Panel {
         title: title.into(),
         x_label: "t (s)".into(),
@@ -118,8 +144,13 @@ pub fn simulation_grid(
         180.0 / std::f64::consts::PI,
         2,
     );
+    [ex, ey, epsi]
+}
+
+/// Σω² against its bound σmax²‖V‖².
+fn power_panel(structure: &Structure, trace: &Trace) -> Panel {
     let s2 = structure.sigma_max_sq();
-    let power = Panel {
+    Panel {
         title: "Σω² and its bound σmax²‖V‖²".into(),
         x_label: "t (s)".into(),
         y_label: "rad²/s²".into(),
@@ -138,8 +169,12 @@ pub fn simulation_grid(
             },
         ],
         ..Panel::default()
-    };
-    let twist = Panel {
+    }
+}
+
+/// The structure-frame twist V = M⁺Ω.
+fn twist_panel(trace: &Trace) -> Panel {
+    Panel {
         title: "twist V = M⁺Ω (structure frame)".into(),
         x_label: "t (s)".into(),
         y_label: "mm/s, mrad/s".into(),
@@ -161,7 +196,11 @@ pub fn simulation_grid(
             ),
         ],
         ..Panel::default()
-    };
+    }
+}
+
+/// Every wheel's speed with the ±ω_max limits.
+fn wheel_panel(trace: &Trace, max_wheel_speed: f64) -> Panel {
     let mut wheels = Panel {
         title: "wheel speeds".into(),
         x_label: "t (s)".into(),
@@ -191,19 +230,7 @@ pub fn simulation_grid(
             });
         }
     }
-    let energy = Panel {
-        title: "cumulative energy Σ Σω² Δt".into(),
-        x_label: "t (s)".into(),
-        y_label: "E (rad²/s)".into(),
-        series: vec![Series::solid("E", cumulative_energy(trace, dt), colour(4))],
-        ..Panel::default()
-    };
-    Grid {
-        title: title.to_string(),
-        cols: 4,
-        panel_size: (460, 380),
-        panels: vec![path, ex, ey, epsi, twist, wheels, power, energy],
-    }
+    wheels
 }
 
 /// Two panels for heading configurations: cumulative energy on the task (rows with a trace) and
