@@ -11,7 +11,9 @@
 //! (kinematic simulation, the energy check, configuration comparison); [`sweep`] runs many
 //! formations; [`aggregate`] gathers lone modules (the module controller,
 //! [`control::module`]) around an object, docks them, turns their wheels and carries the object.
-//! SI units throughout: metres, radians, seconds.
+//! [`linalg`] holds the small dense linear algebra the numerical code shares and [`spec`] the one
+//! parser of `name:key=value` command-line specs. SI units throughout: metres, radians, seconds.
+//! The design notes are in docs/design.md.
 
 pub mod aggregate;
 pub mod cli;

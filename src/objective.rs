@@ -1,4 +1,5 @@
-//! The heading objective f(θ) = cond(M) + σ_max(M)² (DESIGN.md §4), its rank rule and lower bound.
+//! The heading objective f(θ) = cond(M) + σ_max(M)², its rank rule and lower bound
+//! (docs/design.md#the-objective).
 //!
 //! Two evaluations agree to 1e-10 relative wherever the fast one is used:
 //! - **fast path**: the 3×3 Gram matrix G = MᵀM = (1/R²) Σ m̂_i m̂_iᵀ accumulated in one pass, its
@@ -113,7 +114,7 @@ impl Objective {
         self.x.iter().zip(&self.y).map(|(&x, &y)| [x, y]).collect()
     }
 
-    /// The certified lower bound LB = max(1, √(n / (2 Σ|r_i|²))) + n / (2R²) of DESIGN.md §4.
+    /// The certified lower bound LB = max(1, √(n / (2 Σ|r_i|²))) + n / (2R²) (docs/design.md#the-lower-bound).
     pub fn lower_bound(&self) -> f64 {
         self.lower_bound
     }

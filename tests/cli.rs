@@ -12,7 +12,7 @@ use serde_json::Value;
 mod common;
 use common::{crate_path, formation, Run, Scratch, SHIPPED};
 
-/// Default omni-wheel radius (DESIGN.md §2), metres.
+/// Default omni-wheel radius (paper Table I, docs/design.md#the-module), metres.
 const R: f64 = 0.028;
 
 // ---------------------------------------------------------------------------------------------
@@ -78,7 +78,7 @@ fn eig3(mut a: [[f64; 3]; 3]) -> [f64; 3] {
     e
 }
 
-/// Independent f(θ) = cond(M) + σ_max(M)², from the eigenvalues of MᵀM (DESIGN.md §3–4).
+/// Independent f(θ) = cond(M) + σ_max(M)², from the eigenvalues of MᵀM (docs/design.md#the-objective).
 fn objective(positions: &[[f64; 2]], headings: &[f64], r: f64) -> (f64, f64, f64) {
     let mut g = [[0.0; 3]; 3];
     for (p, &t) in positions.iter().zip(headings) {
@@ -99,7 +99,7 @@ fn objective(positions: &[[f64; 2]], headings: &[f64], r: f64) -> (f64, f64, f64
     (smax / smin + smax * smax, smax, smin)
 }
 
-/// Certified lower bound LB = max(1, sqrt(n / (2 Σ|r_i|²))) + n / (2R²) (DESIGN.md §4).
+/// Certified lower bound LB = max(1, sqrt(n / (2 Σ|r_i|²))) + n / (2R²) (docs/design.md#the-lower-bound).
 fn lower_bound(positions: &[[f64; 2]], r: f64) -> f64 {
     let n = positions.len() as f64;
     let s: f64 = positions.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum();

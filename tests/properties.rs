@@ -1,5 +1,5 @@
-//! Property tests of the heading objective and optimizer (DESIGN.md §4, "Symmetries" and
-//! "A certified lower bound"), of the structure simulation's energy bound (g) and of the
+//! Property tests of the heading objective and optimizer (docs/design.md#symmetries and
+//! docs/design.md#the-lower-bound), of the structure simulation's energy bound (g) and of the
 //! reference trajectories' derivatives (h).
 //!
 //! Formations are random connected lattice animals of 3..=12 modules, grown cell by cell on the
@@ -8,7 +8,8 @@
 //! blobs) or extends from the last added cell (snakes and lines), so both kinds are covered.
 //!
 //! Objective-level properties compare f to 1e-9 relative; optimizer-level ones compare optima to
-//! 1e-6 absolute on f (DESIGN.md: f is > 99 % σ_max², judge optimizer accuracy in absolute terms).
+//! 1e-6 absolute on f (f is > 99 % σ_max², so optimizer accuracy is judged in absolute terms;
+//! docs/design.md#the-objective).
 //!
 //! Failing inputs are not written to a `proptest-regressions` file (`failure_persistence: None`);
 //! proptest prints the shrunk input (lattice cells, centers, headings) with the failure message.

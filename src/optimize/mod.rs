@@ -140,7 +140,7 @@ pub struct Solution {
     pub evaluation: Evaluation,
     /// Reported objective: the SVD value, never below `lower_bound` (clamped within rounding).
     pub objective: f64,
-    /// The certified lower bound of DESIGN.md §4.
+    /// The certified lower bound f ≥ LB (docs/design.md#the-lower-bound).
     pub lower_bound: f64,
     /// objective − lower_bound (0 certifies global optimality).
     pub gap: f64,
