@@ -26,24 +26,6 @@ impl Complex {
         Complex { re: cos, im: sin }
     }
 
-    /// The product self · o.
-    #[inline]
-    pub fn mul(self, o: Complex) -> Complex {
-        Complex {
-            re: self.re * o.re - self.im * o.im,
-            im: self.re * o.im + self.im * o.re,
-        }
-    }
-
-    /// The sum self + o.
-    #[inline]
-    pub fn add(self, o: Complex) -> Complex {
-        Complex {
-            re: self.re + o.re,
-            im: self.im + o.im,
-        }
-    }
-
     /// The complex conjugate re − j·im.
     #[inline]
     pub fn conj(self) -> Complex {
@@ -75,6 +57,32 @@ impl Complex {
     }
 }
 
+impl std::ops::Mul for Complex {
+    type Output = Complex;
+
+    /// The product (a + jb)(c + jd) = (ac − bd) + j(ad + bc).
+    #[inline]
+    fn mul(self, o: Complex) -> Complex {
+        Complex {
+            re: self.re * o.re - self.im * o.im,
+            im: self.re * o.im + self.im * o.re,
+        }
+    }
+}
+
+impl std::ops::Add for Complex {
+    type Output = Complex;
+
+    /// The sum, part by part.
+    #[inline]
+    fn add(self, o: Complex) -> Complex {
+        Complex {
+            re: self.re + o.re,
+            im: self.im + o.im,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -82,11 +90,11 @@ mod tests {
     #[test]
     fn products_and_moduli_follow_the_algebra() {
         let (a, b) = (Complex::new(1.0, 2.0), Complex::new(-3.0, 0.5));
-        assert_eq!(a.mul(b), Complex::new(-4.0, -5.5));
-        assert_eq!(a.add(b), Complex::new(-2.0, 2.5));
+        assert_eq!(a * b, Complex::new(-4.0, -5.5));
+        assert_eq!(a + b, Complex::new(-2.0, 2.5));
         assert_eq!(a.conj(), Complex::new(1.0, -2.0));
-        assert_eq!(a.times_j(), Complex::new(0.0, 1.0).mul(a));
-        assert_eq!(a.dot(b), a.conj().mul(b).re);
+        assert_eq!(a.times_j(), Complex::new(0.0, 1.0) * a);
+        assert_eq!(a.dot(b), (a.conj() * b).re);
         assert_eq!(Complex::new(3.0, -4.0).abs(), 5.0);
         let w = Complex::from_sin_cos(0.6f64.sin(), 0.6f64.cos());
         assert!((w.abs() - 1.0).abs() < 1e-15 && Complex::ZERO.abs() == 0.0);

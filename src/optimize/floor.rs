@@ -50,10 +50,10 @@ impl FloorProblem {
             .iter()
             .map(|p| C::new(p[0], p[1]).conj())
             .collect();
-        let a = pc.iter().map(|&z| z.mul(z)).collect();
+        let a = pc.iter().map(|&z| z * z).collect();
         let sum_p = positions
             .iter()
-            .fold(C::ZERO, |s, p| s.add(C::new(p[0], p[1])));
+            .fold(C::ZERO, |s, p| s + C::new(p[0], p[1]));
         let sum_rho2 = positions.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum();
         FloorProblem {
             pc,
@@ -156,7 +156,7 @@ impl FloorProblem {
     /// g_i = a_i + α + β p̄_i for dual variables y = (Re α, Im α, Re β, Im β).
     #[inline]
     fn dual_g(&self, i: usize, y: &[f64; 4]) -> C {
-        let bp = C::new(y[2], y[3]).mul(self.pc[i]);
+        let bp = C::new(y[2], y[3]) * self.pc[i];
         C {
             re: self.a[i].re + y[0] + bp.re,
             im: self.a[i].im + y[1] + bp.im,
@@ -179,8 +179,8 @@ impl FloorProblem {
     fn term(&self, i: usize, ui: f64) -> Term {
         let (s, co) = super::sin_cos(ui);
         let w = C::from_sin_cos(s, co);
-        let pw = self.pc[i].mul(w);
-        let aw = self.a[i].mul(w);
+        let pw = self.pc[i] * w;
+        let aw = self.a[i] * w;
         let (phi, grad, hess) = match &self.mode {
             Mode::MaxK => (aw.re, -aw.im, -aw.re),
             Mode::Isotropic { anchor } => {

@@ -260,20 +260,19 @@ impl Figure {
             .map_err(draw_err)?;
 
         self.draw_modules(&mut chart)?;
-        self.draw_headings(&mut chart)?;
-        self.draw_origin_axes(&mut chart)?;
+        self.draw_arrows(&mut chart)?;
         self.draw_ids(&mut chart)
+    }
+
+    /// The docked center distance d (m) and how many pixels it spans.
+    fn module_size(&self) -> (f64, f64) {
+        (self.diameter, self.diameter * self.scale)
     }
 
     /// Module contours (light fill, then outline) and dock edges.
     fn draw_modules<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
-        let d = self.diameter;
-        let module_px = d * self.scale;
-        let thin = ShapeStyle {
-            color: MODULE_EDGE.to_rgba(),
-            filled: false,
-            stroke_width: if module_px > 40.0 { 2 } else { 1 },
-        };
+        let (d, module_px) = self.module_size();
+        let thin = stroke(MODULE_EDGE, if module_px > 40.0 { 2 } else { 1 });
 
         // Module contours: light fill, then outline.
         chart
@@ -292,11 +291,7 @@ impl Figure {
             .map_err(draw_err)?;
 
         // Dock edges.
-        let dock_style = ShapeStyle {
-            color: DOCK.to_rgba(),
-            filled: false,
-            stroke_width: if module_px > 40.0 { 2 } else { 1 },
-        };
+        let dock_style = stroke(DOCK, if module_px > 40.0 { 2 } else { 1 });
         chart
             .draw_series(self.docks.iter().map(|&(i, j)| {
                 let (a, b) = (self.centers[i], self.centers[j]);
@@ -306,20 +301,12 @@ impl Figure {
         Ok(())
     }
 
-    /// Wheel headings: an arrow of length 0.8·d through each module center.
-    fn draw_headings<DB: DrawingBackend>(
-        &self,
-        chart: &mut Chart<'_, DB>,
-    ) -> Result<(), PlotError> {
-        let d = self.diameter;
-        let module_px = d * self.scale;
-        // Wheel headings: an arrow of length 0.8·d through the module center.
+    /// Wheel headings (an arrow of length 0.8·d through each module center), then the structure
+    /// origin and its axes.
+    fn draw_arrows<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
+        let (d, module_px) = self.module_size();
         let arrow_w = (module_px / 45.0).round().clamp(1.0, 3.0) as u32;
-        let arrow_style = ShapeStyle {
-            color: ARROW.to_rgba(),
-            filled: false,
-            stroke_width: arrow_w,
-        };
+        let arrow_style = stroke(ARROW, arrow_w);
         let half = ARROW_LEN * d / 2.0;
         for (c, h) in self.centers.iter().zip(&self.headings) {
             let Some(theta) = h.filter(|t| t.is_finite()) else {
@@ -333,30 +320,11 @@ impl Figure {
                 0.17 * d,
                 0.075 * d,
             );
-            chart
-                .draw_series([PathElement::new(shaft, arrow_style)])
-                .map_err(draw_err)?;
-            chart
-                .draw_series([Polygon::new(head, ARROW.filled())])
-                .map_err(draw_err)?;
+            draw_arrow(chart, shaft, head, arrow_style)?;
         }
-        Ok(())
-    }
-
-    /// The structure origin and its x/y axes, over the arrows; labels beside the tips.
-    fn draw_origin_axes<DB: DrawingBackend>(
-        &self,
-        chart: &mut Chart<'_, DB>,
-    ) -> Result<(), PlotError> {
-        let d = self.diameter;
-        let module_px = d * self.scale;
-        // Structure origin and its x/y axes, over the arrows; labels beside the tips.
+        // The structure origin and its x/y axes, over the arrows; labels beside the tips.
         let o = self.origin;
-        let axis_style = ShapeStyle {
-            color: AXES.to_rgba(),
-            filled: false,
-            stroke_width: if module_px > 80.0 { 2 } else { 1 },
-        };
+        let axis_style = stroke(AXES, if module_px > 80.0 { 2 } else { 1 });
         let axis_font = ("sans-serif", (module_px * 0.15).clamp(10.0, 15.0))
             .into_font()
             .color(&AXES)
@@ -367,12 +335,7 @@ impl Figure {
             ([0.0, 1.0], "y", (o[0] - side, o[1] + (AXIS_LEN - 0.04) * d)),
         ] {
             let (shaft, head) = arrow(o, dir, 0.0, AXIS_LEN * d, 0.08 * d, 0.03 * d);
-            chart
-                .draw_series([PathElement::new(shaft, axis_style)])
-                .map_err(draw_err)?;
-            chart
-                .draw_series([Polygon::new(head, AXES.filled())])
-                .map_err(draw_err)?;
+            draw_arrow(chart, shaft, head, axis_style)?;
             chart
                 .draw_series([Text::new(label.to_string(), at, axis_font.clone())])
                 .map_err(draw_err)?;
@@ -385,9 +348,7 @@ impl Figure {
 
     /// Module ids at the centers, on a small white disk so the arrow does not hide them.
     fn draw_ids<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
-        let d = self.diameter;
-        let module_px = d * self.scale;
-        // Module ids at the centers, on a small white disk so the arrow does not hide them.
+        let (_, module_px) = self.module_size();
         let id_px = (module_px * 0.17).clamp(9.0, 16.0);
         let id_font = FontDesc::new(FontFamily::SansSerif, id_px, FontStyle::Normal);
         let id_style = TextStyle::from(id_font.clone())
@@ -410,6 +371,31 @@ impl Figure {
         }
         Ok(())
     }
+}
+
+/// An unfilled style: lines of `colour`, `width` pixels wide.
+fn stroke(colour: RGBColor, width: u32) -> ShapeStyle {
+    ShapeStyle {
+        color: colour.to_rgba(),
+        filled: false,
+        stroke_width: width,
+    }
+}
+
+/// An arrow: its shaft stroked in `style`, its head filled in the same colour.
+fn draw_arrow<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    shaft: Pts,
+    head: Pts,
+    style: ShapeStyle,
+) -> Result<(), PlotError> {
+    chart
+        .draw_series([PathElement::new(shaft, style)])
+        .map_err(draw_err)?;
+    chart
+        .draw_series([Polygon::new(head, style.color.filled())])
+        .map_err(draw_err)?;
+    Ok(())
 }
 
 fn title_font() -> FontDesc<'static> {

@@ -135,6 +135,36 @@ pub enum Trajectory {
     Waypoints(Waypoints),
 }
 
+/// A trajectory's parameters: (key, domain, default in SI units), in the order of its fields.
+type Table<const K: usize> = [(&'static str, Domain, f64); K];
+
+const LINE: Table<3> = [
+    ("speed", Domain::Positive, DEFAULT_SPEED),
+    ("direction", Domain::Finite, 0.0),
+    ("heading", Domain::Finite, 0.0),
+];
+const CIRCLE: Table<4> = [
+    ("radius", Domain::Positive, 0.25),
+    ("speed", Domain::Positive, DEFAULT_SPEED),
+    ("heading", Domain::Finite, 0.0),
+    ("spin", Domain::Finite, 0.0),
+];
+const FIGURE8: Table<3> = [
+    ("size", Domain::Positive, 0.3),
+    ("period", Domain::Positive, 60.0),
+    ("heading_amplitude", Domain::Finite, 0.5),
+];
+const SPIN_TRANSLATE: Table<3> = [
+    ("speed", Domain::Positive, 0.03),
+    ("direction", Domain::Finite, 0.0),
+    ("rate", Domain::Finite, 0.1),
+];
+const S_CURVE: Table<3> = [
+    ("speed", Domain::Positive, 0.02),
+    ("amplitude", Domain::NonNegative, 0.2),
+    ("wavelength", Domain::Positive, 0.8),
+];
+
 impl Trajectory {
     /// Parses `NAME[:key=value,...]` or `waypoints:FILE` (reads the file); rejects parameter
     /// combinations whose reference is not finite (e.g. a radius so small that ω overflows).
@@ -161,91 +191,20 @@ impl Trajectory {
     }
 
     fn parse_unchecked(spec: &str) -> Result<Trajectory, TrajectoryError> {
-        use Domain::{Finite, NonNegative, Positive};
         let (name, body) = split_name(spec);
+        // The variant built from the table's values, bound to the field names in table order.
+        macro_rules! analytic {
+            ($variant:ident, $table:expr, $($field:ident),+) => {{
+                let [$($field),+] = values(name, body, $table)?;
+                Trajectory::$variant { $($field),+ }
+            }};
+        }
         Ok(match name {
-            "line" => {
-                let [speed, direction, heading] = values(
-                    name,
-                    body,
-                    [
-                        ("speed", Positive, DEFAULT_SPEED),
-                        ("direction", Finite, 0.0),
-                        ("heading", Finite, 0.0),
-                    ],
-                )?;
-                Trajectory::Line {
-                    speed,
-                    direction,
-                    heading,
-                }
-            }
-            "circle" => {
-                let [radius, speed, heading, spin] = values(
-                    name,
-                    body,
-                    [
-                        ("radius", Positive, 0.25),
-                        ("speed", Positive, DEFAULT_SPEED),
-                        ("heading", Finite, 0.0),
-                        ("spin", Finite, 0.0),
-                    ],
-                )?;
-                Trajectory::Circle {
-                    radius,
-                    speed,
-                    heading,
-                    spin,
-                }
-            }
-            "figure8" => {
-                let [size, period, heading_amplitude] = values(
-                    name,
-                    body,
-                    [
-                        ("size", Positive, 0.3),
-                        ("period", Positive, 60.0),
-                        ("heading_amplitude", Finite, 0.5),
-                    ],
-                )?;
-                Trajectory::Figure8 {
-                    size,
-                    period,
-                    heading_amplitude,
-                }
-            }
-            "spin-translate" => {
-                let [speed, direction, rate] = values(
-                    name,
-                    body,
-                    [
-                        ("speed", Positive, 0.03),
-                        ("direction", Finite, 0.0),
-                        ("rate", Finite, 0.1),
-                    ],
-                )?;
-                Trajectory::SpinTranslate {
-                    speed,
-                    direction,
-                    rate,
-                }
-            }
-            "s-curve" => {
-                let [speed, amplitude, wavelength] = values(
-                    name,
-                    body,
-                    [
-                        ("speed", Positive, 0.02),
-                        ("amplitude", NonNegative, 0.2),
-                        ("wavelength", Positive, 0.8),
-                    ],
-                )?;
-                Trajectory::SCurve {
-                    speed,
-                    amplitude,
-                    wavelength,
-                }
-            }
+            "line" => analytic!(Line, LINE, speed, direction, heading),
+            "circle" => analytic!(Circle, CIRCLE, radius, speed, heading, spin),
+            "figure8" => analytic!(Figure8, FIGURE8, size, period, heading_amplitude),
+            "spin-translate" => analytic!(SpinTranslate, SPIN_TRANSLATE, speed, direction, rate),
+            "s-curve" => analytic!(SCurve, S_CURVE, speed, amplitude, wavelength),
             "waypoints" => {
                 let file = body
                     .map(str::trim)
@@ -406,7 +365,7 @@ fn parameter_error(name: &str, e: ParamError) -> TrajectoryError {
 fn values<const K: usize>(
     name: &str,
     body: Option<&str>,
-    keys: [(&str, Domain, f64); K],
+    keys: Table<K>,
 ) -> Result<[f64; K], TrajectoryError> {
     let names = keys.map(|k| k.0);
     let params = Params::parse(body, &names).map_err(|e| parameter_error(name, e))?;

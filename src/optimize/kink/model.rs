@@ -324,18 +324,26 @@ impl Kink<'_> {
 mod tests {
     use super::*;
 
+    /// Five modules off any lattice (m) and a point z = (θ, μ̂) away from the kink.
+    const XS: [f64; 5] = [0.1, -0.2, 0.05, 0.0, 0.15];
+    const YS: [f64; 5] = [0.0, 0.1, -0.1, 0.2, 0.05];
+    const Z: [f64; 6] = [0.3, 1.2, 2.0, -0.5, 0.9, 1.7];
+
+    /// The kink model of XS, YS with R = 0.028 m and the given pivot.
+    fn test_kink(pivot: usize) -> Kink<'static> {
+        Kink {
+            x: &XS,
+            y: &YS,
+            inv_r2: 1.0 / 0.028f64.powi(2),
+            forms: Kink::forms_for(pivot),
+        }
+    }
+
     #[test]
     fn jacobian_and_gradient_match_finite_differences() {
-        let xs = [0.1, -0.2, 0.05, 0.0, 0.15];
-        let ys = [0.0, 0.1, -0.1, 0.2, 0.05];
         for pivot in 0..3 {
-            let k = Kink {
-                x: &xs,
-                y: &ys,
-                inv_r2: 1.0 / 0.028f64.powi(2),
-                forms: Kink::forms_for(pivot),
-            };
-            let z = [0.3, 1.2, 2.0, -0.5, 0.9, 1.7];
+            let k = test_kink(pivot);
+            let z = Z;
             let loc = k.local_at(&z);
             for i in 0..6 {
                 let h = 1e-6;
@@ -362,17 +370,10 @@ mod tests {
 
     #[test]
     fn hessian_matches_finite_differences_of_the_lagrangian_gradient() {
-        let xs = [0.1, -0.2, 0.05, 0.0, 0.15];
-        let ys = [0.0, 0.1, -0.1, 0.2, 0.05];
         let lam = [0.7, -1.3, 2.1];
         for pivot in 0..3 {
-            let k = Kink {
-                x: &xs,
-                y: &ys,
-                inv_r2: 1.0 / 0.028f64.powi(2),
-                forms: Kink::forms_for(pivot),
-            };
-            let z = [0.3, 1.2, 2.0, -0.5, 0.9, 1.7];
+            let k = test_kink(pivot);
+            let z = Z;
             let (mut hcol, mut h) = (vec![[0.0; 7]; 6], vec![0.0; 36]);
             k.hessian(&k.local_at(&z), &lam, &mut hcol, &mut h);
             let lag = |z: &[f64; 6]| {
