@@ -4,6 +4,7 @@
 //! pixels along x and y (equal axis scale); the data ranges are then widened to fill the plotting
 //! area exactly.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -46,6 +47,9 @@ const ARROW_LEN: f64 = 0.8;
 const AXIS_LEN: f64 = 0.4;
 /// Padding around the drawing as a fraction of d.
 const PAD: f64 = 0.15;
+
+/// The chart a figure is drawn on: metres along both axes.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Maps a plotters error into [`PlotError::Draw`].
 pub(super) fn draw_err<E: std::error::Error + Send + Sync>(
@@ -255,13 +259,20 @@ impl Figure {
             .draw()
             .map_err(draw_err)?;
 
-        let d = self.diameter;
-        let module_px = d * self.scale;
-        let thin = ShapeStyle {
-            color: MODULE_EDGE.to_rgba(),
-            filled: false,
-            stroke_width: if module_px > 40.0 { 2 } else { 1 },
-        };
+        self.draw_modules(&mut chart)?;
+        self.draw_arrows(&mut chart)?;
+        self.draw_ids(&mut chart)
+    }
+
+    /// The docked center distance d (m) and how many pixels it spans.
+    fn module_size(&self) -> (f64, f64) {
+        (self.diameter, self.diameter * self.scale)
+    }
+
+    /// Module contours (light fill, then outline) and dock edges.
+    fn draw_modules<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
+        let (d, module_px) = self.module_size();
+        let thin = stroke(MODULE_EDGE, if module_px > 40.0 { 2 } else { 1 });
 
         // Module contours: light fill, then outline.
         chart
@@ -280,25 +291,22 @@ impl Figure {
             .map_err(draw_err)?;
 
         // Dock edges.
-        let dock_style = ShapeStyle {
-            color: DOCK.to_rgba(),
-            filled: false,
-            stroke_width: if module_px > 40.0 { 2 } else { 1 },
-        };
+        let dock_style = stroke(DOCK, if module_px > 40.0 { 2 } else { 1 });
         chart
             .draw_series(self.docks.iter().map(|&(i, j)| {
                 let (a, b) = (self.centers[i], self.centers[j]);
                 PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], dock_style)
             }))
             .map_err(draw_err)?;
+        Ok(())
+    }
 
-        // Wheel headings: an arrow of length 0.8·d through the module center.
+    /// Wheel headings (an arrow of length 0.8·d through each module center), then the structure
+    /// origin and its axes.
+    fn draw_arrows<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
+        let (d, module_px) = self.module_size();
         let arrow_w = (module_px / 45.0).round().clamp(1.0, 3.0) as u32;
-        let arrow_style = ShapeStyle {
-            color: ARROW.to_rgba(),
-            filled: false,
-            stroke_width: arrow_w,
-        };
+        let arrow_style = stroke(ARROW, arrow_w);
         let half = ARROW_LEN * d / 2.0;
         for (c, h) in self.centers.iter().zip(&self.headings) {
             let Some(theta) = h.filter(|t| t.is_finite()) else {
@@ -312,21 +320,11 @@ impl Figure {
                 0.17 * d,
                 0.075 * d,
             );
-            chart
-                .draw_series([PathElement::new(shaft, arrow_style)])
-                .map_err(draw_err)?;
-            chart
-                .draw_series([Polygon::new(head, ARROW.filled())])
-                .map_err(draw_err)?;
+            draw_arrow(chart, shaft, head, arrow_style)?;
         }
-
-        // Structure origin and its x/y axes, over the arrows; labels beside the tips.
+        // The structure origin and its x/y axes, over the arrows; labels beside the tips.
         let o = self.origin;
-        let axis_style = ShapeStyle {
-            color: AXES.to_rgba(),
-            filled: false,
-            stroke_width: if module_px > 80.0 { 2 } else { 1 },
-        };
+        let axis_style = stroke(AXES, if module_px > 80.0 { 2 } else { 1 });
         let axis_font = ("sans-serif", (module_px * 0.15).clamp(10.0, 15.0))
             .into_font()
             .color(&AXES)
@@ -337,12 +335,7 @@ impl Figure {
             ([0.0, 1.0], "y", (o[0] - side, o[1] + (AXIS_LEN - 0.04) * d)),
         ] {
             let (shaft, head) = arrow(o, dir, 0.0, AXIS_LEN * d, 0.08 * d, 0.03 * d);
-            chart
-                .draw_series([PathElement::new(shaft, axis_style)])
-                .map_err(draw_err)?;
-            chart
-                .draw_series([Polygon::new(head, AXES.filled())])
-                .map_err(draw_err)?;
+            draw_arrow(chart, shaft, head, axis_style)?;
             chart
                 .draw_series([Text::new(label.to_string(), at, axis_font.clone())])
                 .map_err(draw_err)?;
@@ -350,8 +343,12 @@ impl Figure {
         chart
             .draw_series([Circle::new((o[0], o[1]), 3, AXES.filled())])
             .map_err(draw_err)?;
+        Ok(())
+    }
 
-        // Module ids at the centers, on a small white disk so the arrow does not hide them.
+    /// Module ids at the centers, on a small white disk so the arrow does not hide them.
+    fn draw_ids<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
+        let (_, module_px) = self.module_size();
         let id_px = (module_px * 0.17).clamp(9.0, 16.0);
         let id_font = FontDesc::new(FontFamily::SansSerif, id_px, FontStyle::Normal);
         let id_style = TextStyle::from(id_font.clone())
@@ -374,6 +371,31 @@ impl Figure {
         }
         Ok(())
     }
+}
+
+/// An unfilled style: lines of `colour`, `width` pixels wide.
+fn stroke(colour: RGBColor, width: u32) -> ShapeStyle {
+    ShapeStyle {
+        color: colour.to_rgba(),
+        filled: false,
+        stroke_width: width,
+    }
+}
+
+/// An arrow: its shaft stroked in `style`, its head filled in the same colour.
+fn draw_arrow<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    shaft: Pts,
+    head: Pts,
+    style: ShapeStyle,
+) -> Result<(), PlotError> {
+    chart
+        .draw_series([PathElement::new(shaft, style)])
+        .map_err(draw_err)?;
+    chart
+        .draw_series([Polygon::new(head, style.color.filled())])
+        .map_err(draw_err)?;
+    Ok(())
 }
 
 fn title_font() -> FontDesc<'static> {
