@@ -11,6 +11,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::PhysicsError;
+use crate::params;
 
 /// All parameters of the dynamic plant (SI units); JSON with unknown fields rejected.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,12 +68,12 @@ pub struct PhysicsSettings {
 impl Default for PhysicsSettings {
     fn default() -> Self {
         PhysicsSettings {
-            module_mass: 0.253,
-            max_payload_per_module: 0.33,
-            module_diameter: 0.1,
-            dock_tensile_limit: 1.29,
-            dock_shear_torque_limit: 8.39e-3,
-            motor_rate: 500.0,
+            module_mass: params::MODULE_MASS,
+            max_payload_per_module: params::MODULE_MAX_PAYLOAD,
+            module_diameter: params::MODULE_DIAMETER,
+            dock_tensile_limit: params::MAGNET_TENSILE_FORCE,
+            dock_shear_torque_limit: params::MAGNET_SHEAR_TORQUE,
+            motor_rate: params::MOTOR_CONTROL_RATE,
             gravity: 9.81,
             wheel_friction: 0.8,
             traction_slip_speed: 0.005,
