@@ -10,6 +10,7 @@ use rand::{Rng, SeedableRng};
 
 use super::energy::{direction_sweep, DirectionSweep};
 use super::{simulate, SimError, SimReport, SimSettings, SimTrace, Structure};
+use crate::kinematics::tangential_headings;
 use crate::trajectory::Trajectory;
 
 /// Number of translation directions in the sweep (one per degree).
@@ -24,19 +25,18 @@ pub struct Configuration {
     pub headings: Vec<f64>,
 }
 
-/// Every wheel perpendicular to its radius: θ_i = atan2(r_iy, r_ix) + π/2 (0 for a module at the origin).
-// TODO(merge): replace by `kinematics::tangential_headings` once that lands (same rule).
+/// Every wheel perpendicular to its radius, θ_i = atan2(r_iy, r_ix) + π/2, as
+/// [`tangential_headings`], except that a module within 1e-12 m of the origin gets 0: the
+/// baselines of the comparison and of the energy check (e.g. the flower's centre module) have
+/// always used that rule, while the optimizer's start keeps atan2's answer bit for bit.
 pub fn tangential(positions: &[[f64; 2]]) -> Vec<f64> {
-    positions
-        .iter()
-        .map(|r| {
-            if r[0].hypot(r[1]) < 1e-12 {
-                0.0
-            } else {
-                r[1].atan2(r[0]) + FRAC_PI_2
-            }
-        })
-        .collect()
+    let mut headings = tangential_headings(positions);
+    for (h, r) in headings.iter_mut().zip(positions) {
+        if r[0].hypot(r[1]) < 1e-12 {
+            *h = 0.0;
+        }
+    }
+    headings
 }
 
 /// The hand-designed alternatives: tangential, all parallel with every third wheel turned 90°,
