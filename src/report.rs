@@ -6,7 +6,7 @@ use crate::formation::Formation;
 use crate::objective::{Evaluation, Objective};
 use crate::optimize::{Options, Solution};
 use crate::sim::compare::ConfigurationRow;
-use crate::sim::energy::DirectionSweep;
+use crate::sim::energy::{DirectionSweep, ExtrasTotals};
 use crate::sim::energy_check::EnergyCheck;
 use crate::sim::{SimReport, SimSettings};
 
@@ -21,9 +21,10 @@ fn xyz(v: [f64; 3]) -> Value {
     json!({"x": v[0], "y": v[1], "psi": v[2]})
 }
 
-/// The figures of one simulation: energy (rad²/s), bound, tracking errors (m, rad), wheel speeds.
+/// The figures of one simulation: energy (rad²/s), bound, tracking errors (m, rad), wheel speeds,
+/// and under the dynamic model its electrical figures (J, A), slip (m/s, share) and dock failures.
 pub fn simulation_json(report: &SimReport) -> Map<String, Value> {
-    object(json!({
+    let mut m = object(json!({
         "energy": report.energy,
         "bound_holds": report.bound_holds,
         "bound_min_slack": report.bound_min_slack,
@@ -38,12 +39,41 @@ pub fn simulation_json(report: &SimReport) -> Map<String, Value> {
         "dt": report.dt,
         "duration": report.duration,
         "delay": report.delay,
+    }));
+    if let Some(x) = &report.extras {
+        m.extend(dynamic_json(x));
+    }
+    m
+}
+
+/// The dynamic model's run totals: electrical energy and copper loss (J), peak current (A),
+/// largest slip speed (m/s), share of sliding wheel-substeps and failed docks.
+pub fn dynamic_json(x: &ExtrasTotals) -> Map<String, Value> {
+    object(json!({
+        "model": "dynamic",
+        "electrical_energy_j": x.electrical_energy,
+        "copper_loss_j": x.copper_loss_energy,
+        "max_current_a": x.peak_current,
+        "max_slip_speed": x.max_slip_speed,
+        "slip_fraction": x.slip_fraction(),
+        "dock_failures": x.dock_failures,
     }))
 }
 
+/// The keys [`dynamic_json`] writes.
+pub const DYNAMIC_KEYS: [&str; 7] = [
+    "model",
+    "electrical_energy_j",
+    "copper_loss_j",
+    "max_current_a",
+    "max_slip_speed",
+    "slip_fraction",
+    "dock_failures",
+];
+
 /// The settings of a simulation (SI units), for reports.
 pub fn sim_config_json(config: &SimSettings) -> Map<String, Value> {
-    object(json!({
+    let mut m = object(json!({
         "duration": config.duration,
         "dt": config.dt,
         "delay": config.delay,
@@ -56,7 +86,16 @@ pub fn sim_config_json(config: &SimSettings) -> Map<String, Value> {
         "kp": xyz(config.gains.kp),
         "ki": xyz(config.gains.ki),
         "payload_mass": config.payload_mass,
-    }))
+    }));
+    if let Some(d) = config.model.dynamic_settings() {
+        m.insert("model".into(), json!(config.model.name()));
+        m.insert("wheel_scaling".into(), json!(d.scale_wheels));
+        m.insert("physics".into(), json!(d.physics));
+        if let Some(o) = &d.object {
+            m.insert("object".into(), json!(o));
+        }
+    }
+    m
 }
 
 /// Direction-sweep figures: worst-case and mean translation energy rates, rotation energy rate.

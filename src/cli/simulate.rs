@@ -10,7 +10,8 @@ use crate::control::PiGains;
 use crate::formation::Formation;
 use crate::optimize::DEFAULT_SEED;
 use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT};
-use crate::sim::{self, SimSettings, Structure};
+use crate::physics::PhysicsSettings;
+use crate::sim::{self, PlantModel, SimSettings, Structure};
 use crate::trajectory::Trajectory;
 use crate::{plot, report};
 
@@ -73,12 +74,30 @@ pub(super) struct SimArgs {
     /// Integral gains (1/s²): one value for all DoF or x,y,psi.
     #[arg(long, default_value = "0.1")]
     pub ki: String,
-    /// Payload mass, kg (slows the structure's response; see README).
+    /// Payload mass, kg (kinematic model: a modelled response lag; dynamic model: a mass carried
+    /// on the structure; see README).
     #[arg(long, default_value_t = 0.0)]
     pub payload: f64,
+    /// Plant model: kinematic (wheels reach their setpoints at once) or dynamic (rigid body,
+    /// wheel slip, DC motors at 500 Hz; the wheel-scaling saturation is off, the motors' voltage
+    /// limit saturates instead).
+    #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "dynamic"])]
+    pub model: String,
+    /// Physics settings JSON overriding the dynamic model's defaults (unknown fields rejected).
+    #[arg(long, value_name = "FILE")]
+    pub physics: Option<PathBuf>,
 }
 
 impl SimArgs {
+    /// The plant model of `--model` and `--physics`.
+    pub(super) fn model(&self) -> anyhow::Result<PlantModel> {
+        let physics = match &self.physics {
+            Some(p) => Some(PhysicsSettings::from_json_file(p).context("--physics")?),
+            None => None,
+        };
+        PlantModel::parse(&self.model, physics).map_err(|e| anyhow::anyhow!("--model: {e}"))
+    }
+
     /// The trajectory and simulation settings for a structure with wheel radius `wheel_radius`.
     pub(super) fn build(&self, wheel_radius: f64) -> anyhow::Result<(Trajectory, SimSettings)> {
         let trajectory = Trajectory::parse(&self.trajectory).context("--trajectory")?;
@@ -102,6 +121,7 @@ impl SimArgs {
             },
             payload_mass: self.payload,
             record: true,
+            model: self.model()?,
         };
         settings.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
         Ok((trajectory, settings))
@@ -226,7 +246,21 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         rep.max_wheel_speed,
         100.0 * rep.saturated_fraction,
     );
-    if rep.bound_holds {
+    if let Some(x) = &rep.extras {
+        eprintln!(
+            "dynamic model: electrical {:.3} J, copper loss {:.3} J, max current {:.3} A, max slip {:.2} mm/s, \
+             sliding {:.2} % of wheel-substeps, {} dock failure(s).",
+            x.electrical_energy,
+            x.copper_loss_energy,
+            x.peak_current,
+            x.max_slip_speed * 1e3,
+            100.0 * x.slip_fraction(),
+            x.dock_failures
+        );
+    }
+    // Under the dynamic model the reached wheel speeds need not lie in the range of M (wheels
+    // slip or fight), so a step above the bound is physics, not a bug.
+    if rep.bound_holds || rep.extras.is_some() {
         Ok(())
     } else {
         eprintln!(

@@ -65,9 +65,7 @@ impl Observer<WheelStep> for EnergyAccount {
             .iter()
             .fold(self.max_wheel_speed, |m, w| m.max(w.abs()));
         if let Some(x) = &rec.extras {
-            self.extras
-                .get_or_insert_with(ExtrasTotals::default)
-                .add(x, step.dt);
+            self.extras.get_or_insert_with(ExtrasTotals::default).add(x);
         }
     }
 }
@@ -75,7 +73,7 @@ impl Observer<WheelStep> for EnergyAccount {
 /// Run totals of a dynamic plant's [`PlantExtras`].
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ExtrasTotals {
-    /// Electrical energy drawn, Σ P Δt, J.
+    /// Electrical energy drawn, J.
     pub electrical_energy: f64,
     /// Copper loss energy, J.
     pub copper_loss_energy: f64,
@@ -83,19 +81,33 @@ pub struct ExtrasTotals {
     pub peak_current: f64,
     /// Largest slip speed of any wheel, m/s.
     pub max_slip_speed: f64,
+    /// Wheel-substeps spent sliding, count.
+    pub slipped_wheel_substeps: usize,
+    /// Wheel-substeps simulated, count.
+    pub wheel_substeps: usize,
     /// Docks that broke during the run.
     pub dock_failures: usize,
 }
 
 impl ExtrasTotals {
-    /// Adds one period of `dt` (s).
-    pub fn add(&mut self, x: &PlantExtras, dt: f64) {
-        self.electrical_energy += x.electrical_power * dt;
-        self.copper_loss_energy += x.copper_loss * dt;
-        let peak = |m: f64, v: &f64| m.max(v.abs());
-        self.peak_current = x.currents.iter().fold(self.peak_current, peak);
-        self.max_slip_speed = x.slip_speeds.iter().fold(self.max_slip_speed, peak);
+    /// Adds one control period's figures.
+    pub fn add(&mut self, x: &PlantExtras) {
+        self.electrical_energy += x.electrical_energy;
+        self.copper_loss_energy += x.copper_loss;
+        self.peak_current = self.peak_current.max(x.max_current);
+        self.max_slip_speed = self.max_slip_speed.max(x.max_slip_speed);
+        self.slipped_wheel_substeps += x.slipped_wheel_substeps;
+        self.wheel_substeps += x.wheel_substeps;
         self.dock_failures += x.dock_failures;
+    }
+
+    /// Share of wheel-substeps spent sliding (0..1; 0 before any).
+    pub fn slip_fraction(&self) -> f64 {
+        if self.wheel_substeps == 0 {
+            0.0
+        } else {
+            self.slipped_wheel_substeps as f64 / self.wheel_substeps as f64
+        }
     }
 }
 
@@ -193,8 +205,12 @@ mod tests {
         // A step above the bound (a dynamic plant's wheels off the range of M) is counted.
         rec.power = 3.0;
         rec.extras = Some(PlantExtras {
-            electrical_power: 4.0,
-            copper_loss: 1.0,
+            electrical_energy: 2.0,
+            copper_loss: 0.5,
+            max_current: 0.75,
+            max_slip_speed: 0.01,
+            slipped_wheel_substeps: 3,
+            wheel_substeps: 10,
             currents: vec![0.5, -0.75],
             slip_speeds: vec![0.01, 0.0],
             dock_failures: 1,
@@ -208,6 +224,7 @@ mod tests {
             (x.peak_current, x.max_slip_speed, x.dock_failures),
             (0.75, 0.01, 1)
         );
+        assert_eq!(x.slip_fraction(), 0.3);
     }
 
     #[test]

@@ -19,6 +19,7 @@ pub mod compare;
 pub mod energy;
 pub mod energy_check;
 pub mod engine;
+pub mod model;
 mod module_run;
 pub mod plant;
 pub(crate) mod settings;
@@ -26,10 +27,12 @@ pub mod signals;
 pub mod stats;
 mod structure;
 mod structure_run;
+mod trace;
 
 pub use crate::params::{
     MAX_RECORDED_STEPS, MAX_STEPS, MODULE_MASS, MODULE_MAX_PAYLOAD, PAYLOAD_LAG, PAYLOAD_SPEED_LOSS,
 };
+pub use model::{DynamicModel, PlantModel};
 pub use module_run::{
     simulate_module, ModuleError, ModuleReport, ModuleSettings, ModuleSim, ModuleTrace,
 };
@@ -58,6 +61,9 @@ pub enum SimError {
         /// Largest singular value, 1/m.
         sigma_max: f64,
     },
+    /// The dynamic model's settings or plant are invalid.
+    #[error(transparent)]
+    Physics(#[from] crate::physics::PhysicsError),
     /// A configuration value is out of range.
     #[error("{field}: {message}")]
     Config {

@@ -2,13 +2,13 @@
 //! engine (saturation, delay, noise) on the kinematic plant, with the energy account.
 
 use super::energy::EnergyAccount;
-use super::engine::{
-    self, offset_pose, Controller, Observer, Plant, RunPlan, RunSummary, StepView,
-};
-use super::plant::{KinematicPlant, WheelStep};
+use super::engine::{self, offset_pose, Controller, Plant, RunPlan, RunSummary};
+use super::model::PlantModel;
+use super::plant::{DynamicPlant, KinematicPlant, WheelStep};
 use super::settings::{require, run_fields, BadSetting, RunFields};
 use super::signals::Saturation;
 use super::stats::DofError;
+pub use super::trace::SimTrace;
 use super::{SimError, Structure};
 use crate::control::{PiGains, StructureController};
 use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT, DEFAULT_DURATION};
@@ -42,6 +42,9 @@ pub struct SimSettings {
     pub payload_mass: f64,
     /// Keep the time series ([`SimTrace`]); off for energy checks that only need the [`SimReport`].
     pub record: bool,
+    /// The plant model (default kinematic); see [`super::model`] for what changes under the
+    /// dynamic one (saturation off by default, the payload carried rather than lagging).
+    pub model: PlantModel,
 }
 
 impl Default for SimSettings {
@@ -59,6 +62,7 @@ impl Default for SimSettings {
             gains: PiGains::default(),
             payload_mass: 0.0,
             record: true,
+            model: PlantModel::Kinematic,
         }
     }
 }
@@ -70,6 +74,7 @@ impl SimSettings {
         self.run_fields().check().map_err(bad)?;
         require("payload", self.payload_mass, false).map_err(bad)?;
         require("max-wheel-speed", self.max_wheel_speed, true).map_err(bad)?;
+        self.model.validate(self.dt).map_err(SimError::Physics)?;
         self.gains.validate().map_err(|e| SimError::Config {
             field: e.setting(),
             message: e.to_string(),
@@ -98,84 +103,6 @@ impl SimSettings {
     /// The delay in whole control steps, round(delay / dt).
     pub fn delay_steps(&self) -> usize {
         self.plan().delay_steps
-    }
-}
-
-/// The time series of a simulation, one entry per control step.
-#[derive(Debug, Clone, Default)]
-pub struct SimTrace {
-    /// Number of wheels n.
-    pub n: usize,
-    /// Step start times, s.
-    pub t: Vec<f64>,
-    /// Reference pose (x, y, ψ) at t, world frame.
-    pub reference: Vec<[f64; 3]>,
-    /// Actual pose at t, world frame.
-    pub pose: Vec<[f64; 3]>,
-    /// Tracking error reference − pose (ψ wrapped).
-    pub error: Vec<[f64; 3]>,
-    /// Twist the wheels produce during the step, V = M⁺Ω, structure frame (m/s, m/s, rad/s).
-    pub twist: Vec<[f64; 3]>,
-    /// Wheel speeds reached during the step, rad/s, row-major (step, wheel).
-    pub wheels: Vec<f64>,
-    /// Σ_i ω_i² during the step, rad²/s².
-    pub power: Vec<f64>,
-    /// Whether the applied command was scaled down by the saturation.
-    pub saturated: Vec<bool>,
-}
-
-impl SimTrace {
-    /// An empty trace for `n` wheels with room for `steps` steps.
-    fn with_capacity(n: usize, steps: usize) -> SimTrace {
-        SimTrace {
-            n,
-            t: Vec::with_capacity(steps),
-            reference: Vec::with_capacity(steps),
-            pose: Vec::with_capacity(steps),
-            error: Vec::with_capacity(steps),
-            twist: Vec::with_capacity(steps),
-            wheels: Vec::with_capacity(steps * n),
-            power: Vec::with_capacity(steps),
-            saturated: Vec::with_capacity(steps),
-        }
-    }
-
-    /// Wheel speeds of step `k` (rad/s).
-    pub fn wheels_at(&self, k: usize) -> &[f64] {
-        &self.wheels[k * self.n..(k + 1) * self.n]
-    }
-
-    /// CSV with header `t,x_ref,y_ref,psi_ref,x,y,psi,e_x,e_y,e_psi,vx,vy,wz,w0..w{n-1},sum_w2,saturated`;
-    /// numbers in shortest round-trip form, so the energy and bound can be rechecked exactly.
-    pub fn to_csv(&self) -> String {
-        use std::fmt::Write;
-        let mut s = String::with_capacity(self.t.len() * (16 + self.n) * 12);
-        s.push_str("t,x_ref,y_ref,psi_ref,x,y,psi,e_x,e_y,e_psi,vx,vy,wz");
-        for i in 0..self.n {
-            let _ = write!(s, ",w{i}");
-        }
-        s.push_str(",sum_w2,saturated\n");
-        for k in 0..self.t.len() {
-            let row = [&self.reference[k], &self.pose[k], &self.error[k]];
-            let rest = self.twist[k].iter().chain(self.wheels_at(k));
-            engine::write_csv_row(&mut s, self.t[k], row, rest);
-            let _ = writeln!(s, ",{},{}", self.power[k], u8::from(self.saturated[k]));
-        }
-        s
-    }
-}
-
-impl Observer<WheelStep> for SimTrace {
-    #[inline]
-    fn observe(&mut self, s: &StepView<'_, WheelStep>) {
-        self.t.push(s.t);
-        self.reference.push(s.reference);
-        self.pose.push(s.pose);
-        self.error.push(s.error);
-        self.twist.push(s.plant.twist);
-        self.wheels.extend_from_slice(&s.plant.wheels);
-        self.power.push(s.plant.power);
-        self.saturated.push(s.saturated);
     }
 }
 
@@ -264,12 +191,15 @@ impl Controller for WheelSpeedController<'_> {
     }
 }
 
-/// Simulates `structure` tracking `trajectory` under the PI structure controller.
+/// Simulates `structure` tracking `trajectory` under the PI structure controller, on the plant
+/// model of `settings.model`.
 ///
 /// Per step (see [`super::engine`] for the timing): the controller reads the (noisy) pose and
 /// commands V; Ω = M V is scaled into |ω_i| ≤ ω_max when saturation is on; the command reaches the
 /// wheels `delay` later (zero before); the wheels produce V = M⁺Ω; the body follows it (through
-/// the payload model when loaded) and its twist is integrated exactly over the step. E adds
+/// the payload model when loaded) and its twist is integrated exactly over the step. Under the
+/// dynamic model the setpoints go to the motors' speed loops instead, the physics sub-steps
+/// inside the period, the payload is carried and the scaling rule is off unless asked for. E adds
 /// Σω²·dt and the bound Σω² ≤ σ_max²‖V‖² is checked on the wheel speeds and the twist they
 /// produce.
 pub fn simulate(
@@ -277,9 +207,24 @@ pub fn simulate(
     trajectory: &Trajectory,
     settings: &SimSettings,
 ) -> Result<(SimReport, Option<SimTrace>), SimError> {
+    settings.validate()?;
     let start = settings.start_pose(trajectory);
-    let mut plant = KinematicPlant::new(structure, start, settings.payload_mass);
-    simulate_on(structure, trajectory, settings, &mut plant)
+    let Some(d) = settings.model.dynamic_settings() else {
+        let mut plant = KinematicPlant::new(structure, start, settings.payload_mass);
+        return simulate_on(structure, trajectory, settings, &mut plant);
+    };
+    let mut plant = DynamicPlant::new(
+        structure,
+        &d.physics,
+        start,
+        settings.payload_mass,
+        d.object.clone(),
+    )?;
+    let result = simulate_on(structure, trajectory, settings, &mut plant)?;
+    match plant.take_error() {
+        Some(e) => Err(e.into()),
+        None => Ok(result),
+    }
 }
 
 /// [`simulate`] with any wheel plant in place of the kinematic one (e.g. a dynamic model that
@@ -299,7 +244,7 @@ pub fn simulate_on<P: Plant<Step = WheelStep>>(
         trajectory,
         sample: None,
     };
-    let saturation = if settings.saturation {
+    let saturation = if settings.saturation && settings.model.scales_wheels() {
         Saturation::ScaleAll(settings.max_wheel_speed)
     } else {
         Saturation::Off
@@ -634,7 +579,8 @@ mod tests {
         fn step(&mut self, applied: Option<&[f64]>, dt: f64, out: &mut WheelStep) {
             self.0.step(applied, dt, out);
             out.extras = Some(crate::sim::plant::PlantExtras {
-                electrical_power: 2.0,
+                electrical_energy: 2.0 * dt,
+                max_current: 0.1,
                 currents: vec![0.1; 6],
                 ..Default::default()
             });
