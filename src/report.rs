@@ -148,6 +148,11 @@ pub fn energy_check_json(check: &EnergyCheck) -> Map<String, Value> {
     ] {
         m.insert(key.to_string(), opt[key].clone());
     }
+    if check.optimal.report.extras.is_some() {
+        for key in DYNAMIC_KEYS {
+            m.insert(key.to_string(), opt[key].clone());
+        }
+    }
     match &check.baseline {
         Some(b) => {
             let bj = configuration_json(b);
@@ -158,6 +163,12 @@ pub fn energy_check_json(check: &EnergyCheck) -> Map<String, Value> {
                 "energy_saving_vs_baseline".into(),
                 json!(1.0 - check.optimal.report.energy / b.report.energy),
             );
+            if let (Some(x), Some(y)) = (&check.optimal.report.extras, &b.report.extras) {
+                m.insert(
+                    "electrical_saving_vs_baseline".into(),
+                    json!(1.0 - x.electrical_energy / y.electrical_energy),
+                );
+            }
             m.insert("baseline".into(), Value::Object(bj));
         }
         None => {

@@ -66,8 +66,9 @@ pub struct Args {
 
 /// The human table; rows named in `beaten` get a marker.
 fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
+    let dynamic = rows.iter().any(|r| r.report.extras.is_some());
     let mut s = format!(
-        "{:<22} {:>8} {:>10} {:>11} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10}\n",
+        "{:<22} {:>8} {:>10} {:>11} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10}",
         "configuration",
         "cond",
         "σmax²",
@@ -79,6 +80,13 @@ fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
         "mean_tr",
         "rot"
     );
+    if dynamic {
+        s.push_str(&format!(
+            " {:>9} {:>9} {:>8} {:>10}",
+            "elec_J", "copper_J", "slip_%", "slip_mm/s"
+        ));
+    }
+    s.push('\n');
     for r in rows {
         let rep = &r.report;
         let marker = if beaten.contains(&r.configuration.name.as_str()) {
@@ -87,7 +95,7 @@ fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
             ""
         };
         s.push_str(&format!(
-            "{:<22} {:>8.4} {:>10.1} {:>11.3} {:>9.3} {:>9.3} {:>9.1} {:>10.1} {:>10.1} {:>10.3}{}\n",
+            "{:<22} {:>8.4} {:>10.1} {:>11.3} {:>9.3} {:>9.3} {:>9.1} {:>10.1} {:>10.1} {:>10.3}",
             r.configuration.name,
             r.structure.evaluation().cond,
             r.structure.sigma_max_sq(),
@@ -98,8 +106,18 @@ fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
             r.sweep.translation_max_exact,
             r.sweep.translation_mean,
             r.sweep.rotation,
-            marker
         ));
+        if let Some(x) = &rep.extras {
+            s.push_str(&format!(
+                " {:>9.3} {:>9.3} {:>8.3} {:>10.3}",
+                x.electrical_energy,
+                x.copper_loss_energy,
+                100.0 * x.slip_fraction(),
+                x.max_slip_speed * 1e3
+            ));
+        }
+        s.push_str(marker);
+        s.push('\n');
     }
     s
 }
@@ -182,9 +200,10 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     // report.
     let floor = positions.len() as f64 / (2.0 * formation.wheel_radius * formation.wheel_radius);
     let on_floor = worst <= floor * (1.0 + WORST_CASE_TOLERANCE);
+    // Under the dynamic model the reached wheel speeds may leave the range of M (slip): not a bug.
     let bound_failed: Vec<&str> = rows
         .iter()
-        .filter(|r| !r.report.bound_holds)
+        .filter(|r| !r.report.bound_holds && r.report.extras.is_none())
         .map(|r| r.configuration.name.as_str())
         .collect();
     let cheaper_on_task: Vec<&str> = rows

@@ -15,6 +15,7 @@ enum EnergyCheckMode {
     None,
     Quick,
     Full,
+    Dynamic,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -41,7 +42,9 @@ with the optimal headings on a figure-eight (peak speed 0.6·v_max, heading ±0.
 Σ_steps Σ_i ω_i² Δt (rad²/s), bound_holds / bound_min_slack for Σω² ≤ σmax²‖V‖² at every step,
 rms_error, worst-case translation and rotation energy (unit-speed direction sweep), and the same
 for a baseline (all wheels tangential, or the first full-rank alternative). quick: one lap, no
-delay or saturation; full: two laps with 20 ms delay and saturation. With --plot, the cumulative
+delay or saturation; full: two laps with 20 ms delay and saturation; dynamic: one lap with 20 ms
+delay on the dynamic model, adding electrical_energy_j, copper_loss_j, max_current_a,
+max_slip_speed, slip_fraction and dock_failures (and the baseline's). With --plot, the cumulative
 energy (optimal vs baseline) goes to a second figure, FIGURE-energy.EXT.
 Exit status: 0 ok, 1 the energy bound failed (a bug), 2 bad input.";
 
@@ -75,7 +78,7 @@ pub struct Args {
     /// Node name used in the ROS 2 parameter file.
     #[arg(long, default_value = "omniform_structure")]
     ros_node: String,
-    /// Kinematic energy check of the structure controller recorded in the result.
+    /// Energy check of the structure controller recorded in the result (dynamic: on the rapier2d model).
     #[arg(long, value_enum, default_value_t = EnergyCheckMode::Quick)]
     energy_check: EnergyCheckMode,
 }
@@ -114,6 +117,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         EnergyCheckMode::None => None,
         EnergyCheckMode::Quick => Some(EnergyCheckLevel::Quick),
         EnergyCheckMode::Full => Some(EnergyCheckLevel::Full),
+        EnergyCheckMode::Dynamic => Some(EnergyCheckLevel::Dynamic),
     };
     let check = match level {
         Some(level) => Some(
@@ -202,6 +206,8 @@ fn energy_check_verdict(c: &EnergyCheck) -> Result<(), Failure> {
         None => "; no full-rank baseline".to_string(),
     };
     let holds = o.report.bound_holds && c.baseline.as_ref().is_none_or(|b| b.report.bound_holds);
+    // Under the dynamic model slipping wheels may leave the range of M: reported, not a bug.
+    let dynamic = o.report.extras.is_some();
     eprintln!(
         "energy check ({}, {} for {:.1} s): E = {:.2} rad²/s, bound Σω² ≤ σmax²‖V‖² {}{}.",
         c.level.name(),
@@ -215,7 +221,15 @@ fn energy_check_verdict(c: &EnergyCheck) -> Result<(), Failure> {
         },
         baseline,
     );
-    if holds {
+    if let (Some(x), Some(b)) = (&o.report.extras, &c.baseline) {
+        if let Some(y) = &b.report.extras {
+            eprintln!(
+                "dynamic: electrical {:.3} J vs baseline {:.3} J, copper loss {:.3} J vs {:.3} J, {} dock failure(s).",
+                x.electrical_energy, y.electrical_energy, x.copper_loss_energy, y.copper_loss_energy, x.dock_failures
+            );
+        }
+    }
+    if holds || dynamic {
         Ok(())
     } else {
         Err(Failure::CheckFailed)

@@ -1,10 +1,11 @@
-//! The kinematic energy check that `optimize` records beside θ: the structure controller with the
-//! optimal headings on a figure-eight with heading changes, against a simple baseline.
+//! The energy check that `optimize` records beside θ: the structure controller with the optimal
+//! headings on a figure-eight with heading changes, against a simple baseline, on the kinematic
+//! plant (quick, full) or the dynamic one (electrical energy, copper loss, slip, docks).
 
 use super::compare::{
     alternatives, run_configuration, tangential, Configuration, ConfigurationRow,
 };
-use super::{SimError, SimSettings, Structure};
+use super::{PlantModel, SimError, SimSettings, Structure};
 use crate::params::{max_wheel_speed, MAX_LINEAR_SPEED};
 use crate::trajectory::Trajectory;
 
@@ -15,14 +16,18 @@ pub enum EnergyCheckLevel {
     Quick,
     /// Two laps with the paper's 20 ms command delay and wheel-speed saturation.
     Full,
+    /// One lap with the 20 ms delay on the dynamic model (default physics; the motors'
+    /// voltage limit is the saturation).
+    Dynamic,
 }
 
 impl EnergyCheckLevel {
-    /// "quick" or "full".
+    /// "quick", "full" or "dynamic".
     pub fn name(self) -> &'static str {
         match self {
             EnergyCheckLevel::Quick => "quick",
             EnergyCheckLevel::Full => "full",
+            EnergyCheckLevel::Dynamic => "dynamic",
         }
     }
 }
@@ -72,6 +77,11 @@ pub fn level_settings(level: EnergyCheckLevel, wheel_radius: f64, duration: f64)
         },
         EnergyCheckLevel::Full => SimSettings {
             duration: 2.0 * duration,
+            ..base
+        },
+        EnergyCheckLevel::Dynamic => SimSettings {
+            duration,
+            model: PlantModel::dynamic(),
             ..base
         },
     }
@@ -142,5 +152,28 @@ mod tests {
         let b = c.baseline.unwrap();
         assert_ne!(b.configuration.name, "tangential");
         assert!(b.report.bound_holds && c.optimal.report.bound_holds);
+    }
+
+    #[test]
+    fn the_dynamic_level_runs_the_dynamic_plant_for_both_configurations() {
+        let pos = [
+            [0.0, 0.0],
+            [0.1, 0.0],
+            [0.2, 0.0],
+            [0.0, 0.1],
+            [0.1, 0.1],
+            [0.2, 0.1],
+        ];
+        let th = [2.0944, 0.0, 1.0472, 1.0472, 3.1416, 2.0944];
+        let c = run(&pos, &th, 0.028, EnergyCheckLevel::Dynamic, false).unwrap();
+        assert_eq!(c.settings.model.name(), "dynamic");
+        let (o, b) = (&c.optimal.report, &c.baseline.unwrap().report);
+        let (xo, xb) = (o.extras.as_ref().unwrap(), b.extras.as_ref().unwrap());
+        assert!(
+            xo.electrical_energy > 1.0 && xb.electrical_energy > 1.0,
+            "{xo:?} {xb:?}"
+        );
+        assert_eq!(xo.dock_failures, 0);
+        assert!(o.rms_error.x < 2e-3 && o.rms_error.y < 2e-3, "{o:?}");
     }
 }
