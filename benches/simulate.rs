@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the structure simulation: 60 s of the 2×3 rectangle at 100 Hz on the
-//! figure-eight (with and without recording the time series, with delay, noise and saturation),
+//! figure-eight (with and without recording the time series, with delay, noise and saturation,
+//! and on the dynamic model),
 //! and `optimize`'s quick energy check (optimal + baseline).
 
 use std::hint::black_box;
@@ -8,7 +9,7 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 use omniform::formation::families::grid;
 use omniform::sim::energy_check::{self, EnergyCheckLevel};
-use omniform::sim::{simulate, SimSettings, Structure};
+use omniform::sim::{simulate, PlantModel, SimSettings, Structure};
 use omniform::trajectory::Trajectory;
 
 fn simulate_benches(c: &mut Criterion) {
@@ -48,6 +49,13 @@ fn simulate_benches(c: &mut Criterion) {
     };
     group.bench_function("rectangle_60s_100hz_noise_payload", |b| {
         b.iter(|| simulate(black_box(&structure), &figure8, &noisy).expect("runs"))
+    });
+    let dynamic = SimSettings {
+        model: PlantModel::dynamic(),
+        ..recorded.clone()
+    };
+    group.bench_function("rectangle_60s_dynamic_recorded", |b| {
+        b.iter(|| simulate(black_box(&structure), &figure8, &dynamic).expect("runs"))
     });
     group.bench_function("energy_check_quick_rectangle", |b| {
         b.iter(|| {
