@@ -164,7 +164,15 @@ mod tests {
             [0.1, 0.1],
             [0.2, 0.1],
         ];
-        let th = [2.0944, 0.0, 1.0472, 1.0472, 3.1416, 2.0944];
+        use std::f64::consts::{FRAC_PI_3, PI};
+        let th = [
+            2.0 * FRAC_PI_3,
+            0.0,
+            FRAC_PI_3,
+            FRAC_PI_3,
+            PI,
+            2.0 * FRAC_PI_3,
+        ];
         let c = run(&pos, &th, 0.028, EnergyCheckLevel::Dynamic, false).unwrap();
         assert_eq!(c.settings.model.name(), "dynamic");
         let (o, b) = (&c.optimal.report, &c.baseline.unwrap().report);
