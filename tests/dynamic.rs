@@ -203,66 +203,53 @@ fn the_same_seed_gives_the_same_json_on_one_or_two_threads() {
     );
 }
 
+/// Runs `cmd FILE --trajectory TRAJECTORY --model dynamic EXTRA...` in `dir`.
+fn dynamic(dir: &Scratch, cmd: &str, file: &str, trajectory: &str, extra: &[&str]) -> Run {
+    let mut args = vec![cmd, file, "--trajectory", trajectory, "--model", "dynamic"];
+    args.extend_from_slice(extra);
+    dir.run(&args)
+}
+
+/// Exit 2 with every one of `words` in the error.
+fn refused(r: &Run, what: &str, words: &[&str]) {
+    r.expect_code(2, what);
+    for w in words {
+        assert!(r.stderr.contains(w), "{what}: no {w:?}\n{}", r.describe());
+    }
+}
+
 #[test]
 fn a_physics_file_with_an_unknown_field_is_bad_input_naming_file_and_field() {
     let dir = Scratch::new("physics-file");
     let rect = rectangle(&dir);
     let bad = dir.write("bad.json", r#"{"wheel_frition": 0.5}"#);
     for cmd in ["simulate", "compare"] {
-        let r = dir.run(&[
-            cmd,
-            &rect,
-            "--trajectory",
-            "figure8",
-            "--model",
-            "dynamic",
-            "--physics",
-            &bad,
-        ]);
-        r.expect_code(2, cmd);
-        assert!(
-            r.stderr.contains("bad.json") && r.stderr.contains("wheel_frition"),
-            "{}",
-            r.describe()
-        );
+        let r = dynamic(&dir, cmd, &rect, "figure8", &["--physics", &bad]);
+        refused(&r, cmd, &["bad.json", "wheel_frition"]);
     }
     let range = dir.write("range.json", r#"{"gear_ratio": -1}"#);
-    let r = dir.run(&[
-        "simulate",
-        &rect,
-        "--trajectory",
-        "line",
-        "--model",
-        "dynamic",
-        "--physics",
-        &range,
-    ]);
-    r.expect_code(2, "out of range");
-    assert!(
-        r.stderr.contains("range.json") && r.stderr.contains("gear_ratio"),
-        "{}",
-        r.describe()
-    );
+    let r = dynamic(&dir, "simulate", &rect, "line", &["--physics", &range]);
+    refused(&r, "out of range", &["range.json", "gear_ratio"]);
     // --physics without --model dynamic would be silently ignored: refuse it.
     let good = dir.write("good.json", "{}");
-    dir.run(&[
+    let r = dir.run(&[
         "simulate",
         &rect,
         "--trajectory",
         "line",
         "--physics",
         &good,
-    ])
-    .expect_code(2, "kinematic with --physics");
-    dir.run(&[
+    ]);
+    refused(&r, "kinematic with --physics", &["--physics"]);
+    let r = dir.run(&[
         "simulate",
         &rect,
         "--trajectory",
         "line",
         "--model",
         "rigid",
-    ])
-    .expect_code(2, "unknown model");
+    ]);
+    refused(&r, "unknown model", &["rigid"]);
 }
 
 #[test]
@@ -309,35 +296,22 @@ fn the_dynamic_energy_check_writes_its_keys_and_no_dock_fails() {
 fn compare_under_the_dynamic_model_adds_its_columns_and_keys() {
     let dir = Scratch::new("compare");
     let rect = rectangle(&dir);
-    let r = dir.run(&[
-        "compare",
-        &rect,
-        "--trajectory",
-        "figure8",
-        "--model",
-        "dynamic",
-        "--duration",
-        "20",
-    ]);
+    let r = dynamic(&dir, "compare", &rect, "figure8", &["--duration", "20"]);
     r.expect_code(0, "compare");
+    let header = r.stdout.lines().next().unwrap();
     assert!(
-        r.stdout.lines().next().unwrap().contains("elec_J"),
+        header.contains("elec_J") && header.contains("slip_%"),
         "{}",
         r.describe()
     );
-    let j = dir
-        .run(&[
-            "compare",
-            &rect,
-            "--trajectory",
-            "figure8",
-            "--model",
-            "dynamic",
-            "--duration",
-            "20",
-            "--json",
-        ])
-        .json("compare");
+    let j = dynamic(
+        &dir,
+        "compare",
+        &rect,
+        "figure8",
+        &["--duration", "20", "--json"],
+    )
+    .json("compare");
     for row in j["configurations"].as_array().unwrap() {
         assert!(
             num(row, "electrical_energy_j") > 0.0 && row["model"] == "dynamic",
