@@ -23,6 +23,7 @@ Examples:
   omniform simulate rect.result.json --trajectory s-curve --delay 0.02 --noise 0.001 --seed 3 --csv run.csv
   omniform simulate rect.result.json --trajectory spin-translate:rate=0.1 --offset 0.05,0,0.2 --no-saturation
   omniform simulate rect.result.json --trajectory waypoints:path.csv --payload 1.2
+  omniform simulate rect.result.json --trajectory figure8 --model dynamic --physics grippy.json --csv dyn.csv
 
 Trajectories (NAME or NAME:key=value,...; SI units):
   line:speed=0.04,direction=0,heading=0          circle:radius=0.25,speed=0.04,heading=0,spin=0
@@ -33,7 +34,10 @@ The JSON report (stdout or --out) holds energy = Σ_steps Σ_i ω_i² Δt (rad²
 Σω² ≤ σmax²‖V‖² (bound_holds, bound_min_slack), rms/max/final tracking error (x, y m; heading rad),
 max_wheel_speed (rad/s) and saturated_fraction. --csv writes every step (t, reference and actual
 pose, errors, V in the structure frame, each wheel speed in rad/s) so the figures can be rechecked.
-Exit status: 0 ok, 1 the energy bound failed at some step (a bug), 2 bad input.";
+--model dynamic (rigid body, wheel slip, DC motors at 500 Hz; --physics FILE overrides its JSON
+settings) adds electrical_energy_j, copper_loss_j, max_current_a, max_slip_speed (m/s),
+slip_fraction and dock_failures, and per-wheel current (i0.., A) and slip (slip0.., m/s) CSV columns.
+Exit status: 0 ok, 1 the energy bound failed at some step (a bug; kinematic model only), 2 bad input.";
 
 /// Settings shared by `simulate` and `compare`.
 #[derive(Debug, Clone, clap::Args)]

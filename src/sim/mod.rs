@@ -8,7 +8,9 @@
 //! - [`simulate`]: the PI structure controller, Ω = M V for a [`Structure`] (M, M⁺, σ for one
 //!   heading vector), all wheels scaled together under saturation, the kinematic plant V = M⁺Ω
 //!   (with the payload lag) integrated exactly on SE(2), and the [`energy`] account: the paper's
-//!   indicator E = Σ_steps Σ_i ω_i² Δt and the per-step bound Σω² ≤ σ_max²‖V‖²;
+//!   indicator E = Σ_steps Σ_i ω_i² Δt and the per-step bound Σω² ≤ σ_max²‖V‖²; with
+//!   [`PlantModel::Dynamic`] in the settings the same run drives [`plant::DynamicPlant`] (the
+//!   rapier2d model of [`crate::physics`]) instead, see [`model`];
 //! - [`simulate_module`]: Kanayama's law for a lone module, each input clipped, a unicycle plant;
 //!   [`ModuleSim`] is the same pieces stepped by a caller that moves several modules at once.
 //!

@@ -1,5 +1,5 @@
 //! One structure run: the PI structure controller drives a docked structure's wheels through the
-//! engine (saturation, delay, noise) on the kinematic plant, with the energy account.
+//! engine (saturation, delay, noise) on the kinematic or the dynamic plant, with the energy account.
 
 use super::energy::EnergyAccount;
 use super::engine::{self, offset_pose, Controller, Plant, RunPlan, RunSummary};
@@ -29,7 +29,8 @@ pub struct SimSettings {
     pub noise_heading: f64,
     /// Seed of the noise.
     pub seed: u64,
-    /// Scale all wheel speeds together so that |ω_i| ≤ `max_wheel_speed` (default on).
+    /// Scale all wheel speeds together so that |ω_i| ≤ `max_wheel_speed` (default on; under the
+    /// dynamic model only when [`super::DynamicModel::scale_wheels`] asks for it).
     pub saturation: bool,
     /// ω_max = v_max / R, rad/s (default 0.073 / 0.028 ≈ 2.607).
     pub max_wheel_speed: f64,
