@@ -10,7 +10,8 @@ use crate::control::PiGains;
 use crate::formation::Formation;
 use crate::optimize::DEFAULT_SEED;
 use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT};
-use crate::sim::{self, SimSettings, Structure};
+use crate::physics::PhysicsSettings;
+use crate::sim::{self, PlantModel, SimSettings, Structure};
 use crate::trajectory::Trajectory;
 use crate::{plot, report};
 
@@ -22,6 +23,7 @@ Examples:
   omniform simulate rect.result.json --trajectory s-curve --delay 0.02 --noise 0.001 --seed 3 --csv run.csv
   omniform simulate rect.result.json --trajectory spin-translate:rate=0.1 --offset 0.05,0,0.2 --no-saturation
   omniform simulate rect.result.json --trajectory waypoints:path.csv --payload 1.2
+  omniform simulate rect.result.json --trajectory figure8 --model dynamic --physics grippy.json --csv dyn.csv
 
 Trajectories (NAME or NAME:key=value,...; SI units):
   line:speed=0.04,direction=0,heading=0          circle:radius=0.25,speed=0.04,heading=0,spin=0
@@ -32,7 +34,10 @@ The JSON report (stdout or --out) holds energy = Σ_steps Σ_i ω_i² Δt (rad²
 Σω² ≤ σmax²‖V‖² (bound_holds, bound_min_slack), rms/max/final tracking error (x, y m; heading rad),
 max_wheel_speed (rad/s) and saturated_fraction. --csv writes every step (t, reference and actual
 pose, errors, V in the structure frame, each wheel speed in rad/s) so the figures can be rechecked.
-Exit status: 0 ok, 1 the energy bound failed at some step (a bug), 2 bad input.";
+--model dynamic (rigid body, wheel slip, DC motors at 500 Hz; --physics FILE overrides its JSON
+settings) adds electrical_energy_j, copper_loss_j, max_current_a, max_slip_speed (m/s),
+slip_fraction and dock_failures, and per-wheel current (i0.., A) and slip (slip0.., m/s) CSV columns.
+Exit status: 0 ok, 1 the energy bound failed at some step (a bug; kinematic model only), 2 bad input.";
 
 /// Settings shared by `simulate` and `compare`.
 #[derive(Debug, Clone, clap::Args)]
@@ -73,12 +78,30 @@ pub(super) struct SimArgs {
     /// Integral gains (1/s²): one value for all DoF or x,y,psi.
     #[arg(long, default_value = "0.1")]
     pub ki: String,
-    /// Payload mass, kg (slows the structure's response; see README).
+    /// Payload mass, kg (kinematic model: a modelled response lag; dynamic model: a mass carried
+    /// on the structure; see README).
     #[arg(long, default_value_t = 0.0)]
     pub payload: f64,
+    /// Plant model: kinematic (wheels reach their setpoints at once) or dynamic (rigid body,
+    /// wheel slip, DC motors at 500 Hz; the wheel-scaling saturation is off, the motors' voltage
+    /// limit saturates instead).
+    #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "dynamic"])]
+    pub model: String,
+    /// Physics settings JSON overriding the dynamic model's defaults (unknown fields rejected).
+    #[arg(long, value_name = "FILE")]
+    pub physics: Option<PathBuf>,
 }
 
 impl SimArgs {
+    /// The plant model of `--model` and `--physics`.
+    pub(super) fn model(&self) -> anyhow::Result<PlantModel> {
+        let physics = match &self.physics {
+            Some(p) => Some(PhysicsSettings::from_json_file(p).context("--physics")?),
+            None => None,
+        };
+        PlantModel::parse(&self.model, physics).map_err(|e| anyhow::anyhow!("--model: {e}"))
+    }
+
     /// The trajectory and simulation settings for a structure with wheel radius `wheel_radius`.
     pub(super) fn build(&self, wheel_radius: f64) -> anyhow::Result<(Trajectory, SimSettings)> {
         let trajectory = Trajectory::parse(&self.trajectory).context("--trajectory")?;
@@ -102,6 +125,7 @@ impl SimArgs {
             },
             payload_mass: self.payload,
             record: true,
+            model: self.model()?,
         };
         settings.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
         Ok((trajectory, settings))
@@ -226,7 +250,21 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         rep.max_wheel_speed,
         100.0 * rep.saturated_fraction,
     );
-    if rep.bound_holds {
+    if let Some(x) = &rep.extras {
+        eprintln!(
+            "dynamic model: electrical {:.3} J, copper loss {:.3} J, max current {:.3} A, max slip {:.2} mm/s, \
+             sliding {:.2} % of wheel-substeps, {} dock failure(s).",
+            x.electrical_energy,
+            x.copper_loss_energy,
+            x.peak_current,
+            x.max_slip_speed * 1e3,
+            100.0 * x.slip_fraction(),
+            x.dock_failures
+        );
+    }
+    // Under the dynamic model the reached wheel speeds need not lie in the range of M (wheels
+    // slip or fight), so a step above the bound is physics, not a bug.
+    if rep.bound_holds || rep.extras.is_some() {
         Ok(())
     } else {
         eprintln!(

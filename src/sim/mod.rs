@@ -8,7 +8,9 @@
 //! - [`simulate`]: the PI structure controller, Ω = M V for a [`Structure`] (M, M⁺, σ for one
 //!   heading vector), all wheels scaled together under saturation, the kinematic plant V = M⁺Ω
 //!   (with the payload lag) integrated exactly on SE(2), and the [`energy`] account: the paper's
-//!   indicator E = Σ_steps Σ_i ω_i² Δt and the per-step bound Σω² ≤ σ_max²‖V‖²;
+//!   indicator E = Σ_steps Σ_i ω_i² Δt and the per-step bound Σω² ≤ σ_max²‖V‖²; with
+//!   [`PlantModel::Dynamic`] in the settings the same run drives [`plant::DynamicPlant`] (the
+//!   rapier2d model of [`crate::physics`]) instead, see [`model`];
 //! - [`simulate_module`]: Kanayama's law for a lone module, each input clipped, a unicycle plant;
 //!   [`ModuleSim`] is the same pieces stepped by a caller that moves several modules at once.
 //!
@@ -19,6 +21,7 @@ pub mod compare;
 pub mod energy;
 pub mod energy_check;
 pub mod engine;
+pub mod model;
 mod module_run;
 pub mod plant;
 pub(crate) mod settings;
@@ -26,10 +29,12 @@ pub mod signals;
 pub mod stats;
 mod structure;
 mod structure_run;
+mod trace;
 
 pub use crate::params::{
     MAX_RECORDED_STEPS, MAX_STEPS, MODULE_MASS, MODULE_MAX_PAYLOAD, PAYLOAD_LAG, PAYLOAD_SPEED_LOSS,
 };
+pub use model::{DynamicModel, PlantModel};
 pub use module_run::{
     simulate_module, ModuleError, ModuleReport, ModuleSettings, ModuleSim, ModuleTrace,
 };
@@ -58,6 +63,9 @@ pub enum SimError {
         /// Largest singular value, 1/m.
         sigma_max: f64,
     },
+    /// The dynamic model's settings or plant are invalid.
+    #[error(transparent)]
+    Physics(#[from] crate::physics::PhysicsError),
     /// A configuration value is out of range.
     #[error("{field}: {message}")]
     Config {
