@@ -182,7 +182,7 @@ pub struct AggregateSettings {
     /// The module controller (gains and limits).
     pub controller: ModuleController,
     /// Heading optimizer settings, used when the formation has no headings.
-    pub optimizer: crate::optimize::Options,
+    pub optimizer: crate::optimize::OptimizeSettings,
     /// Seed of the transport simulation's noise (no noise by default).
     pub seed: u64,
 }
@@ -196,7 +196,7 @@ impl Default for AggregateSettings {
             transport_duration: None,
             margin: SAFETY_MARGIN,
             controller: ModuleController::default(),
-            optimizer: crate::optimize::Options::default(),
+            optimizer: crate::optimize::OptimizeSettings::default(),
             seed: crate::optimize::DEFAULT_SEED,
         }
     }
