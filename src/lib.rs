@@ -7,10 +7,13 @@
 //! Data flows one way: [`formation`] (file model, validation) → [`kinematics`] (the matrix M) →
 //! [`objective`] (f(θ) = cond(M) + σ_max(M)², rank rule, lower bound) → [`optimize`] (multi-start
 //! Nelder-Mead and particle swarm, structured polish) → [`report`] (result files, checks) →
-//! [`plot`]; [`trajectory`] (reference paths) → [`control`] (the structure's PI law) → [`sim`]
-//! (kinematic simulation, the energy check, configuration comparison); [`sweep`] runs many
-//! formations; [`aggregate`] gathers lone modules (the module controller,
-//! [`control::module`]) around an object, docks them, turns their wheels and carries the object.
+//! [`plot`]; [`trajectory`] (reference paths) → [`control`] (controllers only: the structure's PI
+//! law, the module's Kanayama law) → [`sim`] (one fixed-step engine over plants — kinematic,
+//! unicycle, and the dynamic model of [`physics`] on rapier2d — with the energy account, the energy
+//! check and the configuration comparison); [`sweep`] runs many formations; [`aggregate`] gathers
+//! lone modules around an object, docks them, turns their wheels and carries the object, as a
+//! pipeline of stages; [`reproduce`] reruns the paper's study. [`params`] is the one home of the
+//! paper's Table I and the simulation defaults.
 //! [`linalg`] holds the small dense linear algebra the numerical code shares and [`spec`] the one
 //! parser of `name:key=value` command-line specs. SI units throughout: metres, radians, seconds.
 //! The design notes are in docs/design.md.
