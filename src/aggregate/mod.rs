@@ -35,6 +35,7 @@ pub mod report;
 pub mod start;
 pub mod timeline;
 pub mod transport;
+pub mod transport_dynamic;
 pub mod world;
 
 use std::time::Instant;
@@ -45,7 +46,8 @@ pub use assign::{assign, Assignment, SlotPlan};
 pub use cage::{check_cage, CageReport};
 pub use object::Object;
 pub use report::{
-    AggregateReport, ClearanceAt, DockEvent, Outcome, SlotAssignment, StageSpan, TransportReport,
+    AggregateReport, ClearanceAt, DockEvent, Outcome, SlotAssignment, StageSpan, TransportPhysics,
+    TransportReport,
 };
 pub use start::{random_start, read_start_file, validate_start, StartPose, StartSpec};
 pub use timeline::{Frame, Phase, Timeline};
@@ -53,7 +55,7 @@ pub use world::{ClearanceTracker, World};
 
 use crate::control::module::ModuleController;
 use crate::formation::Formation;
-use crate::sim::SimError;
+use crate::sim::{PlantModel, SimError};
 use crate::trajectory::Trajectory;
 
 /// Docking align range, m (paper Table I): a module that stops this close to its slot is pulled in.
@@ -70,6 +72,11 @@ pub const SETTLE_TIME: f64 = 1.0;
 /// module runs on about v·delay = 0.02 m/s × 0.02 s = 0.4 mm after its reference stops, so
 /// aiming at contact would press into the neighbour; 3 mm is well inside the align range.
 pub const DOCK_STANDOFF: f64 = 0.003;
+/// Penetration of a docked module into the object that the dynamic transport counts as a
+/// resting contact, not an overlap, m (rapier's contacts settle a fraction of a millimetre deep).
+pub const CONTACT_TOLERANCE: f64 = 5e-4;
+/// Default Coulomb friction coefficient between the object and the ground (dynamic model), 1.
+pub const DEFAULT_OBJECT_FRICTION: f64 = 0.4;
 
 /// Why an aggregation cannot run.
 #[derive(Debug, thiserror::Error)]
@@ -185,6 +192,11 @@ pub struct AggregateSettings {
     pub optimizer: crate::optimize::Options,
     /// Seed of the transport simulation's noise (no noise by default).
     pub seed: u64,
+    /// Plant of the transport stage: kinematic (payload lag model) or dynamic (the object is a
+    /// rapier body of mass `payload_mass` pushed by the modules; see [`transport_dynamic`]).
+    pub model: PlantModel,
+    /// The object's Coulomb ground friction coefficient under the dynamic model, 1.
+    pub object_friction: f64,
 }
 
 impl Default for AggregateSettings {
@@ -198,6 +210,8 @@ impl Default for AggregateSettings {
             controller: ModuleController::default(),
             optimizer: crate::optimize::Options::default(),
             seed: crate::optimize::DEFAULT_SEED,
+            model: PlantModel::Kinematic,
+            object_friction: DEFAULT_OBJECT_FRICTION,
         }
     }
 }
@@ -218,6 +232,22 @@ impl AggregateSettings {
         if !(self.payload_mass.is_finite() && self.payload_mass >= 0.0) {
             return Err(bad("payload", self.payload_mass, "a finite mass ≥ 0 kg"));
         }
+        if !(self.object_friction.is_finite() && self.object_friction >= 0.0) {
+            return Err(bad("object-friction", self.object_friction, "a finite number ≥ 0"));
+        }
+        if self.model.dynamic_settings().is_some() && self.payload_mass <= 0.0 {
+            return Err(bad(
+                "payload",
+                self.payload_mass,
+                "> 0 kg under the dynamic model (it is the object's mass)",
+            ));
+        }
+        self.model
+            .validate(self.dt)
+            .map_err(|e| AggregateError::Config {
+                field: "physics",
+                message: e.to_string(),
+            })?;
         if let Some(d) = self.transport_duration {
             if !(d.is_finite() && d > 0.0 && d <= 1e5) {
                 return Err(bad("duration", d, "in (0, 1e5] s"));
@@ -329,7 +359,7 @@ pub fn run(
     let plan = assign::assign_slots(&world, &placement)?;
     let docking = approach::approach(&mut world, &placement, &plan)?;
     let reoriented = reorient::reorient(&mut world, &placement, &plan);
-    let carried = transport::transport(&mut world, &plan, &reoriented)?;
+    let carried = transport::transport(&mut world, &plan, &reoriented, &placement.cage)?;
     let mut report = AggregateReport {
         formation: formation.name.clone(),
         slots: formation.len(),

@@ -74,6 +74,36 @@ pub struct TransportReport {
     pub max_wheel_speed: f64,
     /// Share of steps whose wheel command was scaled down by the saturation.
     pub saturated_fraction: f64,
+    /// The dynamic model's figures (None, and no keys, under the kinematic model).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<TransportPhysics>,
+}
+
+/// What the transport stage measures under the dynamic model (keys beside the kinematic ones).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TransportPhysics {
+    /// The plant model, "dynamic".
+    pub model: &'static str,
+    /// Whether the object's centre left the cage at some recorded step (see
+    /// [`super::transport_dynamic`]).
+    pub object_escaped: bool,
+    /// Largest distance of the object's centre from the structure origin, m.
+    pub object_max_offset: f64,
+    /// The offset beyond which the object counts as escaped, m.
+    pub escape_distance: f64,
+    /// The object's ground friction coefficient, 1.
+    pub object_friction: f64,
+    /// Deepest resting contact of a module in the object, m (counted as touching up to
+    /// [`super::CONTACT_TOLERANCE`]).
+    pub contact_penetration: f64,
+    /// Docks that broke during the stage (the structure is kept rigid), count.
+    pub dock_failures: usize,
+    /// Electrical energy drawn by the motors, J.
+    pub electrical_energy: f64,
+    /// Energy lost in the armature resistances, J.
+    pub copper_loss: f64,
+    /// Share of wheel sub-steps spent sliding, 0..1.
+    pub slip_fraction: f64,
 }
 
 /// Where the smallest clearance occurred.

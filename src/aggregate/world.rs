@@ -26,6 +26,11 @@ pub struct ClearanceTracker {
     pub min_all: f64,
     /// Smallest clearance over the pairs not in contact by design, m, with when and between whom.
     pub min_undocked: ClearanceAt,
+    /// Penetration of an in-place module into the object counted as contact (clearance 0), m:
+    /// 0 except in the dynamic transport, whose rigid-body contacts rest slightly interpenetrated.
+    pub contact_tolerance: f64,
+    /// Deepest such contact penetration seen, m (0 when none).
+    pub deepest_contact: f64,
 }
 
 impl ClearanceTracker {
@@ -41,6 +46,8 @@ impl ClearanceTracker {
                 t: 0.0,
                 between: [String::new(), String::new()],
             },
+            contact_tolerance: 0.0,
+            deepest_contact: 0.0,
         }
     }
 
@@ -68,8 +75,12 @@ impl ClearanceTracker {
                     };
                 }
             }
-            let c = object.signed_distance([poses[i][0], poses[i][1]], object_pose)
+            let mut c = object.signed_distance([poses[i][0], poses[i][1]], object_pose)
                 - 0.5 * self.diameter;
+            if self.in_place[i] && c < 0.0 && c >= -self.contact_tolerance {
+                self.deepest_contact = self.deepest_contact.max(-c);
+                c = 0.0;
+            }
             self.min_all = self.min_all.min(c);
             if !self.in_place[i] && c < self.min_undocked.clearance {
                 self.min_undocked = ClearanceAt {

@@ -8,6 +8,8 @@ use anyhow::Context;
 use super::{read_formation, write_output, Failure};
 use crate::aggregate::{self, plot, AggregateReport, AggregateSettings, Object, Stage, StartSpec};
 use crate::optimize::DEFAULT_SEED;
+use crate::physics::PhysicsSettings;
+use crate::sim::PlantModel;
 use crate::trajectory::Trajectory;
 
 const EXAMPLES: &str = "\
@@ -24,7 +26,18 @@ origin on the object at the trajectory's initial pose; modules are assigned to s
 method on travel distance), drive there one at a time on collision-free paths (the final 6 cm
 straight in along the docking face normal; each docks to one already in place), turn their wheels
 to the optimized headings without moving, then the structure carries the object along the
-trajectory (structure controller, payload model: --payload kg).
+trajectory (structure controller; --payload kg).
+
+Models (--model): kinematic (default) carries the object at the structure origin and applies the
+payload lag model (a modelled first-order lag and speed loss growing with --payload, not
+physics). dynamic runs the transport on the rapier2d plant (wheel slip, DC motors, magnetic
+docks; --physics FILE overrides its constants) with the object as a free rigid body of mass
+--payload and ground friction --object-friction, pushed by the modules through contacts; the
+report's transport section then adds model, object_escaped (its centre went farther from the
+structure origin than the cage's inner clearance radius, or outside the polygon of module
+centres), object_max_offset (m), escape_distance (m), dock_failures, electrical_energy (J),
+copper_loss (J) and slip_fraction, and timeline.json holds the object's simulated pose. The
+approach and reorient stages are kinematic under both models (lone modules are unicycles).
 
 Objects: cylinder:radius=R, polygon:x1,y1,x2,y2,x3,y3,... (metres, around the reference point).
 Start: a JSON file {\"modules\": [{\"id\": \"r0\", \"x\": 0.6, \"y\": 0.1, \"theta\": 0.0}, ...]} (world
@@ -55,9 +68,20 @@ pub struct Args {
     /// Transport trajectory: NAME[:key=value,...] or waypoints:FILE (as for `simulate`).
     #[arg(long, short)]
     trajectory: String,
-    /// Payload mass carried during transport, kg (the paper uses 0.3 and 1.2).
+    /// Payload mass carried during transport, kg (the paper uses 0.3 and 1.2): kinematic model,
+    /// a modelled response lag; dynamic model, the object's own mass.
     #[arg(long, default_value_t = 0.3)]
     payload: f64,
+    /// Transport plant: kinematic (payload lag model) or dynamic (rapier2d rigid bodies, the
+    /// object pushed through contacts); approach and reorient stay kinematic.
+    #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "dynamic"])]
+    model: String,
+    /// Physics settings JSON overriding the dynamic model's defaults (needs --model dynamic).
+    #[arg(long, value_name = "FILE")]
+    physics: Option<PathBuf>,
+    /// The object's Coulomb ground friction coefficient under the dynamic model, 1.
+    #[arg(long, default_value_t = aggregate::DEFAULT_OBJECT_FRICTION)]
+    object_friction: f64,
     /// Transport duration, s (default: the trajectory's natural length).
     #[arg(long)]
     duration: Option<f64>,
@@ -88,8 +112,15 @@ pub struct Args {
 }
 
 /// The settings of the run from the command line.
-fn settings(args: &Args) -> AggregateSettings {
-    AggregateSettings {
+fn settings(args: &Args) -> anyhow::Result<AggregateSettings> {
+    let physics = args
+        .physics
+        .as_deref()
+        .map(PhysicsSettings::from_json_file)
+        .transpose()
+        .context("--physics")?;
+    let model = PlantModel::parse(&args.model, physics).map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(AggregateSettings {
         dt: args.dt,
         delay: args.delay,
         payload_mass: args.payload,
@@ -100,8 +131,10 @@ fn settings(args: &Args) -> AggregateSettings {
             ..crate::optimize::Options::default()
         },
         seed: args.seed,
+        model,
+        object_friction: args.object_friction,
         ..AggregateSettings::default()
-    }
+    })
 }
 
 /// Writes `dir`/report.json (`json`), timeline.json, the paths figure, the assembled structure
@@ -196,7 +229,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     }
     let spec = StartSpec::parse(&args.start).context("--start")?;
     let starts = aggregate::resolve_start(&spec, &formation, &trajectory).context("--start")?;
-    let settings = settings(&args);
+    let settings = settings(&args)?;
     let outcome = aggregate::run(&formation, &object, &starts, &trajectory, &settings).map_err(
         |e| match e {
             aggregate::AggregateError::Config { field, message } => {
