@@ -318,3 +318,133 @@ fn aggregate_rejects_bad_input_with_exit_2() {
     let help = s.run(&["aggregate", "--help"]);
     assert!(help.expect_code(0, "help").stdout.contains("Examples:"));
 }
+
+/// `aggregate` of the hexagon cage around `object` on the line under the dynamic model, with
+/// `extra` options; the report and the timeline (every control step).
+fn dynamic_line(s: &Scratch, object: &str, extra: &[&str]) -> (Value, Value) {
+    let mut args = vec![
+        "aggregate".to_string(),
+        hexagon(),
+        "--object".into(),
+        object.into(),
+        "--start".into(),
+        "random:seed=1".into(),
+        "--trajectory".into(),
+        "line".into(),
+        "--duration".into(),
+        "30".into(),
+        "--model".into(),
+        "dynamic".into(),
+        "--frame-interval".into(),
+        "0.01".into(),
+        "--no-animation".into(),
+        "--out".into(),
+        "run".into(),
+    ];
+    args.extend(extra.iter().map(|a| a.to_string()));
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let r = s.run(&refs);
+    r.expect_code(0, "aggregate --model dynamic");
+    let tl = std::fs::read_to_string(s.path("run").join("timeline.json")).unwrap();
+    (r.json("report"), serde_json::from_str(&tl).unwrap())
+}
+
+#[test]
+fn dynamic_transport_keeps_the_cylinder_inside_the_hexagon_cage() {
+    let s = Scratch::new("dyn-cage");
+    let (j, tl) = dynamic_line(&s, "cylinder:radius=0.045", &[]);
+    let t = &j["transport"];
+    assert_eq!(t["model"], "dynamic");
+    assert_eq!(t["object_escaped"], false);
+    assert_eq!(j["overlap_free"], true);
+    for k in ["electrical_energy", "copper_loss", "object_max_offset"] {
+        assert!(num(t, &[k]) > 0.0, "{k}: {t}");
+    }
+    assert!(num(t, &["copper_loss"]) < num(t, &["electrical_energy"]));
+    assert!((0.0..=1.0).contains(&num(t, &["slip_fraction"])));
+    // The hole's free radius is 0.05 − 0.045 = 5 mm; resting contacts add a fraction of a mm.
+    let room = 0.005 + 0.0005;
+    let frames = tl["frames"].as_array().unwrap();
+    let transport: Vec<&Value> = frames
+        .iter()
+        .filter(|f| f["stage"] == "transport")
+        .collect();
+    assert!(transport.len() > 2900, "{} frames", transport.len());
+    let xy = |v: &Value| [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()];
+    for f in &transport {
+        // The hexagon's origin is the centroid of its six module centres.
+        let poses = f["poses"].as_array().unwrap();
+        let mut c = [0.0, 0.0];
+        for p in poses {
+            let p = xy(p);
+            c = [c[0] + p[0] / 6.0, c[1] + p[1] / 6.0];
+        }
+        let o = xy(&f["object"]);
+        let off = (o[0] - c[0]).hypot(o[1] - c[1]);
+        assert!(
+            off < room,
+            "t = {}: the object is {off} m off the centre",
+            f["t"]
+        );
+    }
+    // It travelled with the structure: 0.04 m/s for 30 s.
+    let (a, b) = (
+        xy(&transport[0]["object"]),
+        xy(&transport.last().unwrap()["object"]),
+    );
+    assert!((b[0] - a[0] - 1.2).abs() < 0.02, "{a:?} → {b:?}");
+}
+
+#[test]
+fn dynamic_transport_breaks_docks_when_the_object_is_heavy() {
+    // The magnets hold 1.29 N and 8.39 N·mm; pushing a 0.05 kg cylinder (0.2 N of ground friction
+    // at μ = 0.4) never overloads them, the paper's 0.3 kg (1.2 N) does: the physics reports it.
+    let s = Scratch::new("dyn-docks");
+    let (light, _) = dynamic_line(&s, "cylinder:radius=0.045", &["--payload", "0.05"]);
+    let (heavy, _) = dynamic_line(&s, "cylinder:radius=0.045", &["--payload", "0.3"]);
+    assert_eq!(light["transport"]["dock_failures"], 0);
+    assert!(
+        num(&heavy["transport"], &["dock_failures"]) > 0.0,
+        "{}",
+        heavy["transport"]
+    );
+    assert_eq!(heavy["transport"]["object_escaped"], false);
+    // A slippery floor under the same heavy object: the wheels slide.
+    let physics = s.path("slippery.json");
+    std::fs::write(&physics, r#"{"wheel_friction": 0.05}"#).unwrap();
+    let (slid, _) = dynamic_line(
+        &s,
+        "cylinder:radius=0.045",
+        &["--payload", "1.2", "--physics", physics.to_str().unwrap()],
+    );
+    assert!(
+        num(&slid["transport"], &["slip_fraction"]) > num(&heavy["transport"], &["slip_fraction"]),
+        "{}",
+        slid["transport"]
+    );
+}
+
+#[test]
+fn dynamic_options_are_checked() {
+    let s = Scratch::new("dyn-bad");
+    let base = [
+        "aggregate",
+        &hexagon(),
+        "--object",
+        "cylinder:radius=0.045",
+        "--trajectory",
+        "line",
+    ];
+    let mut a = base.to_vec();
+    a.extend(["--physics", "nowhere.json"]);
+    let r = s.run(&a);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    let mut a = base.to_vec();
+    a.extend(["--model", "dynamic", "--payload", "0"]);
+    let r = s.run(&a);
+    assert!(
+        r.code == Some(2) && r.stderr.contains("payload"),
+        "{}",
+        r.stderr
+    );
+}

@@ -233,7 +233,11 @@ impl AggregateSettings {
             return Err(bad("payload", self.payload_mass, "a finite mass ≥ 0 kg"));
         }
         if !(self.object_friction.is_finite() && self.object_friction >= 0.0) {
-            return Err(bad("object-friction", self.object_friction, "a finite number ≥ 0"));
+            return Err(bad(
+                "object-friction",
+                self.object_friction,
+                "a finite number ≥ 0",
+            ));
         }
         if self.model.dynamic_settings().is_some() && self.payload_mass <= 0.0 {
             return Err(bad(

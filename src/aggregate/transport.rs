@@ -7,9 +7,9 @@
 
 use super::assign::SlotPlan;
 use super::cage::CageReport;
-use super::transport_dynamic::run_dynamic;
 use super::reorient::Reorientation;
 use super::timeline::Phase;
+use super::transport_dynamic::run_dynamic;
 use super::world::World;
 use super::{AggregateError, AggregateSettings, Stage, TransportPhysics, TransportReport};
 use crate::sim::{SimSettings, SimTrace, Structure};

@@ -245,6 +245,23 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     }
     write_output(None, &json)?;
     eprintln!("{}", summary_line(report, args.out.as_deref()));
+    if let Some(p) = &report.transport.physics {
+        eprintln!(
+            "dynamic transport: object {} (max offset {:.2} mm, escape beyond {:.1} mm), {} dock \
+             failures, electrical {:.3} J, copper loss {:.3} J, slip {:.2} %.",
+            if p.object_escaped {
+                "ESCAPED"
+            } else {
+                "stayed caged"
+            },
+            p.object_max_offset * 1e3,
+            p.escape_distance * 1e3,
+            p.dock_failures,
+            p.electrical_energy,
+            p.copper_loss,
+            p.slip_fraction * 100.0
+        );
+    }
     if report.overlap_free {
         Ok(())
     } else {
