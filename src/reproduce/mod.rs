@@ -2,7 +2,8 @@
 //! links: heading optimization of the hexagon cage and the 2×3 rectangle, the heading-configuration
 //! energy comparison (paper Fig. 4), Case 1 (one module on a 0.25 m circle, Fig. 5), Case 2 (the
 //! rectangle on a 3-DoF path, Fig. 6), Case 3 (six modules aggregate around a cylinder and carry it,
-//! Fig. 7) and Case 4 (payloads of 0.3 and 1.2 kg, Fig. 8).
+//! Fig. 7), Case 4 (payloads of 0.3 and 1.2 kg, Fig. 8), and the energy comparison rerun on the
+//! dynamic model in joules, with a traction sweep (section "Energy under physics").
 //!
 //! Each report section is one module returning a [`Section`]: its markdown, the figures it wrote,
 //! its part of the summary JSON and its rows of the tracking-error table. [`run`] runs them in the
@@ -17,6 +18,7 @@ mod configurations;
 mod differences;
 mod errors;
 mod optimization;
+mod physics_energy;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -166,6 +168,8 @@ pub enum SectionKind {
     Case3,
     /// Case 4: payloads (Fig. 8).
     Case4,
+    /// The configuration comparison and the payloads on the dynamic model, in joules.
+    PhysicsEnergy,
     /// The tracking-error table of every case.
     TrackingErrors,
     /// Where the study differs from the paper.
@@ -174,13 +178,14 @@ pub enum SectionKind {
 
 impl SectionKind {
     /// Every section, in run order.
-    pub const ALL: [SectionKind; 8] = [
+    pub const ALL: [SectionKind; 9] = [
         SectionKind::Optimization,
         SectionKind::Configurations,
         SectionKind::Case1,
         SectionKind::Case2,
         SectionKind::Case3,
         SectionKind::Case4,
+        SectionKind::PhysicsEnergy,
         SectionKind::TrackingErrors,
         SectionKind::Differences,
     ];
@@ -209,6 +214,7 @@ impl SectionKind {
             SectionKind::Case2 => case2::section(ctx),
             SectionKind::Case3 => case3::section(ctx),
             SectionKind::Case4 => case4::section(ctx),
+            SectionKind::PhysicsEnergy => physics_energy::section(ctx),
             SectionKind::TrackingErrors => errors::section(ctx),
             SectionKind::Differences => differences::section(ctx),
         }
@@ -426,6 +432,7 @@ mod tests {
                 Some(4),
                 Some(5),
                 Some(6),
+                Some(7),
                 None,
                 None
             ]
