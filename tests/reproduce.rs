@@ -24,6 +24,9 @@ fn reproduce_quick_writes_the_report_and_every_linked_figure() {
         "comparison",
         "payload",
         "tracking_errors",
+        "energy_under_physics",
+        "traction_sweep",
+        "payload_under_physics",
     ] {
         assert!(summary.get(key).is_some(), "summary lacks {key}");
     }
@@ -38,6 +41,7 @@ fn reproduce_quick_writes_the_report_and_every_linked_figure() {
         "## 4. Case 2",
         "## 5. Case 3",
         "## 6. Case 4",
+        "## 7. Energy under physics",
         "## Tracking errors",
         "## Where we differ from the paper",
         "From the paper",
@@ -50,7 +54,7 @@ fn reproduce_quick_writes_the_report_and_every_linked_figure() {
         .filter_map(|l| l.strip_prefix("## "))
         .filter_map(|h| h.split_once(". ").and_then(|(n, _)| n.parse().ok()))
         .collect();
-    assert_eq!(numbers, (1..=6).collect::<Vec<_>>());
+    assert_eq!(numbers, (1..=7).collect::<Vec<_>>());
     assert!(report.contains("## 2. Heading configurations") && report.contains("see §2:"));
     assert!(
         !report.contains(".md §"),
@@ -75,5 +79,67 @@ fn reproduce_quick_writes_the_report_and_every_linked_figure() {
         e[0].as_f64().unwrap().hypot(e[1].as_f64().unwrap())
     };
     assert!(rms(0) < rms(1) && rms(1) < rms(2));
+    energy_under_physics(&summary, &report);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every number of `v` (recursively) is finite; returns how many there were.
+fn finite_numbers(v: &serde_json::Value) -> usize {
+    match v {
+        serde_json::Value::Number(n) => {
+            assert!(n.as_f64().unwrap().is_finite(), "{n}");
+            1
+        }
+        serde_json::Value::Array(a) => a.iter().map(finite_numbers).sum(),
+        serde_json::Value::Object(o) => o.values().map(finite_numbers).sum(),
+        _ => 0,
+    }
+}
+
+/// The section "Energy under physics": its table, verdict and sweep, and its summary keys.
+fn energy_under_physics(summary: &serde_json::Value, report: &str) {
+    let section = &report[report.find("## 7. Energy under physics").unwrap()..];
+    let section = &section[..section.find("## Tracking errors").unwrap()];
+    assert!(section.contains(
+        "| configuration | Σω² (rad²/s) | electrical (J) | copper loss (J) | RMS xy (mm) | slip (%) |"
+    ));
+    for name in [
+        "optimized",
+        "tangential",
+        "parallel+rotated",
+        "alternating",
+        "random",
+    ] {
+        assert!(section.contains(&format!("| {name} | ")), "no row {name}");
+    }
+    let verdict = section
+        .lines()
+        .find(|l| l.starts_with("**Verdict** on the paper's claim"))
+        .expect("a verdict sentence");
+    assert!(
+        verdict.contains(" J ") && verdict.contains("claim"),
+        "{verdict}"
+    );
+    assert!(section.contains("**Traction sweep:**"));
+    let e = &summary["energy_under_physics"];
+    let configs = e["configurations"].as_array().unwrap();
+    assert_eq!(configs.len(), 5);
+    for c in configs {
+        for k in ["energy", "electrical_energy_j", "copper_loss_j"] {
+            assert!(c[k].as_f64().unwrap() > 0.0, "{k}: {c}");
+        }
+        assert!(c["copper_loss_j"].as_f64() < c["electrical_energy_j"].as_f64());
+    }
+    // The verdict follows the numbers: the least-energy configuration is the first row.
+    let least = e["least_electrical"].as_str().unwrap();
+    assert_eq!(
+        e["optimized_least"].as_bool().unwrap(),
+        least == "optimized"
+    );
+    assert!(verdict.contains(least));
+    assert!(finite_numbers(e) > 20);
+    let sweep = &summary["traction_sweep"];
+    assert!(sweep["points"].as_array().unwrap().len() >= 3);
+    assert!(finite_numbers(sweep) >= 9);
+    assert!(finite_numbers(&summary["payload_under_physics"]) >= 9);
 }
