@@ -409,7 +409,7 @@ fn each_stage_returns_its_part_and_advances_the_world() {
     assert_eq!(reoriented.headings.len(), 6);
     assert_eq!(reoriented.base_motion, 0.0);
     assert!(world.frames.len() > after_approach);
-    let carried = transport::transport(&mut world, &plan, &reoriented).unwrap();
+    let carried = transport::transport(&mut world, &plan, &reoriented, &placement.cage).unwrap();
     assert!((carried.report.duration - 3.0).abs() < 1e-9);
     assert!(carried.report.energy > 0.0 && carried.cond >= 1.0);
     let spans: Vec<Stage> = world.spans.iter().map(|s| s.name).collect();
@@ -417,4 +417,41 @@ fn each_stage_returns_its_part_and_advances_the_world() {
     let last = world.frames.last().unwrap();
     assert_eq!(last.phase, Phase::Transport);
     assert_eq!(last.object, world.object_pose);
+}
+
+#[test]
+fn the_dynamic_transport_moves_the_object_as_a_body_and_reports_the_physics() {
+    let kinematic = hexagon_run("line", 3, 0.045, &short(0.3));
+    assert!(kinematic.report.transport.physics.is_none());
+    let dynamic = AggregateSettings {
+        model: PlantModel::dynamic(),
+        ..short(0.3)
+    };
+    let out = hexagon_run("line", 3, 0.045, &dynamic);
+    let p = out.report.transport.physics.clone().unwrap();
+    assert!(!p.object_escaped && p.object_max_offset < 0.006, "{p:?}");
+    assert_eq!(p.escape_distance, out.report.cage.inner_clearance_radius);
+    assert!(p.electrical_energy > p.copper_loss && p.copper_loss > 0.0);
+    assert!(p.contact_penetration <= CONTACT_TOLERANCE);
+    assert!(out.report.overlap_free);
+    // The stages before the transport are the same kinematic ones.
+    let k = &kinematic.report;
+    assert_eq!(k.docking, out.report.docking);
+    // Under the kinematic model the object sits at the structure origin; here it lags in it.
+    let last = out.timeline.frames.last().unwrap();
+    let klast = kinematic.timeline.frames.last().unwrap();
+    assert!(last.object != klast.object);
+    assert!((last.object[0] - klast.object[0]).abs() < 0.006);
+    // The object's mass is the payload: none is not a body.
+    let none = AggregateSettings {
+        payload_mass: 0.0,
+        ..dynamic
+    };
+    assert!(matches!(
+        none.validate(),
+        Err(AggregateError::Config {
+            field: "payload",
+            ..
+        })
+    ));
 }
