@@ -99,6 +99,16 @@ fn optimized_and_best_other(
     Ok((opt, other))
 }
 
+/// Whether two configurations' wheels drive along the same lines (headings equal modulo π).
+fn same_lines(a: &ConfigurationRow, b: &ConfigurationRow) -> bool {
+    let (ha, hb) = (&a.configuration.headings, &b.configuration.headings);
+    ha.len() == hb.len()
+        && ha.iter().zip(hb).all(|(x, y)| {
+            let d = (x - y).rem_euclid(std::f64::consts::PI);
+            d.min(std::f64::consts::PI - d) < 1e-9
+        })
+}
+
 /// The comparison table and the verdict, from `rows` sorted by electrical energy.
 fn comparison(sec: &mut Section, rows: &[ConfigurationRow], mu: f64) -> Result<(), ReproduceError> {
     let _ = writeln!(
@@ -147,6 +157,19 @@ fn comparison(sec: &mut Section, rows: &[ConfigurationRow], mu: f64) -> Result<(
             100.0 * (j_opt / j_other - 1.0)
         )
     };
+    let twins: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.configuration.name != "optimized" && same_lines(r, opt))
+        .map(|r| r.configuration.name.as_str())
+        .collect();
+    if !twins.is_empty() {
+        let _ = writeln!(
+            sec.body,
+            "\nThe optimized headings drive along the same lines as {} (each wheel's heading equal \
+             modulo π), so those rows draw the same energy.",
+            twins.join(", ")
+        );
+    }
     let _ = writeln!(
         sec.body,
         "\n**Verdict** on the paper's claim that the optimized configuration uses the least energy: \
