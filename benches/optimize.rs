@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use omniform::formation::families::{compact_disc, grid};
-use omniform::optimize::{optimize, Options};
+use omniform::optimize::{optimize, OptimizeSettings};
 use omniform::sweep::enumerate::{centers, free_shapes, Lattice};
 use omniform::{Formation, Objective};
 
@@ -20,7 +20,7 @@ fn objective_of(f: &Formation) -> Objective {
 }
 
 fn optimize_benches(c: &mut Criterion) {
-    let options = Options::default();
+    let options = OptimizeSettings::default();
 
     let mut group = c.benchmark_group("optimize");
     group

@@ -16,7 +16,6 @@
 //! The design notes are in docs/design.md.
 
 pub mod aggregate;
-pub mod cli;
 pub mod control;
 pub mod formation;
 pub mod io;

@@ -4,7 +4,7 @@ use serde_json::{json, Map, Value};
 
 use crate::formation::Formation;
 use crate::objective::{Evaluation, Objective};
-use crate::optimize::{Options, Solution};
+use crate::optimize::{OptimizeSettings, Solution};
 use crate::sim::compare::ConfigurationRow;
 use crate::sim::energy::{DirectionSweep, ExtrasTotals};
 use crate::sim::energy_check::EnergyCheck;
@@ -168,7 +168,7 @@ pub fn energy_check_json(check: &EnergyCheck) -> Map<String, Value> {
 }
 
 /// The `optimization` object of a result file (angles in radians, `headings_deg` in degrees).
-pub fn optimization_report(solution: &Solution, options: &Options) -> Map<String, Value> {
+pub fn optimization_report(solution: &Solution, options: &OptimizeSettings) -> Map<String, Value> {
     let e = &solution.evaluation;
     object(json!({
         "objective": solution.objective,
@@ -195,7 +195,7 @@ pub fn optimization_report(solution: &Solution, options: &Options) -> Map<String
 pub fn result_formation(
     formation: &Formation,
     solution: &Solution,
-    options: &Options,
+    options: &OptimizeSettings,
 ) -> Formation {
     let mut f = formation.with_headings(&solution.headings);
     f.optimization = Some(optimization_report(solution, options));

@@ -18,7 +18,7 @@ use std::f64::consts::PI;
 
 use omniform::formation::families::axial_to_xy;
 use omniform::objective::Method;
-use omniform::optimize::{optimize, Options, Solution};
+use omniform::optimize::{optimize, OptimizeSettings, Solution};
 use omniform::{Formation, Objective};
 use proptest::prelude::*;
 use proptest::test_runner::Config;
@@ -178,7 +178,7 @@ fn close_rel(a: f64, b: f64, rel: f64) -> bool {
 }
 
 fn solve(objective: &Objective) -> Solution {
-    optimize(objective, &Options::default())
+    optimize(objective, &OptimizeSettings::default())
 }
 
 proptest! {
@@ -460,10 +460,10 @@ proptest! {
         starts in 1usize..=10,
     ) {
         let obj = s.objective();
-        let opts = Options { seed, starts, ..Options::default() };
+        let opts = OptimizeSettings { seed, starts, ..OptimizeSettings::default() };
         let a = optimize(&obj, &opts);
         let b = optimize(&obj, &opts);
-        let c = optimize(&obj, &Options { threads: 2, ..opts.clone() });
+        let c = optimize(&obj, &OptimizeSettings { threads: 2, ..opts.clone() });
         let bits = |x: &Solution| x.headings.iter().map(|t| t.to_bits()).collect::<Vec<u64>>();
         prop_assert_eq!(bits(&a), bits(&b), "two runs, same seed {}: {:?} vs {:?}", seed, a.headings, b.headings);
         prop_assert_eq!(bits(&a), bits(&c), "threads 1 vs 2, seed {}: {:?} vs {:?}", seed, a.headings, c.headings);

@@ -4,7 +4,7 @@
 use omniform::formation::{families, Formation};
 use omniform::optimize::floor::FloorProblem;
 use omniform::optimize::sqp::Sqp;
-use omniform::optimize::{kink, optimize, Options};
+use omniform::optimize::{kink, optimize, OptimizeSettings};
 use omniform::Objective;
 
 /// A connected polyhex of n modules grown from `seed` by a fixed linear congruential sequence.
@@ -47,7 +47,7 @@ fn closed_form_optima_reach_the_lower_bound() {
         families::ring(3).unwrap(),
         families::ring(24).unwrap(),
     ] {
-        let s = optimize(&objective_of(&f), &Options::default());
+        let s = optimize(&objective_of(&f), &OptimizeSettings::default());
         assert!(s.gap.abs() < 1e-9, "{}: gap {}", f.name, s.gap);
         assert_eq!(s.evaluation.rank, 3);
     }
@@ -57,7 +57,7 @@ fn closed_form_optima_reach_the_lower_bound() {
 fn wide_rings_become_isotropic() {
     // Σ|r|² > n/2 m²: MᵀM = n/(2R²)·I is reachable, cond = 1 and f = LB.
     let f = families::ring(50).unwrap();
-    let s = optimize(&objective_of(&f), &Options::default());
+    let s = optimize(&objective_of(&f), &OptimizeSettings::default());
     assert!(s.gap.abs() < 1e-9, "gap {}", s.gap);
     assert!(
         (s.evaluation.cond - 1.0).abs() < 1e-9,
@@ -125,16 +125,16 @@ fn irregular_formations_match_a_much_longer_search() {
     }
     for f in &forms {
         let obj = objective_of(f);
-        let default = optimize(&obj, &Options::default());
+        let default = optimize(&obj, &OptimizeSettings::default());
         let mut long = f64::INFINITY;
         for seed in [11, 12, 13] {
             let s = optimize(
                 &obj,
-                &Options {
+                &OptimizeSettings {
                     starts: 80,
                     seed,
                     threads: 2,
-                    ..Options::default()
+                    ..OptimizeSettings::default()
                 },
             );
             long = long.min(s.objective);

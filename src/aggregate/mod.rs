@@ -189,7 +189,7 @@ pub struct AggregateSettings {
     /// The module controller (gains and limits).
     pub controller: ModuleController,
     /// Heading optimizer settings, used when the formation has no headings.
-    pub optimizer: crate::optimize::Options,
+    pub optimizer: crate::optimize::OptimizeSettings,
     /// Seed of the transport simulation's noise (no noise by default).
     pub seed: u64,
     /// Plant of the transport stage: kinematic (payload lag model) or dynamic (the object is a
@@ -208,7 +208,7 @@ impl Default for AggregateSettings {
             transport_duration: None,
             margin: SAFETY_MARGIN,
             controller: ModuleController::default(),
-            optimizer: crate::optimize::Options::default(),
+            optimizer: crate::optimize::OptimizeSettings::default(),
             seed: crate::optimize::DEFAULT_SEED,
             model: PlantModel::Kinematic,
             object_friction: DEFAULT_OBJECT_FRICTION,

@@ -178,7 +178,7 @@ fn wheels_end_at_the_optimized_headings_and_transport_tracks() {
     let r = &out.report;
     let opt = crate::optimize::optimize(
         &crate::Objective::new(&f.positions(), f.wheel_radius),
-        &crate::optimize::Options::default(),
+        &crate::optimize::OptimizeSettings::default(),
     );
     assert!(
         (r.objective - opt.objective).abs() < 1e-6,

@@ -6,11 +6,13 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use super::{read_formation, write_output, Failure};
-use crate::aggregate::{self, plot, AggregateReport, AggregateSettings, Object, Stage, StartSpec};
-use crate::optimize::DEFAULT_SEED;
-use crate::physics::PhysicsSettings;
-use crate::sim::PlantModel;
-use crate::trajectory::Trajectory;
+use omniform::aggregate::{
+    self, plot, AggregateReport, AggregateSettings, Object, Stage, StartSpec,
+};
+use omniform::optimize::DEFAULT_SEED;
+use omniform::physics::PhysicsSettings;
+use omniform::sim::PlantModel;
+use omniform::trajectory::Trajectory;
 
 const EXAMPLES: &str = "\
 Examples:
@@ -126,9 +128,9 @@ fn settings(args: &Args) -> anyhow::Result<AggregateSettings> {
         payload_mass: args.payload,
         transport_duration: args.duration,
         margin: args.margin,
-        optimizer: crate::optimize::Options {
+        optimizer: omniform::optimize::OptimizeSettings {
             seed: args.seed,
-            ..crate::optimize::Options::default()
+            ..omniform::optimize::OptimizeSettings::default()
         },
         seed: args.seed,
         model,
@@ -149,7 +151,7 @@ fn write_files(
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let write = |name: &str, text: &str| -> anyhow::Result<()> {
         let p = dir.join(name);
-        crate::io::write_atomic(&p, text.as_bytes())
+        omniform::io::write_atomic(&p, text.as_bytes())
             .with_context(|| format!("cannot write {}", p.display()))
     };
     write("report.json", json)?;

@@ -6,7 +6,7 @@ use anyhow::{bail, Context};
 use clap::ValueEnum;
 
 use super::{read_formation, write_output, Failure};
-use crate::report;
+use omniform::report;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum Format {
@@ -60,7 +60,7 @@ fn read_headings(path: &Path) -> anyhow::Result<Vec<f64>> {
             })
             .collect();
     }
-    let f = crate::Formation::from_json_str(&text, &file, "headings")?;
+    let f = omniform::Formation::from_json_str(&text, &file, "headings")?;
     f.headings()
         .with_context(|| format!("{file}: field `modules`: not every module has a `heading`"))
 }

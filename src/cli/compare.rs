@@ -7,10 +7,10 @@ use serde_json::json;
 
 use super::simulate::SimArgs;
 use super::{read_formation, write_output, Failure};
-use crate::formation::Formation;
-use crate::optimize::{self, Options};
-use crate::sim::compare::{self, Configuration, ConfigurationRow};
-use crate::{plot, report, Objective};
+use omniform::formation::Formation;
+use omniform::optimize::{self, OptimizeSettings};
+use omniform::sim::compare::{self, Configuration, ConfigurationRow};
+use omniform::{plot, report, Objective};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -115,7 +115,7 @@ fn configurations(
         (Some(h), Some(_)) => h,
         _ => {
             let objective = Objective::new(positions, formation.wheel_radius);
-            optimize::optimize(&objective, &Options::default()).headings
+            optimize::optimize(&objective, &OptimizeSettings::default()).headings
         }
     };
     let mut configurations = vec![Configuration {

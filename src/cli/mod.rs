@@ -18,7 +18,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 
-use crate::formation::Formation;
+use omniform::formation::Formation;
 
 /// Exit status: a check failed.
 pub const EXIT_CHECK_FAILED: u8 = 1;
@@ -114,7 +114,7 @@ pub(crate) fn read_formation(path: &Path) -> anyhow::Result<Formation> {
 /// Writes `text` to `out` atomically, or to stdout when `out` is None or `-`.
 pub(crate) fn write_output(out: Option<&PathBuf>, text: &str) -> anyhow::Result<()> {
     match out {
-        Some(p) if p.as_os_str() != "-" => crate::io::write_atomic(p, text.as_bytes())
+        Some(p) if p.as_os_str() != "-" => omniform::io::write_atomic(p, text.as_bytes())
             .with_context(|| format!("cannot write {}", p.display())),
         _ => {
             use std::io::Write;

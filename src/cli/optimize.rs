@@ -6,9 +6,9 @@ use anyhow::Context;
 use clap::ValueEnum;
 
 use super::{read_formation, write_output, Failure};
-use crate::optimize::{self, Options, SolverChoice, DEFAULT_SEED};
-use crate::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
-use crate::{plot, report, Objective};
+use omniform::optimize::{self, OptimizeSettings, SolverChoice, DEFAULT_SEED};
+use omniform::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
+use omniform::{plot, report, Objective};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum EnergyCheckMode {
@@ -96,7 +96,7 @@ fn energy_figure_path(plot: &std::path::Path) -> PathBuf {
 pub(super) fn run(args: Args) -> Result<(), Failure> {
     let formation = read_formation(&args.formation)?;
     let threads = super::threads(args.threads);
-    let options = Options {
+    let options = OptimizeSettings {
         solver: match args.solver {
             Solver::Both => SolverChoice::Both,
             Solver::NelderMead => SolverChoice::NelderMead,
@@ -151,7 +151,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     }
     if let Some(p) = &args.ros_params {
         let yaml = report::ros_params_yaml(&args.ros_node, &result, &solution.headings);
-        crate::io::write_atomic(p, yaml.as_bytes())
+        omniform::io::write_atomic(p, yaml.as_bytes())
             .with_context(|| format!("cannot write {}", p.display()))?;
     }
     write_output(args.out.as_ref(), &result.to_json_string())?;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use super::{read_formation, Failure};
-use crate::{plot, Objective};
+use omniform::{plot, Objective};
 
 const EXAMPLES: &str = "\
 Examples:

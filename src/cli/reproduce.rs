@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use super::{write_output, Failure};
-use crate::optimize::DEFAULT_SEED;
-use crate::reproduce::{self, ReproduceSettings};
+use omniform::optimize::DEFAULT_SEED;
+use omniform::reproduce::{self, ReproduceSettings};
 
 const EXAMPLES: &str = "\
 Examples:

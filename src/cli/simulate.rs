@@ -6,14 +6,14 @@ use anyhow::Context;
 use serde_json::{json, Value};
 
 use super::{read_formation, triple, write_output, Failure};
-use crate::control::PiGains;
-use crate::formation::Formation;
-use crate::optimize::DEFAULT_SEED;
-use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT};
-use crate::physics::PhysicsSettings;
-use crate::sim::{self, PlantModel, SimSettings, Structure};
-use crate::trajectory::Trajectory;
-use crate::{plot, report};
+use omniform::control::PiGains;
+use omniform::formation::Formation;
+use omniform::optimize::DEFAULT_SEED;
+use omniform::params::{self, DEFAULT_DELAY, DEFAULT_DT};
+use omniform::physics::PhysicsSettings;
+use omniform::sim::{self, PlantModel, SimSettings, Structure};
+use omniform::trajectory::Trajectory;
+use omniform::{plot, report};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -198,7 +198,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         Value::Object(report::sim_config_json(&settings)),
     );
     if let Some(p) = &args.csv {
-        crate::io::write_atomic(p, trace.to_csv().as_bytes())
+        omniform::io::write_atomic(p, trace.to_csv().as_bytes())
             .with_context(|| format!("cannot write {}", p.display()))?;
     }
     if let Some(p) = &args.plot {

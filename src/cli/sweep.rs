@@ -8,10 +8,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, Context};
 
 use super::Failure;
-use crate::formation::Formation;
-use crate::optimize::{Options, DEFAULT_SEED};
-use crate::sweep::row::{self, csv_header, Format, Row, Summary};
-use crate::sweep::run;
+use omniform::formation::Formation;
+use omniform::optimize::{OptimizeSettings, DEFAULT_SEED};
+use omniform::sweep::row::{self, csv_header, Format, Summary, SweepRow};
+use omniform::sweep::run;
 
 const EXAMPLES: &str = "\
 Inputs are any mix of formation files, directories (searched recursively for *.json, in sorted
@@ -119,7 +119,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     }
 
     let mut summary = Summary::new();
-    let mut plot_rows: Vec<Row> = Vec::new();
+    let mut plot_rows: Vec<SweepRow> = Vec::new();
     let mut done: HashSet<String> = HashSet::new();
     let mut writer = open_output(&args, format, &mut summary, &mut done, &mut plot_rows)?;
     if let Some(dir) = &args.results {
@@ -139,11 +139,11 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         summary.fail(e);
     }
 
-    let options = Options {
+    let options = OptimizeSettings {
         starts: args.starts as usize,
         seed: args.seed,
         threads: 1,
-        ..Options::default()
+        ..OptimizeSettings::default()
     };
     let bar = progress_bar(plan.todo.len());
     let tick = || {
@@ -219,7 +219,7 @@ fn open_output(
     format: Format,
     summary: &mut Summary,
     done: &mut HashSet<String>,
-    plot_rows: &mut Vec<Row>,
+    plot_rows: &mut Vec<SweepRow>,
 ) -> anyhow::Result<Box<dyn Write>> {
     let writer: Box<dyn Write> = match &args.out {
         Some(p) if p.as_os_str() != "-" => {
@@ -277,17 +277,17 @@ fn write_summary(p: &Path, summary: &Summary) -> anyhow::Result<()> {
     let text = serde_json::to_string_pretty(&summary.to_json())
         .context("cannot encode the summary")?
         + "\n";
-    crate::io::write_atomic(p, text.as_bytes())
+    omniform::io::write_atomic(p, text.as_bytes())
         .with_context(|| format!("cannot write {}", p.display()))
 }
 
 /// `--plot FILE`: the objective-against-n figure, and FILE-best.EXT with the best shape per n.
 fn draw_plots(
-    rows: &[Row],
+    rows: &[SweepRow],
     items: &[Result<Formation, row::Failure>],
     path: &Path,
 ) -> anyhow::Result<()> {
-    use crate::sweep::plot;
+    use omniform::sweep::plot;
     let by_name: std::collections::HashMap<&str, &Formation> = items
         .iter()
         .flatten()
@@ -296,7 +296,9 @@ fn draw_plots(
     let r_of = |name: &str| {
         by_name
             .get(name)
-            .map_or(crate::formation::DEFAULT_WHEEL_RADIUS, |f| f.wheel_radius)
+            .map_or(omniform::formation::DEFAULT_WHEEL_RADIUS, |f| {
+                f.wheel_radius
+            })
     };
     let points: Vec<(usize, f64, String)> = rows
         .iter()
@@ -311,7 +313,7 @@ fn draw_plots(
         .collect();
     plot::draw(&points, path).with_context(|| format!("cannot draw {}", path.display()))?;
     let best = plot::best_per_n(&points);
-    let heading_of: std::collections::HashMap<&str, &Row> =
+    let heading_of: std::collections::HashMap<&str, &SweepRow> =
         rows.iter().map(|r| (r.name.as_str(), r)).collect();
     let shapes: Vec<plot::Shape> = best
         .iter()

@@ -7,11 +7,11 @@ use anyhow::Context;
 use serde_json::{json, Value};
 
 use super::{triple, write_output, Failure};
-use crate::aggregate::plot::module_tracking_grid;
-use crate::optimize::DEFAULT_SEED;
-use crate::params::{DEFAULT_DELAY, DEFAULT_DT, SETTLING_FRACTION};
-use crate::sim::{simulate_module, ModuleSettings};
-use crate::trajectory::Trajectory;
+use omniform::aggregate::plot::module_tracking_grid;
+use omniform::optimize::DEFAULT_SEED;
+use omniform::params::{DEFAULT_DELAY, DEFAULT_DT, SETTLING_FRACTION};
+use omniform::sim::{simulate_module, ModuleSettings};
+use omniform::trajectory::Trajectory;
 
 const EXAMPLES: &str = "\
 Examples:
@@ -109,7 +109,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         simulate_module(&trajectory, &settings).map_err(|e| anyhow::anyhow!("--{e}"))?;
     let trace = trace.context("no trace recorded")?;
     if let Some(p) = &args.csv {
-        crate::io::write_atomic(p, trace.to_csv().as_bytes())
+        omniform::io::write_atomic(p, trace.to_csv().as_bytes())
             .with_context(|| format!("cannot write {}", p.display()))?;
     }
     if let Some(p) = &args.plot {

@@ -74,7 +74,7 @@ impl SolverChoice {
 
 /// Settings of [`optimize`].
 #[derive(Debug, Clone)]
-pub struct Options {
+pub struct OptimizeSettings {
     /// Global search solver(s).
     pub solver: SolverChoice,
     /// Number of random starts: Nelder-Mead starts; 2× as many floor-polish starts; as many kink-polish
@@ -88,9 +88,9 @@ pub struct Options {
     pub polish: bool,
 }
 
-impl Default for Options {
+impl Default for OptimizeSettings {
     fn default() -> Self {
-        Options {
+        OptimizeSettings {
             solver: SolverChoice::Both,
             starts: 8,
             seed: DEFAULT_SEED,
@@ -179,7 +179,7 @@ struct Candidate {
 }
 
 /// Finds optimal wheel headings for `objective` (see the module docs for the method).
-pub fn optimize(objective: &Objective, options: &Options) -> Solution {
+pub fn optimize(objective: &Objective, options: &OptimizeSettings) -> Solution {
     let start = Instant::now();
     let floor = FloorProblem::new(&objective.positions());
     let mut tasks = Vec::new();
@@ -333,7 +333,7 @@ fn random_theta(rng: &mut StdRng, n: usize) -> Vec<f64> {
 fn run_task(
     objective: &Objective,
     floor: &FloorProblem,
-    options: &Options,
+    options: &OptimizeSettings,
     task: Task,
 ) -> Candidate {
     let n = objective.len();
@@ -514,7 +514,7 @@ mod tests {
     fn solve(f: &crate::Formation) -> Solution {
         optimize(
             &Objective::new(&f.positions(), f.wheel_radius),
-            &Options::default(),
+            &OptimizeSettings::default(),
         )
     }
 
@@ -539,16 +539,16 @@ mod tests {
         let obj = Objective::new(&f.positions(), f.wheel_radius);
         let a = optimize(
             &obj,
-            &Options {
+            &OptimizeSettings {
                 threads: 1,
-                ..Options::default()
+                ..OptimizeSettings::default()
             },
         );
         let b = optimize(
             &obj,
-            &Options {
+            &OptimizeSettings {
                 threads: 2,
-                ..Options::default()
+                ..OptimizeSettings::default()
             },
         );
         assert_eq!(a.headings, b.headings);

@@ -242,7 +242,7 @@ struct Solved {
 struct Context<'s> {
     settings: &'s ReproduceSettings,
     /// Heading optimizer settings.
-    optimizer: optimize::Options,
+    optimizer: optimize::OptimizeSettings,
     /// Simulation settings every case starts from.
     base: SimSettings,
     /// The shipped formations once optimized, in [`SHIPPED`] order.
@@ -385,10 +385,10 @@ pub fn run(settings: &ReproduceSettings) -> Result<Study, ReproduceError> {
     let mut summary = serde_json::Map::new();
     let mut ctx = Context {
         settings,
-        optimizer: optimize::Options {
+        optimizer: optimize::OptimizeSettings {
             starts: if settings.quick { 4 } else { 8 },
             seed: settings.seed,
-            ..optimize::Options::default()
+            ..optimize::OptimizeSettings::default()
         },
         base: SimSettings {
             seed: settings.seed,

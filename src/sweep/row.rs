@@ -39,7 +39,7 @@ pub enum Format {
 
 /// One optimized formation.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Row {
+pub struct SweepRow {
     /// Formation name.
     pub name: String,
     /// Number of modules.
@@ -66,11 +66,11 @@ pub struct Row {
     pub elapsed_s: f64,
 }
 
-impl Row {
+impl SweepRow {
     /// The row of a solution.
-    pub fn new(name: &str, s: &Solution) -> Row {
+    pub fn new(name: &str, s: &Solution) -> SweepRow {
         let e = &s.evaluation;
-        Row {
+        SweepRow {
             name: name.to_string(),
             n: s.headings.len(),
             objective: s.objective,
@@ -133,8 +133,8 @@ impl Row {
         s
     }
 
-    /// Parses a line written by [`Row::line`] (without its newline).
-    pub fn parse(line: &str, format: Format) -> Result<Row, String> {
+    /// Parses a line written by [`SweepRow::line`] (without its newline).
+    pub fn parse(line: &str, format: Format) -> Result<SweepRow, String> {
         match format {
             Format::Csv => {
                 let f = split_csv(line)?;
@@ -157,7 +157,7 @@ impl Row {
                     .split_whitespace()
                     .map(|h| h.parse::<f64>().map_err(|_| format!("headings: `{h}`")))
                     .collect::<Result<Vec<f64>, String>>()?;
-                Ok(Row {
+                Ok(SweepRow {
                     name: f[0].clone(),
                     n: int(1)? as usize,
                     objective: num(2)?,
@@ -196,7 +196,7 @@ impl Row {
                             .ok_or_else(|| "headings: not a number".to_string())
                     })
                     .collect::<Result<Vec<f64>, String>>()?;
-                Ok(Row {
+                Ok(SweepRow {
                     name: v
                         .get("name")
                         .and_then(Value::as_str)
@@ -304,7 +304,7 @@ impl Summary {
     }
 
     /// Adds a row. Ties on the objective keep the earlier row.
-    pub fn add(&mut self, row: &Row) {
+    pub fn add(&mut self, row: &SweepRow) {
         self.rows += 1;
         let g = self.groups.entry(row.n).or_insert_with(|| Group {
             count: 0,
@@ -406,8 +406,8 @@ impl Summary {
 mod tests {
     use super::*;
 
-    fn row(name: &str) -> Row {
-        Row {
+    fn row(name: &str) -> SweepRow {
+        SweepRow {
             name: name.into(),
             n: 3,
             objective: 1916.3,
@@ -430,7 +430,7 @@ mod tests {
             for format in [Format::Csv, Format::Jsonl] {
                 let line = r.line(format);
                 assert!(line.ends_with('\n') && line.matches('\n').count() == 1);
-                let back = Row::parse(line.trim_end_matches('\n'), format).unwrap();
+                let back = SweepRow::parse(line.trim_end_matches('\n'), format).unwrap();
                 let mut want = r.clone();
                 want.elapsed_s = round6(want.elapsed_s);
                 assert_eq!(back, want, "{format:?} {line}");

@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use super::row::{self, csv_header, Format, Row, Summary};
+use super::row::{self, csv_header, Format, Summary, SweepRow};
 use super::spec::{looks_like_spec, Spec, SpecError};
 use crate::formation::Formation;
-use crate::optimize::{self, Options};
+use crate::optimize::{self, OptimizeSettings};
 use crate::{report, Objective};
 
 /// Why a sweep cannot start or continue (usage and I/O problems; bad formations are [`row::Failure`]s).
@@ -190,7 +190,7 @@ pub fn load(
 #[derive(Debug, Clone, Default)]
 pub struct Existing {
     /// The complete rows, in file order.
-    pub rows: Vec<Row>,
+    pub rows: Vec<SweepRow>,
     /// Whether the file starts with the CSV header.
     pub header: bool,
     /// Bytes of a trailing partial line (cut off when asked to truncate).
@@ -232,7 +232,7 @@ pub fn read_rows(path: &Path, format: Format, truncate: bool) -> Result<Existing
             out.header = true;
             continue;
         }
-        let r = Row::parse(line, format).map_err(|message| SweepError::NotARow {
+        let r = SweepRow::parse(line, format).map_err(|message| SweepError::NotARow {
             path: path.to_path_buf(),
             line: i + 1,
             message,
@@ -264,7 +264,7 @@ pub fn result_file_name(name: &str) -> String {
 #[derive(Debug, Clone)]
 pub struct Outcome {
     /// The output row.
-    pub row: Row,
+    pub row: SweepRow,
     /// Set when writing the result file failed.
     pub write_error: Option<String>,
 }
@@ -275,11 +275,11 @@ pub struct Outcome {
 pub fn optimize_batch(
     pool: &rayon::ThreadPool,
     batch: &[&Formation],
-    options: &Options,
+    options: &OptimizeSettings,
     results: Option<&Path>,
     tick: &(dyn Fn() + Sync),
 ) -> Vec<Outcome> {
-    let options = Options {
+    let options = OptimizeSettings {
         threads: 1,
         ..options.clone()
     };
@@ -300,7 +300,7 @@ pub fn optimize_batch(
                 }
                 tick();
                 Outcome {
-                    row: Row::new(&f.name, &solution),
+                    row: SweepRow::new(&f.name, &solution),
                     write_error,
                 }
             })

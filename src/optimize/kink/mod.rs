@@ -196,7 +196,7 @@ mod tests {
         )
         .unwrap();
         let obj = Objective::new(&f.positions(), f.wheel_radius);
-        let s = crate::optimize::optimize(&obj, &crate::optimize::Options::default());
+        let s = crate::optimize::optimize(&obj, &crate::optimize::OptimizeSettings::default());
         let e = obj.evaluate_svd(&s.headings);
         let floor = 5.0 / (2.0 * f.wheel_radius.powi(2));
         assert!(e.sigma_max.powi(2) > floor, "off the floor");
