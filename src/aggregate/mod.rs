@@ -310,11 +310,10 @@ pub fn object_start(trajectory: &Trajectory) -> [f64; 3] {
 
 /// The formation's module centres in the world when assembled at `pose` (x m, y m, ψ rad).
 pub fn slot_positions(formation: &Formation, pose: [f64; 3]) -> Vec<[f64; 2]> {
-    let (s, c) = pose[2].sin_cos();
     formation
         .positions()
         .iter()
-        .map(|r| [pose[0] + c * r[0] - s * r[1], pose[1] + s * r[0] + c * r[1]])
+        .map(|&r| crate::kinematics::structure_point_to_world(pose, r))
         .collect()
 }
 

@@ -5,6 +5,7 @@
 //! metres, in order, around the origin).
 
 use super::AggregateError;
+use crate::kinematics::{structure_point_to_world, world_point_to_structure};
 use crate::spec::{numbers, split_name, Domain, ParamError, Params};
 
 /// The object to cage.
@@ -168,9 +169,7 @@ impl Object {
     /// Signed distance, m, from world point `p` to the object's boundary with the object at `pose`
     /// (x m, y m, ψ rad): positive outside, negative inside.
     pub fn signed_distance(&self, p: [f64; 2], pose: [f64; 3]) -> f64 {
-        let (s, c) = pose[2].sin_cos();
-        let (dx, dy) = (p[0] - pose[0], p[1] - pose[1]);
-        let q = [c * dx + s * dy, -s * dx + c * dy];
+        let q = world_point_to_structure(pose, p);
         match self {
             Object::Cylinder { radius } => q[0].hypot(q[1]) - radius,
             Object::Polygon { vertices } => {
@@ -189,8 +188,7 @@ impl Object {
 
     /// The outline in the world with the object at `pose` (a 48-gon for a cylinder), m.
     pub fn outline(&self, pose: [f64; 3]) -> Vec<[f64; 2]> {
-        let (s, c) = pose[2].sin_cos();
-        let place = |q: [f64; 2]| [pose[0] + c * q[0] - s * q[1], pose[1] + s * q[0] + c * q[1]];
+        let place = |q: [f64; 2]| structure_point_to_world(pose, q);
         match self {
             Object::Cylinder { radius } => (0..48)
                 .map(|k| {

@@ -39,14 +39,9 @@ fn replay(
     let start = world.t;
     for k in 0..trace.t.len() {
         let p = trace.pose[k];
-        let (sn, cs) = p[2].sin_cos();
         for (s, &m) in plan.module_of_slot.iter().enumerate() {
-            let r = rel[s];
-            world.poses[m] = [
-                p[0] + cs * r[0] - sn * r[1],
-                p[1] + sn * r[0] + cs * r[1],
-                headings[s] + p[2],
-            ];
+            let [x, y] = crate::kinematics::structure_point_to_world(p, rel[s]);
+            world.poses[m] = [x, y, headings[s] + p[2]];
         }
         world.t = start + trace.t[k];
         if k > 0 {
