@@ -38,6 +38,7 @@ fn run(
         energy += plant
             .advance(&w, DT)
             .expect("valid setpoints")
+            .figures
             .electrical_energy;
     }
     energy

@@ -68,15 +68,9 @@ impl EnergyLedger {
     }
 }
 
-/// Figures of one control period (returned by `DynamicStructure::advance`).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct DynamicStep {
-    /// Pose at the end of the period: x, y (m, world) of the structure-frame origin and ψ (rad, unwrapped).
-    pub pose: [f64; 3],
-    /// Twist at the end of the period in the structure frame: v_x, v_y (m/s) of the origin, ψ̇ (rad/s).
-    pub twist: [f64; 3],
-    /// Mean actual wheel speeds over the period, rad/s.
-    pub wheel_speeds: Vec<f64>,
+/// What one control period cost and how the wheels and docks fared (a dynamic plant's figures).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PeriodFigures {
     /// ∫ Σ u_i I_i dt over the period, J.
     pub electrical_energy: f64,
     /// ∫ Σ I_i² R_a dt over the period, J.
@@ -91,6 +85,19 @@ pub struct DynamicStep {
     pub wheel_substeps: usize,
     /// Docks that failed (first exceeded a limit) during the period, count.
     pub dock_failures: usize,
+}
+
+/// Figures of one control period (returned by `DynamicStructure::advance`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DynamicStep {
+    /// Pose at the end of the period: x, y (m, world) of the structure-frame origin and ψ (rad, unwrapped).
+    pub pose: [f64; 3],
+    /// Twist at the end of the period in the structure frame: v_x, v_y (m/s) of the origin, ψ̇ (rad/s).
+    pub twist: [f64; 3],
+    /// Mean actual wheel speeds over the period, rad/s.
+    pub wheel_speeds: Vec<f64>,
+    /// Energies, peaks, slip and dock counts of the period.
+    pub figures: PeriodFigures,
     /// Object pose (x m, y m, angle rad, world) at the end of the period, if there is an object.
     pub object_pose: Option<[f64; 3]>,
 }

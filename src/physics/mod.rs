@@ -54,7 +54,7 @@ mod tests;
 mod tests_contact;
 
 pub use docks::DockLoad;
-pub use ledger::{DynamicStep, EnergyLedger, PhysicsTotals};
+pub use ledger::{DynamicStep, EnergyLedger, PeriodFigures, PhysicsTotals};
 pub use object::{ObjectShape, ObjectSpec};
 pub use settings::PhysicsSettings;
 pub use structure::DynamicStructure;

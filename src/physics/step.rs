@@ -14,7 +14,7 @@
 
 use rapier2d_f64::math::Vector;
 
-use super::ledger::DynamicStep;
+use super::ledger::{DynamicStep, PeriodFigures};
 use super::object::ground_friction;
 use super::structure::DynamicStructure;
 use super::traction::{self, Grip, TractionSolution, WheelContact};
@@ -105,13 +105,15 @@ impl DynamicStructure {
             pose: self.pose(),
             twist: self.twist(),
             wheel_speeds: period.speed_sum.iter().map(|s| s / k).collect(),
-            electrical_energy: period.electrical,
-            copper_loss: period.copper,
-            max_current: period.max_current,
-            max_slip_speed: period.max_slip,
-            slipped_wheel_substeps: period.slipped,
-            wheel_substeps: period.wheel_substeps,
-            dock_failures: period.failures,
+            figures: PeriodFigures {
+                electrical_energy: period.electrical,
+                copper_loss: period.copper,
+                max_current: period.max_current,
+                max_slip_speed: period.max_slip,
+                slipped_wheel_substeps: period.slipped,
+                wheel_substeps: period.wheel_substeps,
+                dock_failures: period.failures,
+            },
             object_pose: self.object_pose(),
         })
     }

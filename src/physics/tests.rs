@@ -175,7 +175,11 @@ fn wheels_fighting_break_a_dock_and_an_ordinary_run_does_not() {
     // The end wheels push +y, the middle one −y: no net wrench, bending at both docks.
     let mut failures = 0;
     for _ in 0..100 {
-        failures += sim.advance(&[2.0, -4.0, 2.0], DT).unwrap().dock_failures;
+        failures += sim
+            .advance(&[2.0, -4.0, 2.0], DT)
+            .unwrap()
+            .figures
+            .dock_failures;
     }
     eprintln!("peaks {:?}", sim.dock_peaks());
     assert!(failures >= 1);
@@ -187,7 +191,7 @@ fn wheels_fighting_break_a_dock_and_an_ordinary_run_does_not() {
     let (p, th) = rectangle();
     for k in 0..2000 {
         let w = speeds(&p, &th, figure_eight(k as f64 * DT));
-        assert_eq!(sim.advance(&w, DT).unwrap().dock_failures, 0);
+        assert_eq!(sim.advance(&w, DT).unwrap().figures.dock_failures, 0);
     }
     eprintln!("ordinary peaks {:?}", sim.dock_peaks());
     assert_eq!(sim.totals().dock_failures, 0);
@@ -203,8 +207,8 @@ fn electrical_energy_balances_losses_and_work() {
     for k in 0..1000 {
         let w = speeds(&p, &th, figure_eight(k as f64 * DT));
         let step = sim.advance(&w, DT).unwrap();
-        electrical += step.electrical_energy;
-        copper += step.copper_loss;
+        electrical += step.figures.electrical_energy;
+        copper += step.figures.copper_loss;
     }
     let e = sim.totals().energy;
     eprintln!("{e:?}");
@@ -234,7 +238,7 @@ fn identical_runs_give_identical_bits() {
             let w = speeds(&p, &th, figure_eight(k as f64 * DT));
             let step = sim.advance(&w, DT).unwrap();
             trace.extend(step.pose.map(f64::to_bits));
-            trace.push(step.electrical_energy.to_bits());
+            trace.push(step.figures.electrical_energy.to_bits());
         }
         (trace, sim.totals().clone())
     };

@@ -92,6 +92,7 @@ pub struct ExtrasTotals {
 impl ExtrasTotals {
     /// Adds one control period's figures.
     pub fn add(&mut self, x: &PlantExtras) {
+        let x = &x.figures;
         self.electrical_energy += x.electrical_energy;
         self.copper_loss_energy += x.copper_loss;
         self.peak_current = self.peak_current.max(x.max_current);
@@ -205,15 +206,17 @@ mod tests {
         // A step above the bound (a dynamic plant's wheels off the range of M) is counted.
         rec.power = 3.0;
         rec.extras = Some(PlantExtras {
-            electrical_energy: 2.0,
-            copper_loss: 0.5,
-            max_current: 0.75,
-            max_slip_speed: 0.01,
-            slipped_wheel_substeps: 3,
-            wheel_substeps: 10,
+            figures: crate::physics::PeriodFigures {
+                electrical_energy: 2.0,
+                copper_loss: 0.5,
+                max_current: 0.75,
+                max_slip_speed: 0.01,
+                slipped_wheel_substeps: 3,
+                wheel_substeps: 10,
+                dock_failures: 1,
+            },
             currents: vec![0.5, -0.75],
             slip_speeds: vec![0.01, 0.0],
-            dock_failures: 1,
         });
         a.observe(&view(&rec));
         assert_eq!((a.energy, a.min_slack, a.violations), (2.5, -1.0, 1));

@@ -580,8 +580,11 @@ mod tests {
         fn step(&mut self, applied: Option<&[f64]>, dt: f64, out: &mut WheelStep) {
             self.0.step(applied, dt, out);
             out.extras = Some(crate::sim::plant::PlantExtras {
-                electrical_energy: 2.0 * dt,
-                max_current: 0.1,
+                figures: crate::physics::PeriodFigures {
+                    electrical_energy: 2.0 * dt,
+                    max_current: 0.1,
+                    ..Default::default()
+                },
                 currents: vec![0.1; 6],
                 ..Default::default()
             });

@@ -106,13 +106,7 @@ impl Plant for DynamicPlant<'_> {
         out.wheels.copy_from_slice(&step.wheel_speeds);
         out.power = out.wheels.iter().map(|w| w * w).sum();
         out.twist = self.structure.twist(&out.wheels);
-        x.electrical_energy = step.electrical_energy;
-        x.copper_loss = step.copper_loss;
-        x.max_current = step.max_current;
-        x.max_slip_speed = step.max_slip_speed;
-        x.slipped_wheel_substeps = step.slipped_wheel_substeps;
-        x.wheel_substeps = step.wheel_substeps;
-        x.dock_failures = step.dock_failures;
+        x.figures = step.figures;
         x.currents.clear();
         x.currents.extend_from_slice(self.inner.currents());
         // Slip at the end of the period: R ω_i minus the contact's ground speed along e_i,
@@ -152,10 +146,11 @@ mod tests {
         assert!((rec.twist[0] - 0.02).abs() < 1e-3, "{:?}", rec.twist);
         assert!(p.pose()[0] > 0.03 && p.pose()[0] < 0.04, "{:?}", p.pose());
         let x = rec.extras.as_ref().unwrap();
+        let f = &x.figures;
         assert!(
-            x.electrical_energy > 0.0 && x.copper_loss > 0.0 && x.copper_loss < x.electrical_energy
+            f.electrical_energy > 0.0 && f.copper_loss > 0.0 && f.copper_loss < f.electrical_energy
         );
-        assert_eq!(x.wheel_substeps, 6 * 5);
+        assert_eq!(f.wheel_substeps, 6 * 5);
         assert!(x.slip_speeds.iter().all(|v| v.abs() < 1e-3), "{x:?}");
         assert!(x.currents.iter().any(|i| i.abs() > 0.01));
         // A control period that is not whole motor periods is an error, kept for the caller.

@@ -11,6 +11,7 @@ mod dynamic;
 mod kinematic;
 mod unicycle;
 
+pub use crate::physics::PeriodFigures;
 pub use dynamic::DynamicPlant;
 pub use kinematic::{payload_response, KinematicPlant};
 pub use unicycle::{integrate_unicycle, UnicyclePlant};
@@ -44,22 +45,10 @@ impl WheelStep {
 /// Per-period figures of a dynamic plant (one control period).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PlantExtras {
-    /// Electrical energy drawn by all motors during the period, J.
-    pub electrical_energy: f64,
-    /// Copper (I²R) loss of all motors during the period, J.
-    pub copper_loss: f64,
-    /// Largest |motor current| of any wheel during the period, A.
-    pub max_current: f64,
-    /// Largest |slip speed| of any wheel during the period, m/s.
-    pub max_slip_speed: f64,
-    /// Wheel-substeps whose traction was at the Coulomb limit (sliding), count.
-    pub slipped_wheel_substeps: usize,
-    /// Wheel-substeps in the period (wheels × motor steps), count.
-    pub wheel_substeps: usize,
+    /// Energies, peaks, slip and dock counts of the period (see [`PeriodFigures`]).
+    pub figures: PeriodFigures,
     /// Motor current per wheel at the end of the period, A.
     pub currents: Vec<f64>,
     /// Slip speed R ω_i − e_i·u_i of each wheel at the end of the period, m/s.
     pub slip_speeds: Vec<f64>,
-    /// Docks that broke during the period (magnet force or torque exceeded).
-    pub dock_failures: usize,
 }
