@@ -41,6 +41,54 @@ Examples:
   omniform reproduce --out study/";
 
 /// Optimal wheel headings for modular omnidirectional robot structures.
+/// The outputs of a run that keeps a time series (`simulate`, `track-module`).
+#[derive(Debug, Clone, clap::Args)]
+pub(crate) struct RunOutputs {
+    /// Write the JSON report here instead of stdout.
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Write the time series as CSV, one row per control step (columns below).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Draw the run (panels below): FILE.png or FILE.svg writes that file; a PREFIX without either
+    /// extension writes PREFIX.png and PREFIX.svg.
+    #[arg(long, value_name = "FILE|PREFIX")]
+    pub plot: Option<PathBuf>,
+}
+
+impl RunOutputs {
+    /// Writes the time series made by `csv` to `--csv`, when given.
+    pub fn write_csv(&self, csv: impl FnOnce() -> String) -> anyhow::Result<()> {
+        if let Some(p) = &self.csv {
+            omniform::io::write_atomic(p, csv().as_bytes())
+                .with_context(|| format!("cannot write {}", p.display()))?;
+        }
+        Ok(())
+    }
+
+    /// Draws the figure made by `grid` into every target of `--plot`, when given.
+    pub fn draw(&self, grid: impl FnOnce() -> omniform::plot::series::Grid) -> anyhow::Result<()> {
+        if let Some(p) = &self.plot {
+            let grid = grid();
+            for target in simulate::figure_targets(p) {
+                grid.save(&target)
+                    .with_context(|| format!("cannot draw {}", target.display()))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the JSON report to `--out`, or stdout.
+    pub fn write_report(
+        &self,
+        report: serde_json::Map<String, serde_json::Value>,
+    ) -> anyhow::Result<()> {
+        let text = serde_json::to_string_pretty(&serde_json::Value::Object(report))
+            .context("cannot encode the report")?;
+        write_output(self.out.as_ref(), &(text + "\n"))
+    }
+}
+
 #[derive(Debug, Parser)]
 #[command(name = "omniform", version, about, after_help = AFTER_HELP)]
 pub struct Cli {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde_json::{json, Value};
 
-use super::{read_formation, triple, write_output, Failure};
+use super::{read_formation, triple, Failure};
 use omniform::control::PiGains;
 use omniform::formation::Formation;
 use omniform::optimize::DEFAULT_SEED;
@@ -140,16 +140,8 @@ pub struct Args {
     file: PathBuf,
     #[command(flatten)]
     sim: SimArgs,
-    /// Write the JSON report here instead of stdout.
-    #[arg(long, short)]
-    out: Option<PathBuf>,
-    /// Write the time series as CSV.
-    #[arg(long)]
-    csv: Option<PathBuf>,
-    /// Draw the run: path, errors, twist, wheel speeds, cumulative energy. FILE.png or FILE.svg
-    /// writes that file; a PREFIX without either extension writes PREFIX.png and PREFIX.svg.
-    #[arg(long, value_name = "FILE|PREFIX")]
-    plot: Option<PathBuf>,
+    #[command(flatten)]
+    outputs: super::RunOutputs,
 }
 
 /// `FILE.png` / `FILE.svg` as given; any other PREFIX gives `PREFIX.png` and `PREFIX.svg`.
@@ -201,11 +193,8 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         "settings".into(),
         Value::Object(report::sim_config_json(&settings)),
     );
-    if let Some(p) = &args.csv {
-        omniform::io::write_atomic(p, trace.to_csv().as_bytes())
-            .with_context(|| format!("cannot write {}", p.display()))?;
-    }
-    if let Some(p) = &args.plot {
+    args.outputs.write_csv(|| trace.to_csv())?;
+    args.outputs.draw(|| {
         let title = format!(
             "{} on {}: E = {:.1} rad²/s, RMS error {:.2} mm / {:.2} mm / {:.2} deg",
             formation.name,
@@ -215,24 +204,16 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             rep.rms_error.y * 1e3,
             rep.rms_error.heading.to_degrees()
         );
-        let grid = plot::simulation::simulation_grid(
+        plot::simulation::simulation_grid(
             &title,
             &structure,
             &trace,
             settings.dt,
             formation.module_diameter,
             settings.max_wheel_speed,
-        );
-        for target in figure_targets(p) {
-            grid.save(&target)
-                .with_context(|| format!("cannot draw {}", target.display()))?;
-        }
-    }
-    write_output(
-        args.out.as_ref(),
-        &(serde_json::to_string_pretty(&Value::Object(out)).context("cannot encode the report")?
-            + "\n"),
-    )?;
+        )
+    })?;
+    args.outputs.write_report(out)?;
     eprintln!(
         "{} on {} ({:.1} s, dt {} s, delay {} s): energy {:.3} rad²/s; bound Σω² ≤ σmax²‖V‖² {} (min slack {:.3e}); \
          RMS error x {:.3} mm, y {:.3} mm, psi {:.3} deg; max |ω| {:.3} rad/s; saturated {:.1} % of steps.",

@@ -1,12 +1,10 @@
 //! `omniform track-module`: one lone module tracking a reference path with the module controller
 //! (the paper's Case 1).
 
-use std::path::PathBuf;
-
 use anyhow::Context;
 use serde_json::{json, Value};
 
-use super::{triple, write_output, Failure};
+use super::{triple, Failure};
 use omniform::aggregate::plot::module_tracking_grid;
 use omniform::optimize::DEFAULT_SEED;
 use omniform::params::{DEFAULT_DELAY, DEFAULT_DT, SETTLING_FRACTION};
@@ -63,15 +61,8 @@ pub struct Args {
     /// Seed of the noise.
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
-    /// Write the JSON report here instead of stdout.
-    #[arg(long, short)]
-    out: Option<PathBuf>,
-    /// Write the time series as CSV (t, reference, pose, errors, command).
-    #[arg(long)]
-    csv: Option<PathBuf>,
-    /// Draw the run: FILE.png or FILE.svg, or a PREFIX for PREFIX.png and PREFIX.svg.
-    #[arg(long, value_name = "FILE|PREFIX")]
-    plot: Option<PathBuf>,
+    #[command(flatten)]
+    outputs: super::RunOutputs,
 }
 
 /// The trajectory spec with `--radius` folded in.
@@ -108,11 +99,8 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     let (rep, trace) =
         simulate_module(&trajectory, &settings).map_err(|e| anyhow::anyhow!("--{e}"))?;
     let trace = trace.context("no trace recorded")?;
-    if let Some(p) = &args.csv {
-        omniform::io::write_atomic(p, trace.to_csv().as_bytes())
-            .with_context(|| format!("cannot write {}", p.display()))?;
-    }
-    if let Some(p) = &args.plot {
+    args.outputs.write_csv(|| trace.to_csv())?;
+    args.outputs.draw(|| {
         let title = format!(
             "lone module, {}: RMS error after {:.0} % x {:.2} mm, y {:.2} mm, θ {:.2}°",
             trajectory.name(),
@@ -121,12 +109,8 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             rep.rms_error.y * 1e3,
             rep.rms_error.heading.to_degrees()
         );
-        let grid = module_tracking_grid(&title, &trace);
-        for target in super::simulate::figure_targets(p) {
-            grid.save(&target)
-                .with_context(|| format!("cannot draw {}", target.display()))?;
-        }
-    }
+        module_tracking_grid(&title, &trace)
+    })?;
     let c = &settings.controller;
     let mut out = serde_json::Map::new();
     out.insert("trajectory".into(), json!(trajectory.to_string()));
@@ -150,11 +134,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         "units".into(),
         json!({"x": "m", "y": "m", "theta": "rad", "t": "s", "speed": "m/s", "steering_rate": "rad/s"}),
     );
-    write_output(
-        args.out.as_ref(),
-        &(serde_json::to_string_pretty(&Value::Object(out)).context("cannot encode the report")?
-            + "\n"),
-    )?;
+    args.outputs.write_report(out)?;
     eprintln!(
         "lone module on {} ({:.1} s, dt {} s, delay {} s, offset {:?}): after the first {:.0} % RMS error \
          x {:.3} mm, y {:.3} mm, θ {:.3} deg; max x {:.3} mm, y {:.3} mm, θ {:.3} deg; final |e| {:.3} mm; \
