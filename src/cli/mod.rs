@@ -47,10 +47,10 @@ pub(crate) struct RunOutputs {
     /// Write the JSON report here instead of stdout.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
-    /// Write the time series as CSV, one row per control step (columns below).
+    /// Write the time series as CSV: one row per control step, a header naming the columns.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Draw the run (panels below): FILE.png or FILE.svg writes that file; a PREFIX without either
+    /// Draw the run: FILE.png or FILE.svg writes that file; a PREFIX without either
     /// extension writes PREFIX.png and PREFIX.svg.
     #[arg(long, value_name = "FILE|PREFIX")]
     pub plot: Option<PathBuf>,
