@@ -54,7 +54,7 @@ pub(crate) fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// Whether `p` is inside the polygon (even-odd rule).
-fn inside(p: [f64; 2], v: &[[f64; 2]]) -> bool {
+pub(crate) fn inside(p: [f64; 2], v: &[[f64; 2]]) -> bool {
     let mut c = false;
     for k in 0..v.len() {
         let (a, b) = (v[k], v[(k + 1) % v.len()]);

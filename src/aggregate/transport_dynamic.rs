@@ -70,30 +70,24 @@ pub fn object_body(object: &Object, pose: [f64; 3], mass: f64, friction: f64) ->
 /// The object's centre in the structure frame (m) with the structure at `pose` and the object at
 /// `object` (world).
 pub fn relative_centre(pose: [f64; 3], object: [f64; 3]) -> [f64; 2] {
-    let (s, c) = pose[2].sin_cos();
-    let (dx, dy) = (object[0] - pose[0], object[1] - pose[1]);
-    [c * dx + s * dy, -s * dx + c * dy]
+    crate::kinematics::world_point_to_structure(pose, [object[0], object[1]])
+}
+
+/// The module centres (m) in angular order about the structure origin: the cage polygon.
+fn centre_ring(centres: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut ring: Vec<[f64; 2]> = centres.to_vec();
+    ring.sort_by(|a, b| a[1].atan2(a[0]).total_cmp(&b[1].atan2(b[0])));
+    ring
+}
+
+/// Whether `p` lies inside `ring`, the cage polygon of [`centre_ring`] (m).
+fn inside_ring(p: [f64; 2], ring: &[[f64; 2]]) -> bool {
+    ring.len() >= 3 && super::object::inside(p, ring)
 }
 
 /// Whether `p` lies inside the polygon of `centres` taken in angular order about the origin (m).
 pub fn inside_centres(p: [f64; 2], centres: &[[f64; 2]]) -> bool {
-    let mut ring: Vec<[f64; 2]> = centres.to_vec();
-    ring.sort_by(|a, b| a[1].atan2(a[0]).total_cmp(&b[1].atan2(b[0])));
-    let n = ring.len();
-    if n < 3 {
-        return false;
-    }
-    let mut inside = false;
-    for k in 0..n {
-        let (a, b) = (ring[k], ring[(k + 1) % n]);
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if p[0] < x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
+    inside_ring(p, &centre_ring(centres))
 }
 
 /// What the dynamic transport run produced.
@@ -137,13 +131,13 @@ pub fn run_dynamic(
         return Err(AggregateError::Sim(e.into()));
     }
     let trace = trace.ok_or_else(|| AggregateError::Internal("no transport trace".into()))?;
-    let centres = structure.positions();
+    let ring = centre_ring(structure.positions());
     let (mut escaped, mut max_offset) = (false, 0.0f64);
     for (p, o) in trace.pose.iter().zip(&rec.object) {
         let q = relative_centre(*p, *o);
         let offset = q[0].hypot(q[1]);
         max_offset = max_offset.max(offset);
-        escaped |= offset > escape_distance || !inside_centres(q, centres);
+        escaped |= offset > escape_distance || !inside_ring(q, &ring);
     }
     let x = report.extras.clone().unwrap_or_default();
     let physics = TransportPhysics {
