@@ -71,6 +71,20 @@ fn finding(sec: &mut Section, rows: &[ConfigurationRow], opt: &ConfigurationRow)
     ));
 }
 
+/// The configurations of Fig. 4 on the hexagon cage: optimized first, then the alternatives.
+pub(super) fn configurations(ctx: &Context) -> Result<Vec<Configuration>, ReproduceError> {
+    let hex = ctx.hexagon()?;
+    let mut configs = vec![Configuration {
+        name: "optimized".into(),
+        headings: hex.solution.headings.clone(),
+    }];
+    configs.extend(compare::alternatives(
+        &hex.formation.positions(),
+        ctx.settings.seed,
+    ));
+    Ok(configs)
+}
+
 /// Runs the section on the optimized hexagon cage.
 pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     let mut sec = Section::new("Heading configurations on one transport task (paper Fig. 4)");
@@ -81,11 +95,7 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
         ..ctx.base.clone()
     };
     let positions = hex.formation.positions();
-    let mut configs = vec![Configuration {
-        name: "optimized".into(),
-        headings: hex.solution.headings.clone(),
-    }];
-    configs.extend(compare::alternatives(&positions, ctx.settings.seed));
+    let configs = configurations(ctx)?;
     let (rows, skipped) =
         compare::compare(&positions, hex.formation.wheel_radius, configs, &fig8, &cfg)
             .map_err(step("configuration comparison"))?;

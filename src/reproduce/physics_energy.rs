@@ -13,7 +13,7 @@ use serde_json::{json, Value};
 
 use super::{step, Context, ReproduceError, Section, PAYLOADS};
 use crate::physics::PhysicsSettings;
-use crate::sim::compare::{self, Configuration, ConfigurationRow};
+use crate::sim::compare::{self, ConfigurationRow};
 use crate::sim::{simulate, PlantModel, SimReport, SimSettings, Structure};
 use crate::trajectory::Trajectory;
 
@@ -35,20 +35,6 @@ fn physics_of(rep: &SimReport) -> (f64, f64, f64, usize) {
     })
 }
 
-/// The configurations of Fig. 4 on the hexagon cage: optimized first, then the alternatives.
-fn configurations(ctx: &Context) -> Result<Vec<Configuration>, ReproduceError> {
-    let hex = ctx.hexagon()?;
-    let mut configs = vec![Configuration {
-        name: "optimized".into(),
-        headings: hex.solution.headings.clone(),
-    }];
-    configs.extend(compare::alternatives(
-        &hex.formation.positions(),
-        ctx.settings.seed,
-    ));
-    Ok(configs)
-}
-
 /// Runs every configuration on `trajectory` under the dynamic model with `physics`; rows sorted
 /// by electrical energy (then name).
 fn compare_dynamic(
@@ -66,7 +52,7 @@ fn compare_dynamic(
     let (mut rows, _) = compare::compare(
         &hex.positions(),
         hex.wheel_radius,
-        configurations(ctx)?,
+        super::configurations::configurations(ctx)?,
         trajectory,
         &cfg,
     )
