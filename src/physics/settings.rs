@@ -103,6 +103,21 @@ enum Sign {
 }
 
 impl PhysicsSettings {
+    /// The number of motor steps in a control period of `dt` s; `Err` says why unless `dt` is a
+    /// whole number (≥ 1) of motor periods 1/`motor_rate` (to 1e-6 relative).
+    pub fn motor_steps(&self, dt: f64) -> Result<usize, String> {
+        let per = dt * self.motor_rate;
+        let steps = per.round();
+        if dt.is_finite() && steps >= 1.0 && (per - steps).abs() <= 1e-6 * steps {
+            Ok(steps as usize)
+        } else {
+            Err(format!(
+                "the control period {dt} s must be a whole number of motor periods of {} s",
+                1.0 / self.motor_rate
+            ))
+        }
+    }
+
     /// Checks every field (finite, and positive or non-negative as it must be); errors name the field.
     pub fn validate(&self) -> Result<(), PhysicsError> {
         use Sign::{NonNegative, Positive};

@@ -83,24 +83,18 @@ impl DynamicStructure {
                 message: format!("setpoints {setpoints:?} must be finite"),
             });
         }
-        let steps_f = dt_control * self.settings.motor_rate;
-        let steps = steps_f.round();
-        if !(dt_control.is_finite() && steps >= 1.0 && (steps_f - steps).abs() <= 1e-6 * steps) {
-            return Err(PhysicsError::Input {
-                message: format!(
-                    "dt_control {dt_control} s must be a whole number of motor periods of {} s",
-                    self.h
-                ),
-            });
-        }
+        let steps = self
+            .settings
+            .motor_steps(dt_control)
+            .map_err(|message| PhysicsError::Input { message })?;
         let mut period = Period {
             speed_sum: vec![0.0; n],
             ..Period::default()
         };
-        for _ in 0..steps as usize {
+        for _ in 0..steps {
             self.substep(setpoints, &mut period);
         }
-        let k = steps;
+        let k = steps as f64;
         Ok(DynamicStep {
             pose: self.pose(),
             twist: self.twist(),

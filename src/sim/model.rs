@@ -85,16 +85,12 @@ impl PlantModel {
             return Ok(());
         };
         d.physics.validate()?;
-        let per = dt * d.physics.motor_rate;
-        if (per - per.round()).abs() > 1e-6 * per.round() || per.round() < 1.0 {
-            return Err(PhysicsError::Setting {
+        d.physics
+            .motor_steps(dt)
+            .map_err(|message| PhysicsError::Setting {
                 field: "motor_rate".into(),
-                message: format!(
-                    "the control period {dt} s must be a whole number of motor periods of {} s",
-                    1.0 / d.physics.motor_rate
-                ),
-            });
-        }
+                message,
+            })?;
         Ok(())
     }
 }
