@@ -137,6 +137,7 @@ pub fn energy_check_json(check: &EnergyCheck) -> Map<String, Value> {
         "bound_holds",
         "bound_min_slack",
         "bound_violations",
+        "bound_min_relative_slack",
         "rms_error",
         "max_error",
         "max_wheel_speed",
@@ -373,6 +374,25 @@ mod tests {
         let x = junit_xml(&rows);
         assert_eq!(x.matches("<testcase").count(), 1);
         assert!(x.contains("a&lt;b&gt;.json") && x.contains("<failure"));
+    }
+
+    #[test]
+    fn energy_check_carries_the_relative_slack_at_top_level() {
+        let f = families::ring(4).unwrap();
+        let t = crate::kinematics::tangential_headings(&f.positions());
+        let c = crate::sim::energy_check::run(
+            &f.positions(),
+            &t,
+            f.wheel_radius,
+            crate::sim::energy_check::EnergyCheckLevel::Quick,
+            false,
+        )
+        .unwrap();
+        let m = energy_check_json(&c);
+        assert_eq!(
+            m["bound_min_relative_slack"],
+            json!(c.optimal.report.bound_min_relative_slack)
+        );
     }
 
     #[test]
