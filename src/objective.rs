@@ -307,7 +307,13 @@ pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
     } else {
         f64::INFINITY
     };
-    cond_floor + n / (2.0 * wheel_radius * wheel_radius)
+    cond_floor + energy_floor(positions.len(), wheel_radius)
+}
+
+/// The energy floor n / (2R²), 1/m²: the least σ_max² any headings of `n` wheels of radius
+/// `wheel_radius` (m) can have (tr MᵀM over the translations is n/R², split over two axes).
+pub fn energy_floor(n: usize, wheel_radius: f64) -> f64 {
+    n as f64 / (2.0 * wheel_radius * wheel_radius)
 }
 
 #[cfg(test)]

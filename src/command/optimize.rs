@@ -1,0 +1,279 @@
+//! `optimize`: a formation → the optimal headings, the result file (with its energy check), the
+//! figures and the ROS 2 parameter file.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Serialize, Serializer};
+
+use super::{read_formation, worker_threads, CommandError, Context, Verdict};
+use crate::formation::Formation;
+use crate::io::{FigureName, OutputSet};
+use crate::optimize::{self, OptimizeSettings, Solution, SolverChoice, DEFAULT_SEED};
+use crate::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
+use crate::{plot, report, Objective};
+
+/// Default number of random starts of `optimize`.
+pub const DEFAULT_STARTS: usize = 8;
+/// Default node name of the ROS 2 parameter file.
+pub const DEFAULT_ROS_NODE: &str = "omniform_structure";
+
+/// The settings of one `optimize` run and where its outputs go.
+#[derive(Debug, Clone)]
+pub struct OptimizeRequest {
+    /// Formation file (JSON, schema v1); `-` reads stdin.
+    pub formation: PathBuf,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Number of random starts (1..=100,000).
+    pub starts: usize,
+    /// Global search solver(s) before the polish.
+    pub solver: SolverChoice,
+    /// Worker threads (0 = every core; never changes the result).
+    pub threads: usize,
+    /// Energy check recorded in the result (None: no check).
+    pub energy_check: Option<EnergyCheckLevel>,
+    /// Result file (None or `-`: stdout).
+    pub out: Option<PathBuf>,
+    /// Figure of the result (see [`FigureName`]); with an energy check also `NAME-energy`.
+    pub plot: Option<PathBuf>,
+    /// ROS 2 parameter YAML file.
+    pub ros_params: Option<PathBuf>,
+    /// Node name in the ROS 2 parameter file.
+    pub ros_node: String,
+}
+
+impl Default for OptimizeRequest {
+    fn default() -> Self {
+        Self {
+            formation: PathBuf::from("-"),
+            seed: DEFAULT_SEED,
+            starts: DEFAULT_STARTS,
+            solver: SolverChoice::Both,
+            threads: 0,
+            energy_check: Some(EnergyCheckLevel::Quick),
+            out: None,
+            plot: None,
+            ros_params: None,
+            ros_node: DEFAULT_ROS_NODE.to_string(),
+        }
+    }
+}
+
+impl OptimizeRequest {
+    /// The default request for `formation`.
+    pub fn new(formation: impl Into<PathBuf>) -> Self {
+        Self {
+            formation: formation.into(),
+            ..Self::default()
+        }
+    }
+}
+
+/// What `optimize` found: the result formation (serializes to the result file), the solution and
+/// the energy check.
+#[derive(Debug, Clone)]
+pub struct OptimizeReport {
+    /// The formation with the optimal headings, its `optimization` and `energy_check` objects.
+    pub result: Formation,
+    /// The optimizer's solution.
+    pub solution: Solution,
+    /// The optimizer settings used.
+    pub settings: OptimizeSettings,
+    /// The energy check, when asked for.
+    pub check: Option<EnergyCheck>,
+    /// The figure name, when asked for.
+    plot: Option<FigureName>,
+}
+
+impl Serialize for OptimizeReport {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.result.to_file_model().serialize(s)
+    }
+}
+
+/// Runs `optimize`.
+pub fn run(req: &OptimizeRequest) -> Result<OptimizeReport, CommandError> {
+    let plot = req.plot.as_deref().map(FigureName::parse).transpose()?;
+    let formation = read_formation(&req.formation)?;
+    let settings = OptimizeSettings {
+        solver: req.solver,
+        starts: req.starts,
+        seed: req.seed,
+        threads: worker_threads(req.threads)?,
+        polish: true,
+    };
+    let objective = Objective::new(&formation.positions(), formation.wheel_radius);
+    let solution = optimize::optimize(&objective, &settings);
+    let mut result = report::result_formation(&formation, &solution, &settings);
+    let check = req
+        .energy_check
+        .map(|level| {
+            energy_check::run(
+                &formation.positions(),
+                &solution.headings,
+                formation.wheel_radius,
+                level,
+                plot.is_some(),
+            )
+            .ctx(|| "energy check".to_string())
+        })
+        .transpose()?;
+    if let Some(c) = &check {
+        result.energy_check = Some(report::energy_check_json(c));
+    }
+    Ok(OptimizeReport {
+        result,
+        solution,
+        settings,
+        check,
+        plot,
+    })
+}
+
+impl OptimizeReport {
+    /// Stages the figures, the ROS parameters and the result file (`req.out`, or stdout).
+    pub fn stage(&self, req: &OptimizeRequest) -> Result<OutputSet, CommandError> {
+        let mut set = OutputSet::new();
+        if let Some(name) = &self.plot {
+            let e = &self.solution.evaluation;
+            let caption = plot::Caption {
+                objective: Some(self.solution.objective),
+                cond: Some(e.cond),
+                sigma_max: Some(e.sigma_max),
+                gap: Some(self.solution.gap),
+                extra: vec![],
+            };
+            name.stage(&mut set, |p: &Path| {
+                plot::draw_formation(&self.result, &caption, p)
+            })?;
+            if let Some(c) = &self.check {
+                let grid = plot::simulation::energy_check_grid(&self.result.name, c);
+                name.with_suffix("energy")
+                    .stage(&mut set, |p: &Path| grid.save(p))?;
+            }
+        }
+        if let Some(p) = &req.ros_params {
+            let yaml =
+                report::ros_params_yaml(&req.ros_node, &self.result, &self.solution.headings);
+            set.file(p, yaml)?;
+        }
+        set.text(req.out.as_deref(), &self.result.to_json_string())?;
+        Ok(set)
+    }
+
+    /// The human summary (stderr): the optimum, then the energy check's lines.
+    pub fn summary(&self) -> String {
+        let (s, e) = (&self.solution, &self.solution.evaluation);
+        let degs: Vec<String> = s
+            .headings
+            .iter()
+            .map(|t| format!("{:.2}", t.to_degrees()))
+            .collect();
+        let certified = if s.gap <= 1e-9 {
+            " (certified global optimum)"
+        } else if s.dual_certified {
+            " (dual-certified on the floor)"
+        } else {
+            ""
+        };
+        let mut text = format!(
+            "{}: {} modules, objective f = {:.6} (cond {:.4} + σmax² {:.4} 1/m²), lower bound {:.6}, gap {:.3e}{certified}; \
+             rank {}, σmin {:.4} 1/m; headings_deg [{}]; {} evaluations in {:.1} ms (seed {}, {} starts, found by {}).\n",
+            self.result.name, self.result.len(), s.objective, e.cond, e.sigma_max * e.sigma_max,
+            s.lower_bound, s.gap, e.rank, e.sigma_min, degs.join(", "), s.evaluations,
+            s.elapsed_s * 1e3, self.settings.seed, self.settings.starts, s.origin.name(),
+        );
+        if let Some(c) = &self.check {
+            text.push_str(&energy_check_summary(c));
+        }
+        text
+    }
+
+    /// Failed when the energy bound failed under the kinematic model (a bug).
+    pub fn verdict(&self) -> Verdict {
+        match &self.check {
+            Some(c) if !bound_holds(c) && c.optimal.report.extras.is_none() => {
+                Verdict::Failed(String::new())
+            }
+            _ => Verdict::Passed,
+        }
+    }
+}
+
+/// Whether the energy bound held for the optimum and the baseline.
+fn bound_holds(c: &EnergyCheck) -> bool {
+    c.optimal.report.bound_holds && c.baseline.as_ref().is_none_or(|b| b.report.bound_holds)
+}
+
+/// The energy check's summary lines (and the dynamic model's, when it ran).
+fn energy_check_summary(c: &EnergyCheck) -> String {
+    let o = &c.optimal;
+    let baseline = match &c.baseline {
+        Some(b) => format!(
+            "; baseline {}: E = {:.2} ({:+.2} % for the optimum), worst-case translation {:.1} vs {:.1} per (m/s)²",
+            b.configuration.name,
+            b.report.energy,
+            100.0 * (o.report.energy / b.report.energy - 1.0),
+            o.sweep.translation_max_exact,
+            b.sweep.translation_max_exact,
+        ),
+        None => "; no full-rank baseline".to_string(),
+    };
+    let mut text = format!(
+        "energy check ({}, {} for {:.1} s): E = {:.2} rad²/s, bound Σω² ≤ σmax²‖V‖² {}{}.\n",
+        c.level.name(),
+        c.trajectory.name(),
+        o.report.duration,
+        o.report.energy,
+        if bound_holds(c) {
+            "holds at every step"
+        } else {
+            "FAILED"
+        },
+        baseline,
+    );
+    let extras = (&o.report.extras, c.baseline.as_ref().map(|b| &b.report.extras));
+    if let (Some(x), Some(Some(y))) = extras {
+        text.push_str(&format!(
+            "dynamic: electrical {:.3} J vs baseline {:.3} J, copper loss {:.3} J vs {:.3} J, {} dock failure(s).\n",
+            x.electrical_energy, y.electrical_energy, x.copper_loss_energy, y.copper_loss_energy, x.dock_failures
+        ));
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn triangle() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("formations/triangle.json")
+    }
+
+    #[test]
+    fn the_report_serializes_to_the_result_file() {
+        let req = OptimizeRequest {
+            starts: 2,
+            threads: 1,
+            ..OptimizeRequest::new(triangle())
+        };
+        let rep = run(&req).unwrap();
+        let json = serde_json::to_string_pretty(&rep).unwrap() + "\n";
+        assert_eq!(json, rep.result.to_json_string());
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert!(v["energy_check"]["bound_min_relative_slack"].is_number());
+        assert_eq!(rep.verdict(), Verdict::Passed);
+        assert!(rep.summary().contains("energy check (quick"));
+    }
+
+    #[test]
+    fn a_bad_figure_name_is_rejected_before_the_work() {
+        let req = OptimizeRequest {
+            plot: Some(PathBuf::from("p.jpg")),
+            formation: PathBuf::from("no/such/file.json"),
+            ..OptimizeRequest::default()
+        };
+        let e = run(&req).unwrap_err().to_string();
+        assert!(e.contains("p.jpg"), "{e}");
+    }
+}
