@@ -12,13 +12,13 @@ mod simulate;
 mod sweep;
 mod track_module;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
 use clap::{Parser, Subcommand};
 
-use omniform::formation::Formation;
+use omniform::command::{self, CommandError, Verdict};
+use omniform::io::OutputSet;
 
 /// Exit status: a check failed.
 pub const EXIT_CHECK_FAILED: u8 = 1;
@@ -28,6 +28,9 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 const AFTER_HELP: &str = "\
 Exit status: 0 ok, 1 a check failed, 2 bad input or usage.
 Units: metres, radians, seconds (degrees only in human output, labelled).
+Figures (--plot, plot --out): FILE.svg or FILE.png, or a PREFIX without extension for both.
+Threads (--threads): 0 means every core. Every output file of a command is written in full or not
+at all (sweep's rows stream as they finish, so that --resume can continue them).
 
 Examples:
   omniform optimize formations/rectangle-2x3.json --out rect.result.json --plot rect.png
@@ -40,7 +43,6 @@ Examples:
   omniform aggregate formations/hexagon-cage.json --object cylinder:radius=0.045 --trajectory figure8 --out run
   omniform reproduce --out study/";
 
-/// Optimal wheel headings for modular omnidirectional robot structures.
 /// The outputs of a run that keeps a time series (`simulate`, `track-module`).
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct RunOutputs {
@@ -50,45 +52,23 @@ pub(crate) struct RunOutputs {
     /// Write the time series as CSV: one row per control step, a header naming the columns.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Draw the run: FILE.png or FILE.svg writes that file; a PREFIX without either
-    /// extension writes PREFIX.png and PREFIX.svg.
+    /// Draw the run: FILE.png or FILE.svg writes that file; a PREFIX without an extension
+    /// writes PREFIX.png and PREFIX.svg; any other extension is rejected.
     #[arg(long, value_name = "FILE|PREFIX")]
     pub plot: Option<PathBuf>,
 }
 
-impl RunOutputs {
-    /// Writes the time series made by `csv` to `--csv`, when given.
-    pub fn write_csv(&self, csv: impl FnOnce() -> String) -> anyhow::Result<()> {
-        if let Some(p) = &self.csv {
-            omniform::io::write_atomic(p, csv().as_bytes())
-                .with_context(|| format!("cannot write {}", p.display()))?;
+impl From<RunOutputs> for command::simulate::RunOutputs {
+    fn from(o: RunOutputs) -> Self {
+        Self {
+            out: o.out,
+            csv: o.csv,
+            plot: o.plot,
         }
-        Ok(())
-    }
-
-    /// Draws the figure made by `grid` into every target of `--plot`, when given.
-    pub fn draw(&self, grid: impl FnOnce() -> omniform::plot::series::Grid) -> anyhow::Result<()> {
-        if let Some(p) = &self.plot {
-            let grid = grid();
-            for target in simulate::figure_targets(p) {
-                grid.save(&target)
-                    .with_context(|| format!("cannot draw {}", target.display()))?;
-            }
-        }
-        Ok(())
-    }
-
-    /// Writes the JSON report to `--out`, or stdout.
-    pub fn write_report(
-        &self,
-        report: serde_json::Map<String, serde_json::Value>,
-    ) -> anyhow::Result<()> {
-        let text = serde_json::to_string_pretty(&serde_json::Value::Object(report))
-            .context("cannot encode the report")?;
-        write_output(self.out.as_ref(), &(text + "\n"))
     }
 }
 
+/// Optimal wheel headings for modular omnidirectional robot structures.
 #[derive(Debug, Parser)]
 #[command(name = "omniform", version, about, after_help = AFTER_HELP)]
 pub struct Cli {
@@ -124,6 +104,12 @@ impl From<anyhow::Error> for Failure {
     }
 }
 
+impl From<CommandError> for Failure {
+    fn from(e: CommandError) -> Self {
+        Failure::Bad(e.into())
+    }
+}
+
 /// Runs the command line and returns the process exit code.
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -154,87 +140,26 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// Reads a formation file (`-` = stdin).
-pub(crate) fn read_formation(path: &Path) -> anyhow::Result<Formation> {
-    Ok(Formation::from_path(path)?)
-}
-
-/// Writes `text` to `out` atomically, or to stdout when `out` is None or `-`.
-pub(crate) fn write_output(out: Option<&PathBuf>, text: &str) -> anyhow::Result<()> {
-    match out {
-        Some(p) if p.as_os_str() != "-" => omniform::io::write_atomic(p, text.as_bytes())
-            .with_context(|| format!("cannot write {}", p.display())),
-        _ => {
-            use std::io::Write;
-            let mut stdout = std::io::stdout().lock();
-            stdout
-                .write_all(text.as_bytes())
-                .context("cannot write to stdout")?;
-            stdout.flush().context("cannot write to stdout")
+/// Commits a command's staged outputs, prints its summary on stderr and maps its verdict.
+pub(crate) fn finish(
+    outputs: Result<OutputSet, CommandError>,
+    summary: &str,
+    verdict: Verdict,
+) -> Result<(), Failure> {
+    outputs?.commit().map_err(CommandError::from)?;
+    eprint!("{summary}");
+    match verdict {
+        Verdict::Passed => Ok(()),
+        Verdict::Failed(why) => {
+            if !why.is_empty() {
+                eprintln!("error: {why}");
+            }
+            Err(Failure::CheckFailed)
         }
     }
 }
 
-/// Parses `--OPTION a,b,c` (or a single `a` for all three when `allow_single`) into three finite
-/// numbers; `axes` names them in the error (e.g. "x,y,psi").
-pub(crate) fn triple(
-    option: &str,
-    text: &str,
-    allow_single: bool,
-    axes: &str,
-) -> anyhow::Result<[f64; 3]> {
-    let nums: Vec<f64> = text
-        .split(',')
-        .map(|p| p.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| anyhow::anyhow!("--{option} {text}: expected numbers separated by commas"))?;
-    let out = match nums[..] {
-        [a] if allow_single => [a; 3],
-        [a, b, c] => [a, b, c],
-        _ => anyhow::bail!(
-            "--{option} {text}: expected {}three numbers {axes}",
-            if allow_single { "one number or " } else { "" }
-        ),
-    };
-    if out.iter().any(|v| !v.is_finite()) {
-        anyhow::bail!("--{option} {text}: values must be finite");
-    }
-    Ok(out)
-}
-
-/// The worker-thread count: the option when given, else every core (at least 1).
-pub(crate) fn threads(option: Option<usize>) -> usize {
-    option
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::triple;
-
-    #[test]
-    fn triples_parse_and_reject() {
-        assert_eq!(triple("kp", "2", true, "x,y,psi").unwrap(), [2.0; 3]);
-        assert_eq!(
-            triple("offset", "1,-2,3", false, "x,y,psi").unwrap(),
-            [1.0, -2.0, 3.0]
-        );
-        let e = triple("offset", "1", false, "x,y,theta")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("three numbers x,y,theta"), "{e}");
-        assert!(triple("kp", "1,x,3", true, "x,y,psi")
-            .unwrap_err()
-            .to_string()
-            .contains("--kp"));
-        assert!(triple("kp", "1,NaN,3", true, "x,y,psi")
-            .unwrap_err()
-            .to_string()
-            .contains("finite"));
-    }
+/// The one rule for `--threads` of every subcommand: 0 (every core) to the library's maximum.
+pub(crate) fn threads_parser() -> clap::builder::RangedU64ValueParser {
+    clap::value_parser!(u64).range(0..=command::MAX_THREADS as u64)
 }

@@ -2,10 +2,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
-
-use super::{read_formation, Failure};
-use omniform::{plot, Objective};
+use super::Failure;
+use omniform::command::plot::{self, PlotRequest};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -22,24 +20,16 @@ Exit status: 0 ok, 2 bad input.";
 pub struct Args {
     /// Formation or result file (`-` reads stdin).
     file: PathBuf,
-    /// Figure to write: .svg or .png.
-    #[arg(long, short)]
+    /// Figure to write: FILE.svg, FILE.png, or a PREFIX without extension for both.
+    #[arg(long, short, value_name = "FILE|PREFIX")]
     out: PathBuf,
 }
 
 pub(super) fn run(args: Args) -> Result<(), Failure> {
-    let f = read_formation(&args.file)?;
-    let mut caption = plot::Caption::default();
-    if let Some(h) = f.headings() {
-        let obj = Objective::new(&f.positions(), f.wheel_radius);
-        let e = obj.evaluate_svd(&h);
-        caption.objective = Some(e.objective);
-        caption.cond = Some(e.cond);
-        caption.sigma_max = Some(e.sigma_max);
-        caption.gap = Some(e.objective - obj.lower_bound());
-    }
-    plot::draw_formation(&f, &caption, &args.out)
-        .with_context(|| format!("cannot draw {}", args.out.display()))?;
-    eprintln!("wrote {}", args.out.display());
-    Ok(())
+    let req = PlotRequest {
+        file: args.file,
+        out: args.out,
+    };
+    let report = plot::run(&req)?;
+    super::finish(report.stage(), &report.summary(), report.verdict())
 }

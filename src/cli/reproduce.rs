@@ -2,11 +2,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
-
-use super::{write_output, Failure};
+use super::Failure;
+use omniform::command::reproduce::{self, ReproduceRequest};
 use omniform::optimize::DEFAULT_SEED;
-use omniform::reproduce::{self, ReproduceSettings};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -35,24 +33,11 @@ pub struct Args {
 }
 
 pub(super) fn run(args: Args) -> Result<(), Failure> {
-    let start = std::time::Instant::now();
-    let study = reproduce::run(&ReproduceSettings {
-        out: args.out.clone(),
+    let req = ReproduceRequest {
+        out: args.out,
         quick: args.quick,
         seed: args.seed,
-    })
-    .with_context(|| format!("reproduce into {}", args.out.display()))?;
-    write_output(
-        None,
-        &(serde_json::to_string_pretty(&study.summary).context("cannot encode the summary")?
-            + "\n"),
-    )?;
-    eprintln!(
-        "reproduce: wrote {} files into {} in {:.1} s; start with {}",
-        study.files.len(),
-        args.out.display(),
-        start.elapsed().as_secs_f64(),
-        study.files[0].display()
-    );
-    Ok(())
+    };
+    let report = reproduce::run(&req)?;
+    super::finish(report.stage(), &report.summary(), report.verdict())
 }

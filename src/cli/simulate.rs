@@ -2,18 +2,11 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
-use serde_json::{json, Value};
-
-use super::{read_formation, triple, Failure};
-use omniform::control::PiGains;
-use omniform::formation::Formation;
+use super::Failure;
+use omniform::command::simulate::{self, SimOptions, SimulateRequest};
+use omniform::command::{parse_triple, CommandError};
 use omniform::optimize::DEFAULT_SEED;
-use omniform::params::{self, DEFAULT_DELAY, DEFAULT_DT};
-use omniform::physics::PhysicsSettings;
-use omniform::sim::{self, PlantModel, SimSettings, Structure};
-use omniform::trajectory::Trajectory;
-use omniform::{plot, report};
+use omniform::params::{DEFAULT_DELAY, DEFAULT_DT};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -93,42 +86,25 @@ pub(super) struct SimArgs {
 }
 
 impl SimArgs {
-    /// The plant model of `--model` and `--physics`.
-    pub(super) fn model(&self) -> anyhow::Result<PlantModel> {
-        let physics = match &self.physics {
-            Some(p) => Some(PhysicsSettings::from_json_file(p).context("--physics")?),
-            None => None,
-        };
-        PlantModel::parse(&self.model, physics).map_err(|e| anyhow::anyhow!("--model: {e}"))
-    }
-
-    /// The trajectory and simulation settings for a structure with wheel radius `wheel_radius`.
-    pub(super) fn build(&self, wheel_radius: f64) -> anyhow::Result<(Trajectory, SimSettings)> {
-        let trajectory = Trajectory::parse(&self.trajectory).context("--trajectory")?;
-        let settings = SimSettings {
-            duration: self
-                .duration
-                .unwrap_or_else(|| trajectory.default_duration()),
+    /// The library's simulation options for these arguments.
+    pub(super) fn options(self) -> Result<SimOptions, CommandError> {
+        Ok(SimOptions {
+            offset: parse_triple("offset", &self.offset, false, "x,y,psi")?,
+            kp: parse_triple("kp", &self.kp, true, "x,y,psi")?,
+            ki: parse_triple("ki", &self.ki, true, "x,y,psi")?,
+            trajectory: self.trajectory,
+            duration: self.duration,
             dt: self.dt,
             delay: self.delay,
-            noise_position: self.noise,
-            noise_heading: self.noise_psi,
+            noise: self.noise,
+            noise_psi: self.noise_psi,
             seed: self.seed,
             saturation: !self.no_saturation,
-            max_wheel_speed: self
-                .max_wheel_speed
-                .unwrap_or_else(|| params::max_wheel_speed(wheel_radius)),
-            initial_offset: triple("offset", &self.offset, false, "x,y,psi")?,
-            gains: PiGains {
-                kp: triple("kp", &self.kp, true, "x,y,psi")?,
-                ki: triple("ki", &self.ki, true, "x,y,psi")?,
-            },
-            payload_mass: self.payload,
-            record: true,
-            model: self.model()?,
-        };
-        settings.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
-        Ok((trajectory, settings))
+            max_wheel_speed: self.max_wheel_speed,
+            payload: self.payload,
+            model: self.model,
+            physics: self.physics,
+        })
     }
 }
 
@@ -144,135 +120,12 @@ pub struct Args {
     outputs: super::RunOutputs,
 }
 
-/// `FILE.png` / `FILE.svg` as given; any other PREFIX gives `PREFIX.png` and `PREFIX.svg`.
-pub(super) fn figure_targets(p: &std::path::Path) -> Vec<PathBuf> {
-    let ext = p
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("png") | Some("svg") => vec![p.to_path_buf()],
-        _ => ["png", "svg"]
-            .iter()
-            .map(|e| {
-                let mut s = p.as_os_str().to_owned();
-                s.push(format!(".{e}"));
-                PathBuf::from(s)
-            })
-            .collect(),
-    }
-}
-
-/// The structure of a file with headings, with the file named in the error.
-pub(super) fn structure_of(
-    file: &std::path::Path,
-    formation: &Formation,
-) -> anyhow::Result<Structure> {
-    Structure::from_formation(formation).with_context(|| format!("{}", file.display()))
-}
-
 pub(super) fn run(args: Args) -> Result<(), Failure> {
-    let formation = read_formation(&args.file)?;
-    let structure = structure_of(&args.file, &formation)?;
-    let (trajectory, settings) = args.sim.build(formation.wheel_radius)?;
-    let (rep, trace) =
-        sim::simulate(&structure, &trajectory, &settings).map_err(anyhow::Error::from)?;
-    let trace = trace.expect("recorded");
-    let sweep = sim::energy::direction_sweep(&structure, sim::compare::SWEEP_DIRECTIONS);
-    let e = structure.evaluation();
-    let mut out = serde_json::Map::new();
-    out.insert("formation".into(), json!(formation.name));
-    out.insert("n".into(), json!(formation.len()));
-    out.insert("trajectory".into(), json!(trajectory.to_string()));
-    out.insert("headings".into(), json!(structure.headings()));
-    out.insert("cond".into(), json!(e.cond));
-    out.insert("sigma_max_squared".into(), json!(structure.sigma_max_sq()));
-    out.extend(report::simulation_json(&rep));
-    out.extend(report::sweep_json(&sweep));
-    out.insert(
-        "settings".into(),
-        Value::Object(report::sim_config_json(&settings)),
-    );
-    args.outputs.write_csv(|| trace.to_csv())?;
-    args.outputs.draw(|| {
-        let title = format!(
-            "{} on {}: E = {:.1} rad²/s, RMS error {:.2} mm / {:.2} mm / {:.2} deg",
-            formation.name,
-            trajectory.name(),
-            rep.energy,
-            rep.rms_error.x * 1e3,
-            rep.rms_error.y * 1e3,
-            rep.rms_error.heading.to_degrees()
-        );
-        plot::simulation::simulation_grid(
-            &title,
-            &structure,
-            &trace,
-            settings.dt,
-            formation.module_diameter,
-            settings.max_wheel_speed,
-        )
-    })?;
-    args.outputs.write_report(out)?;
-    eprintln!(
-        "{} on {} ({:.1} s, dt {} s, delay {} s): energy {:.3} rad²/s; bound Σω² ≤ σmax²‖V‖² {} (min slack {:.3e}); \
-         RMS error x {:.3} mm, y {:.3} mm, psi {:.3} deg; max |ω| {:.3} rad/s; saturated {:.1} % of steps.",
-        formation.name,
-        trajectory,
-        rep.duration,
-        rep.dt,
-        rep.delay,
-        rep.energy,
-        if rep.bound_holds { "holds at every step" } else { "FAILED" },
-        rep.bound_min_slack,
-        rep.rms_error.x * 1e3,
-        rep.rms_error.y * 1e3,
-        rep.rms_error.heading.to_degrees(),
-        rep.max_wheel_speed,
-        100.0 * rep.saturated_fraction,
-    );
-    if let Some(x) = &rep.extras {
-        eprintln!(
-            "dynamic model: electrical {:.3} J, copper loss {:.3} J, max current {:.3} A, max slip {:.2} mm/s, \
-             sliding {:.2} % of wheel-substeps, {} dock failure(s).",
-            x.electrical_energy,
-            x.copper_loss_energy,
-            x.peak_current,
-            x.max_slip_speed * 1e3,
-            100.0 * x.slip_fraction(),
-            x.dock_failures
-        );
-    }
-    // Under the dynamic model the reached wheel speeds need not lie in the range of M (wheels
-    // slip or fight), so a step above the bound is physics, not a bug.
-    if rep.bound_holds || rep.extras.is_some() {
-        Ok(())
-    } else {
-        eprintln!(
-            "error: the energy bound failed at {} of {} steps: this is a bug, please report it",
-            rep.bound_violations, rep.steps
-        );
-        Err(Failure::CheckFailed)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-
-    #[test]
-    fn plot_targets_from_file_or_prefix() {
-        use std::path::{Path, PathBuf};
-        assert_eq!(
-            super::figure_targets(Path::new("a/b.PNG")),
-            vec![PathBuf::from("a/b.PNG")]
-        );
-        assert_eq!(
-            super::figure_targets(Path::new("out/run1")),
-            vec![PathBuf::from("out/run1.png"), PathBuf::from("out/run1.svg")]
-        );
-        assert_eq!(
-            super::figure_targets(Path::new("run.v2")),
-            vec![PathBuf::from("run.v2.png"), PathBuf::from("run.v2.svg")]
-        );
-    }
+    let req = SimulateRequest {
+        file: args.file,
+        sim: args.sim.options()?,
+        outputs: args.outputs.into(),
+    };
+    let report = simulate::run(&req)?;
+    super::finish(report.stage(&req.outputs), &report.summary(), report.verdict())
 }

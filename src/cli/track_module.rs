@@ -1,15 +1,11 @@
 //! `omniform track-module`: one lone module tracking a reference path with the module controller
 //! (the paper's Case 1).
 
-use anyhow::Context;
-use serde_json::{json, Value};
-
-use super::{triple, Failure};
-use omniform::aggregate::plot::module_tracking_grid;
+use super::Failure;
+use omniform::command::parse_triple;
+use omniform::command::track_module::{self, TrackModuleRequest};
 use omniform::optimize::DEFAULT_SEED;
-use omniform::params::{DEFAULT_DELAY, DEFAULT_DT, SETTLING_FRACTION};
-use omniform::sim::{simulate_module, ModuleSettings};
-use omniform::trajectory::Trajectory;
+use omniform::params::{DEFAULT_DELAY, DEFAULT_DT};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -65,96 +61,19 @@ pub struct Args {
     outputs: super::RunOutputs,
 }
 
-/// The trajectory spec with `--radius` folded in.
-fn trajectory_spec(spec: &str, radius: Option<f64>) -> anyhow::Result<String> {
-    let Some(r) = radius else {
-        return Ok(spec.to_string());
-    };
-    let name = spec.split(':').next().unwrap_or("").trim();
-    if name != "circle" {
-        anyhow::bail!("--radius applies to the circle trajectory only, not to \"{name}\"");
-    }
-    Ok(if spec.contains(':') {
-        format!("{spec},radius={r}")
-    } else {
-        format!("circle:radius={r}")
-    })
-}
-
 pub(super) fn run(args: Args) -> Result<(), Failure> {
-    let spec = trajectory_spec(&args.trajectory, args.radius)?;
-    let trajectory = Trajectory::parse(&spec).context("--trajectory")?;
-    let settings = ModuleSettings {
-        duration: args
-            .duration
-            .unwrap_or_else(|| trajectory.default_duration()),
+    let req = TrackModuleRequest {
+        trajectory: args.trajectory,
+        radius: args.radius,
+        duration: args.duration,
         dt: args.dt,
         delay: args.delay,
-        initial_offset: triple("offset", &args.offset, false, "x,y,theta")?,
-        noise_position: args.noise,
-        noise_heading: args.noise_theta,
+        offset: parse_triple("offset", &args.offset, false, "x,y,theta")?,
+        noise: args.noise,
+        noise_theta: args.noise_theta,
         seed: args.seed,
-        ..ModuleSettings::default()
+        outputs: args.outputs.into(),
     };
-    let (rep, trace) =
-        simulate_module(&trajectory, &settings).map_err(|e| anyhow::anyhow!("--{e}"))?;
-    let trace = trace.context("no trace recorded")?;
-    args.outputs.write_csv(|| trace.to_csv())?;
-    args.outputs.draw(|| {
-        let title = format!(
-            "lone module, {}: RMS error after {:.0} % x {:.2} mm, y {:.2} mm, θ {:.2}°",
-            trajectory.name(),
-            100.0 * SETTLING_FRACTION,
-            rep.rms_error.x * 1e3,
-            rep.rms_error.y * 1e3,
-            rep.rms_error.heading.to_degrees()
-        );
-        module_tracking_grid(&title, &trace)
-    })?;
-    let c = &settings.controller;
-    let mut out = serde_json::Map::new();
-    out.insert("trajectory".into(), json!(trajectory.to_string()));
-    out.insert("initial_offset".into(), json!(settings.initial_offset));
-    out.insert(
-        "gains".into(),
-        serde_json::to_value(c.gains).context("cannot encode the gains")?,
-    );
-    out.insert(
-        "limits".into(),
-        serde_json::to_value(c.limits).context("cannot encode the limits")?,
-    );
-    out.insert(
-        "noise".into(),
-        json!({"position": settings.noise_position, "heading": settings.noise_heading, "seed": settings.seed}),
-    );
-    if let Value::Object(m) = serde_json::to_value(&rep).context("cannot encode the report")? {
-        out.extend(m);
-    }
-    out.insert(
-        "units".into(),
-        json!({"x": "m", "y": "m", "theta": "rad", "t": "s", "speed": "m/s", "steering_rate": "rad/s"}),
-    );
-    args.outputs.write_report(out)?;
-    eprintln!(
-        "lone module on {} ({:.1} s, dt {} s, delay {} s, offset {:?}): after the first {:.0} % RMS error \
-         x {:.3} mm, y {:.3} mm, θ {:.3} deg; max x {:.3} mm, y {:.3} mm, θ {:.3} deg; final |e| {:.3} mm; \
-         max |v| {:.4} m/s, max |θ̇| {:.3} rad/s, limited {:.1} % of steps.",
-        trajectory,
-        rep.duration,
-        rep.dt,
-        rep.delay,
-        settings.initial_offset,
-        100.0 * SETTLING_FRACTION,
-        rep.rms_error.x * 1e3,
-        rep.rms_error.y * 1e3,
-        rep.rms_error.heading.to_degrees(),
-        rep.max_error.x * 1e3,
-        rep.max_error.y * 1e3,
-        rep.max_error.heading.to_degrees(),
-        rep.final_error.x.hypot(rep.final_error.y) * 1e3,
-        rep.max_speed,
-        rep.max_steering_rate,
-        100.0 * rep.saturated_fraction,
-    );
-    Ok(())
+    let report = track_module::run(&req)?;
+    super::finish(report.stage(&req.outputs), &report.summary(), report.verdict())
 }
