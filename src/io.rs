@@ -62,7 +62,7 @@ pub enum OutputError {
         source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A figure name breaks the figure-name rule.
-    #[error("{}: unsupported figure format (name the figure FILE.svg or FILE.png, or a PREFIX without extension for both)", path.display())]
+    #[error("{}: unsupported figure format (the name must end in .svg or .png, or have no extension to write both)", path.display())]
     FigureName {
         /// The name as given.
         path: PathBuf,
@@ -381,7 +381,7 @@ mod tests {
         );
         for bad in ["s.jpg", "run.v2", "x.gif"] {
             let e = t(bad).unwrap_err().to_string();
-            assert!(e.contains(bad) && e.contains(".svg or FILE.png"), "{e}");
+            assert!(e.contains(bad) && e.contains(".svg or .png"), "{e}");
         }
         let f = FigureName::parse(Path::new("d/p.svg")).unwrap();
         assert_eq!(
