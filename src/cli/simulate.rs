@@ -62,15 +62,15 @@ pub(super) struct SimArgs {
     /// ω_max, rad/s (default v_max / R = 0.073 m/s / R).
     #[arg(long)]
     pub max_wheel_speed: Option<f64>,
-    /// Initial pose offset from the reference: x,y,psi (m, m, rad).
-    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
-    pub offset: String,
-    /// Proportional gains (1/s): one value for all DoF or x,y,psi.
-    #[arg(long, default_value = "1")]
-    pub kp: String,
-    /// Integral gains (1/s²): one value for all DoF or x,y,psi.
-    #[arg(long, default_value = "0.1")]
-    pub ki: String,
+    /// Initial pose offset from the reference: x,y,psi (m, m, rad; default 0,0,0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub offset: Option<String>,
+    /// Proportional gains (1/s): one value for all DoF or x,y,psi (default 1).
+    #[arg(long)]
+    pub kp: Option<String>,
+    /// Integral gains (1/s²): one value for all DoF or x,y,psi (default 0.1).
+    #[arg(long)]
+    pub ki: Option<String>,
     /// Payload mass, kg (kinematic model: a modelled response lag; dynamic model: a mass carried
     /// on the structure; see README).
     #[arg(long, default_value_t = 0.0)]
@@ -88,10 +88,14 @@ pub(super) struct SimArgs {
 impl SimArgs {
     /// The library's simulation options for these arguments.
     pub(super) fn options(self) -> Result<SimOptions, CommandError> {
+        let d = SimOptions::default();
+        let triple = |option, text: Option<String>, single, default| {
+            text.map_or(Ok(default), |t| parse_triple(option, &t, single, "x,y,psi"))
+        };
         Ok(SimOptions {
-            offset: parse_triple("offset", &self.offset, false, "x,y,psi")?,
-            kp: parse_triple("kp", &self.kp, true, "x,y,psi")?,
-            ki: parse_triple("ki", &self.ki, true, "x,y,psi")?,
+            offset: triple("offset", self.offset, false, d.offset)?,
+            kp: triple("kp", self.kp, true, d.kp)?,
+            ki: triple("ki", self.ki, true, d.ki)?,
             trajectory: self.trajectory,
             duration: self.duration,
             dt: self.dt,
@@ -127,5 +131,9 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         outputs: args.outputs.into(),
     };
     let report = simulate::run(&req)?;
-    super::finish(report.stage(&req.outputs), &report.summary(), report.verdict())
+    super::finish(
+        report.stage(&req.outputs),
+        &report.summary(),
+        report.verdict(),
+    )
 }

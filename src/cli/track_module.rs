@@ -3,7 +3,7 @@
 
 use super::Failure;
 use omniform::command::parse_triple;
-use omniform::command::track_module::{self, TrackModuleRequest};
+use omniform::command::track_module::{self, TrackModuleRequest, DEFAULT_OFFSET};
 use omniform::optimize::DEFAULT_SEED;
 use omniform::params::{DEFAULT_DELAY, DEFAULT_DT};
 
@@ -45,9 +45,10 @@ pub struct Args {
     /// Command delay, s (rounded to whole control periods).
     #[arg(long, default_value_t = DEFAULT_DELAY)]
     delay: f64,
-    /// Initial pose minus the reference's initial pose: x,y,theta (m, m, rad).
-    #[arg(long, default_value = "0.05,-0.05,0.4", allow_hyphen_values = true)]
-    offset: String,
+    /// Initial pose minus the reference's initial pose: x,y,theta (m, m, rad; default
+    /// 0.05,-0.05,0.4).
+    #[arg(long, allow_hyphen_values = true)]
+    offset: Option<String>,
     /// Standard deviation of the measured position noise, m.
     #[arg(long, default_value_t = 0.0)]
     noise: f64,
@@ -68,12 +69,19 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         duration: args.duration,
         dt: args.dt,
         delay: args.delay,
-        offset: parse_triple("offset", &args.offset, false, "x,y,theta")?,
+        offset: match &args.offset {
+            Some(t) => parse_triple("offset", t, false, "x,y,theta")?,
+            None => DEFAULT_OFFSET,
+        },
         noise: args.noise,
         noise_theta: args.noise_theta,
         seed: args.seed,
         outputs: args.outputs.into(),
     };
     let report = track_module::run(&req)?;
-    super::finish(report.stage(&req.outputs), &report.summary(), report.verdict())
+    super::finish(
+        report.stage(&req.outputs),
+        &report.summary(),
+        report.verdict(),
+    )
 }

@@ -354,7 +354,10 @@ fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
     }
     s.push('\n');
     for r in rows {
-        s.push_str(&table_row(r, beaten.contains(&r.configuration.name.as_str())));
+        s.push_str(&table_row(
+            r,
+            beaten.contains(&r.configuration.name.as_str()),
+        ));
     }
     s
 }

@@ -121,7 +121,11 @@ pub fn parse_triple(
         .split(',')
         .map(|p| p.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|_| bad(format!("--{option} {text}: expected numbers separated by commas")))?;
+        .map_err(|_| {
+            bad(format!(
+                "--{option} {text}: expected numbers separated by commas"
+            ))
+        })?;
     let out = match nums[..] {
         [a] if allow_single => [a; 3],
         [a, b, c] => [a, b, c],

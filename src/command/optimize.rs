@@ -232,7 +232,10 @@ fn energy_check_summary(c: &EnergyCheck) -> String {
         },
         baseline,
     );
-    let extras = (&o.report.extras, c.baseline.as_ref().map(|b| &b.report.extras));
+    let extras = (
+        &o.report.extras,
+        c.baseline.as_ref().map(|b| &b.report.extras),
+    );
     if let (Some(x), Some(Some(y))) = extras {
         text.push_str(&format!(
             "dynamic: electrical {:.3} J vs baseline {:.3} J, copper loss {:.3} J vs {:.3} J, {} dock failure(s).\n",

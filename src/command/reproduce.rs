@@ -24,8 +24,7 @@ pub struct ReproduceReport {
 /// Runs the study.
 pub fn run(req: &ReproduceRequest) -> Result<ReproduceReport, CommandError> {
     let start = Instant::now();
-    let study =
-        reproduce::run(req).ctx(|| format!("reproduce into {}", req.out.display()))?;
+    let study = reproduce::run(req).ctx(|| format!("reproduce into {}", req.out.display()))?;
     Ok(ReproduceReport {
         study,
         request: req.clone(),

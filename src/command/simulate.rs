@@ -197,7 +197,8 @@ pub fn run(req: &SimulateRequest) -> Result<SimulateReport, CommandError> {
     let formation = read_formation(&req.file)?;
     let structure = structure_of(&req.file, &formation)?;
     let (trajectory, settings) = req.sim.build(formation.wheel_radius)?;
-    let (report, trace) = sim::simulate(&structure, &trajectory, &settings).map_err(super::other)?;
+    let (report, trace) =
+        sim::simulate(&structure, &trajectory, &settings).map_err(super::other)?;
     let trace = trace.ok_or_else(|| bad("no time series recorded"))?;
     let sweep = sim::energy::direction_sweep(&structure, sim::compare::SWEEP_DIRECTIONS);
     Ok(SimulateReport {
@@ -257,7 +258,11 @@ impl SimulateReport {
 
     /// Stages the CSV, the figure and the report.
     pub fn stage(&self, outputs: &RunOutputs) -> Result<OutputSet, CommandError> {
-        outputs.stage(|| self.trace.to_csv(), || self.figure(), &super::pretty(self))
+        outputs.stage(
+            || self.trace.to_csv(),
+            || self.figure(),
+            &super::pretty(self),
+        )
     }
 
     /// The human summary (stderr).
@@ -300,5 +305,45 @@ impl SimulateReport {
 impl Serialize for SimulateReport {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         self.to_map().serialize(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formation::families;
+
+    #[test]
+    fn a_run_serializes_stages_and_passes() {
+        let dir = std::env::temp_dir().join(format!("omniform-cmd-sim-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = families::ring(4).unwrap();
+        let f = f.with_headings(&crate::kinematics::tangential_headings(&f.positions()));
+        let file = dir.join("ring.json");
+        std::fs::write(&file, f.to_json_string()).unwrap();
+        let req = SimulateRequest {
+            file,
+            sim: SimOptions {
+                trajectory: "line".into(),
+                duration: Some(1.0),
+                ..SimOptions::default()
+            },
+            outputs: RunOutputs {
+                out: Some(dir.join("r.json")),
+                csv: Some(dir.join("r.csv")),
+                plot: None,
+            },
+        };
+        let rep = run(&req).unwrap();
+        let keys: Vec<String> = rep.to_map().keys().take(3).cloned().collect();
+        assert_eq!(keys, ["formation", "n", "trajectory"]);
+        assert_eq!(rep.verdict(), Verdict::Passed);
+        rep.stage(&req.outputs).unwrap().commit().unwrap();
+        let json: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("r.json")).unwrap()).unwrap();
+        assert_eq!(json["steps"], json!(rep.report.steps));
+        let csv = std::fs::read_to_string(dir.join("r.csv")).unwrap();
+        assert_eq!(csv.lines().count(), rep.report.steps + 1);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

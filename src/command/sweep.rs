@@ -304,7 +304,9 @@ impl SweepReport {
             .rows
             .iter()
             .map(|r| {
-                let wr = by_name.get(r.name.as_str()).map_or(DEFAULT_WHEEL_RADIUS, |f| f.wheel_radius);
+                let wr = by_name
+                    .get(r.name.as_str())
+                    .map_or(DEFAULT_WHEEL_RADIUS, |f| f.wheel_radius);
                 (r.n, r.objective - energy_floor(r.n, wr), r.name.clone())
             })
             .collect();
@@ -369,7 +371,8 @@ mod tests {
     use super::*;
 
     fn dir(tag: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("omniform-cmd-sweep-{tag}-{}", std::process::id()));
+        let d =
+            std::env::temp_dir().join(format!("omniform-cmd-sweep-{tag}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
         d
@@ -403,7 +406,10 @@ mod tests {
         };
         run(&req, &Quiet).unwrap();
         let names = |t: &str| -> Vec<String> {
-            t.lines().skip(1).map(|l| l.split(',').next().unwrap().to_string()).collect()
+            t.lines()
+                .skip(1)
+                .map(|l| l.split(',').next().unwrap().to_string())
+                .collect()
         };
         let again = std::fs::read_to_string(&out).unwrap();
         assert_eq!(names(&again), names(&text));
@@ -418,7 +424,10 @@ mod tests {
             out: None,
             ..request(&d.join("x.csv"))
         };
-        assert!(run(&req, &Quiet).unwrap_err().to_string().contains("--resume"));
+        assert!(run(&req, &Quiet)
+            .unwrap_err()
+            .to_string()
+            .contains("--resume"));
         let part = d.join("part.csv");
         let shard = SweepRequest {
             shard: Some("1/2".into()),
