@@ -12,8 +12,6 @@ use crate::aggregate::{
 };
 use crate::io::OutputSet;
 use crate::optimize::{OptimizeSettings, DEFAULT_SEED};
-use crate::physics::PhysicsSettings;
-use crate::sim::PlantModel;
 use crate::trajectory::Trajectory;
 
 /// Default time between frames of timeline.json, s.
@@ -92,13 +90,7 @@ impl Default for AggregateRequest {
 impl AggregateRequest {
     /// The run's settings.
     pub fn settings(&self) -> Result<AggregateSettings, CommandError> {
-        let physics = self
-            .physics
-            .as_deref()
-            .map(PhysicsSettings::from_json_file)
-            .transpose()
-            .ctx(|| "--physics".to_string())?;
-        let model = PlantModel::parse(&self.model, physics).map_err(bad)?;
+        let model = super::plant_model(&self.model, self.physics.as_deref())?;
         Ok(AggregateSettings {
             dt: self.dt,
             delay: self.delay,

@@ -24,6 +24,8 @@ use std::path::Path;
 
 use crate::formation::{Formation, FormationError};
 use crate::io::OutputError;
+use crate::physics::PhysicsSettings;
+use crate::sim::PlantModel;
 
 /// Largest worker-thread count a request accepts.
 pub const MAX_THREADS: usize = 4096;
@@ -140,6 +142,16 @@ pub fn parse_triple(
         return Err(bad(format!("--{option} {text}: values must be finite")));
     }
     Ok(out)
+}
+
+/// The plant model `model` ("kinematic" or "dynamic"), with `physics` (a settings JSON file)
+/// overriding the dynamic model's defaults.
+pub fn plant_model(model: &str, physics: Option<&Path>) -> Result<PlantModel, CommandError> {
+    let physics = physics
+        .map(PhysicsSettings::from_json_file)
+        .transpose()
+        .ctx(|| "--physics".to_string())?;
+    PlantModel::parse(model, physics).map_err(|e| bad(format!("--model: {e}")))
 }
 
 /// Serializes a JSON map as pretty text with a final newline.

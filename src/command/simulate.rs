@@ -12,10 +12,9 @@ use crate::formation::Formation;
 use crate::io::{FigureName, OutputSet};
 use crate::optimize::DEFAULT_SEED;
 use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT};
-use crate::physics::PhysicsSettings;
 use crate::plot::series::Grid;
 use crate::sim::energy::DirectionSweep;
-use crate::sim::{self, PlantModel, SimReport, SimSettings, SimTrace, Structure};
+use crate::sim::{self, SimReport, SimSettings, SimTrace, Structure};
 use crate::trajectory::Trajectory;
 use crate::{plot, report};
 
@@ -78,17 +77,6 @@ impl Default for SimOptions {
 }
 
 impl SimOptions {
-    /// The plant model of `model` and `physics`.
-    pub fn plant(&self) -> Result<PlantModel, CommandError> {
-        let physics = self
-            .physics
-            .as_deref()
-            .map(PhysicsSettings::from_json_file)
-            .transpose()
-            .ctx(|| "--physics".to_string())?;
-        PlantModel::parse(&self.model, physics).map_err(|e| bad(format!("--model: {e}")))
-    }
-
     /// The trajectory and validated simulation settings for wheels of radius `wheel_radius` (m).
     pub fn build(&self, wheel_radius: f64) -> Result<(Trajectory, SimSettings), CommandError> {
         let trajectory = Trajectory::parse(&self.trajectory).ctx(|| "--trajectory".to_string())?;
@@ -112,7 +100,7 @@ impl SimOptions {
             },
             payload_mass: self.payload,
             record: true,
-            model: self.plant()?,
+            model: super::plant_model(&self.model, self.physics.as_deref())?,
         };
         settings.validate().map_err(|e| bad(format!("--{e}")))?;
         Ok((trajectory, settings))
