@@ -16,9 +16,11 @@
 //! paper's Table I and the simulation defaults.
 //! [`linalg`] holds the small dense linear algebra the numerical code shares and [`spec`] the one
 //! parser of `name:key=value` command-line specs. SI units throughout: metres, radians, seconds.
+//! [`api`] gives embedding programs (the Python package) each subcommand's output in one call.
 //! The design notes are in docs/design.md.
 
 pub mod aggregate;
+pub mod api;
 pub mod control;
 pub mod formation;
 pub mod io;
