@@ -241,10 +241,18 @@ mod tests {
     #[test]
     fn optimized_result_carries_its_check_and_headings() {
         let f = rectangle();
-        let o = optimize_formation(&f, &OptimizeSettings::default(), energy_check_level("quick").unwrap())
-            .unwrap();
+        let o = optimize_formation(
+            &f,
+            &OptimizeSettings::default(),
+            energy_check_level("quick").unwrap(),
+        )
+        .unwrap();
         assert_eq!(o.result.headings().unwrap(), o.solution.headings);
-        let check = o.result.energy_check.as_ref().expect("energy check recorded");
+        let check = o
+            .result
+            .energy_check
+            .as_ref()
+            .expect("energy check recorded");
         assert_eq!(check.get("bound_holds"), Some(&Value::Bool(true)));
         let none = optimize_formation(&f, &OptimizeSettings::default(), None).unwrap();
         assert!(none.result.energy_check.is_none() && none.energy_check.is_none());
@@ -268,7 +276,12 @@ mod tests {
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
         let names: Vec<&str> = cols.iter().map(|(n, _)| n.as_str()).collect();
         assert_eq!(names, header);
-        let second: Vec<f64> = lines.nth(1).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+        let second: Vec<f64> = lines
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
         let ours: Vec<f64> = cols.iter().map(|(_, v)| v[1]).collect();
         assert_eq!(ours, second);
         assert_eq!(s.report["trajectory"], json!(trajectory.to_string()));
@@ -282,7 +295,10 @@ mod tests {
             dt: Some(-1.0),
             ..SimOptions::default()
         };
-        let e = options.settings(&trajectory, 0.028).unwrap_err().to_string();
+        let e = options
+            .settings(&trajectory, 0.028)
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("dt:"), "{e}");
     }
 }

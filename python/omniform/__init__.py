@@ -88,7 +88,7 @@ def kinematic_matrix(
     Returns an (n, 3) array, or (k, n, 3) for a batch of k heading vectors.
     """
     p, h, single = _batch(positions, headings)
-    m = _omniform.kinematic_matrix_batch(p, h, float(wheel_radius))
+    m = _omniform.evaluate_batch(p, h, float(wheel_radius), "matrix")
     return m[0] if single else m
 
 
@@ -101,7 +101,7 @@ def objective(
     the library with the GIL released (the optimizer's fast path, accurate to a few ulps of ‖MᵀM‖).
     """
     p, h, single = _batch(positions, headings)
-    f = _omniform.objective_batch(p, h, float(wheel_radius))
+    f = _omniform.evaluate_batch(p, h, float(wheel_radius), "objective")
     return float(f[0]) if single else f
 
 

@@ -13,19 +13,45 @@ mod simulate;
 mod sweep;
 
 use pyo3::prelude::*;
-use pyo3::types::PyAny;
+use pyo3::types::{PyAny, PyBool, PyDict, PyFloat, PyList, PyString};
 
-/// The Python value of JSON text (via the standard `json` module, so floats round-trip exactly).
+/// The Python value of JSON text (dicts keep the key order; numbers parse to the same floats).
 pub(crate) fn json_to_py<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
-    py.import("json")?.call_method1("loads", (text,))
+    let value: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("internal JSON: {e}")))?;
+    value_to_py(py, &value)
 }
 
-/// The Python value of a JSON value.
+/// The Python value of a JSON value, built natively (no Python code runs).
 pub(crate) fn value_to_py<'py>(
     py: Python<'py>,
     value: &serde_json::Value,
 ) -> PyResult<Bound<'py, PyAny>> {
-    json_to_py(py, &value.to_string())
+    use serde_json::Value;
+    Ok(match value {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Number(x) => match (x.as_u64(), x.as_i64()) {
+            (Some(u), _) => u.into_pyobject(py)?.into_any(),
+            (None, Some(i)) => i.into_pyobject(py)?.into_any(),
+            _ => PyFloat::new(py, x.as_f64().unwrap_or(f64::NAN)).into_any(),
+        },
+        Value::String(s) => PyString::new(py, s).into_any(),
+        Value::Array(items) => {
+            let list = PyList::empty(py);
+            for v in items {
+                list.append(value_to_py(py, v)?)?;
+            }
+            list.into_any()
+        }
+        Value::Object(map) => {
+            let dict = PyDict::new(py);
+            for (k, v) in map {
+                dict.set_item(k, value_to_py(py, v)?)?;
+            }
+            dict.into_any()
+        }
+    })
 }
 
 /// JSON text of a Python value (via `json.dumps`).
@@ -52,8 +78,7 @@ fn _omniform(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sweep::PySweep>()?;
     m.add_function(wrap_pyfunction!(optimize::optimize, m)?)?;
     m.add_function(wrap_pyfunction!(optimize::check, m)?)?;
-    m.add_function(wrap_pyfunction!(arrays::kinematic_matrix_batch, m)?)?;
-    m.add_function(wrap_pyfunction!(arrays::objective_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(arrays::evaluate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add("DEFAULT_SEED", omniform::optimize::DEFAULT_SEED)?;

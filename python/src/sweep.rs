@@ -63,7 +63,10 @@ impl PySweep {
             self.fill(py);
             py.check_signals()?;
         }
-        self.pending.pop_front().map(|r| row_dict(py, &r)).transpose()
+        self.pending
+            .pop_front()
+            .map(|r| row_dict(py, &r))
+            .transpose()
     }
 
     /// Number of formations to sweep (inputs that failed to load are in `failures`).

@@ -79,8 +79,10 @@ rows = []
 try:
     rows = list(it)
 except KeyboardInterrupt:
-    print("interrupted", file=sys.stderr)
-    sys.exit(3)
+    # Interrupted between rows, not after the last one: rows are still left.
+    left = next(it, None) is not None
+    print("interrupted", "with rows left" if left else "at the end", file=sys.stderr)
+    sys.exit(3 if left else 4)
 print("finished", len(rows), file=sys.stderr)
 """
 
@@ -89,4 +91,4 @@ print("finished", len(rows), file=sys.stderr)
 def test_ctrl_c_interrupts_a_long_sweep():
     proc = subprocess.run([sys.executable, "-c", CTRL_C], capture_output=True, text=True)
     assert proc.returncode == 3, proc.stderr
-    assert "interrupted" in proc.stderr
+    assert "interrupted with rows left" in proc.stderr
