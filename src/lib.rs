@@ -17,12 +17,10 @@
 //! [`linalg`] holds the small dense linear algebra the numerical code shares and [`spec`] the one
 //! parser of `name:key=value` command-line specs. SI units throughout: metres, radians, seconds.
 //! [`command`] holds one request type and one run function per subcommand (what the command line
-//! and other front ends call) and [`io`] the all-or-nothing output sets they write through;
-//! [`api`] gives embedding programs (the Python package) each subcommand's output in one call.
+//! and the Python package call) and [`io`] the all-or-nothing output sets they write through.
 //! The design notes are in docs/design.md.
 
 pub mod aggregate;
-pub mod api;
 pub mod command;
 pub mod control;
 pub mod formation;

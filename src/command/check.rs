@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use serde::{Serialize, Serializer};
 
 use super::{bad, read_formation, CommandError, Context, Verdict};
+use crate::formation::{field_err, Formation};
 use crate::io::OutputSet;
 use crate::report::{self, CheckRow};
 
@@ -76,37 +77,58 @@ fn read_headings(path: &Path) -> Result<Vec<f64>, CommandError> {
     })
 }
 
+/// Rejects a `max_cond` that is not a number ≥ 1.
+fn check_max_cond(max_cond: Option<f64>) -> Result<(), CommandError> {
+    match max_cond {
+        Some(c) if !(c.is_finite() && c >= 1.0) => {
+            Err(bad(format!("--max-cond must be a number ≥ 1, got {c}")))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Runs `check` over every file.
 pub fn run(req: &CheckRequest) -> Result<CheckReport, CommandError> {
-    if let Some(c) = req.max_cond {
-        if !(c.is_finite() && c >= 1.0) {
-            return Err(bad(format!("--max-cond must be a number ≥ 1, got {c}")));
-        }
-    }
+    check_max_cond(req.max_cond)?;
     let given = req.headings.as_deref().map(read_headings).transpose()?;
     let mut rows = Vec::new();
     for path in &req.files {
-        let file = path.display().to_string();
         let f = read_formation(path)?;
-        let headings = match &given {
-            Some(h) if h.len() != f.len() => {
-                return Err(bad(format!(
-                    "{file}: has {} modules but --headings gives {} headings",
-                    f.len(),
-                    h.len()
-                )))
-            }
-            Some(h) => h.clone(),
-            None => f.headings().ok_or_else(|| {
-                bad(format!("{file}: field `modules`: not every module has a `heading` (give --headings FILE)"))
-            })?,
-        };
-        rows.push(report::check(&file, &f, &headings, req.max_cond));
+        let file = path.display().to_string();
+        rows.push(check_formation(&file, &f, given.as_deref(), req.max_cond)?);
     }
     Ok(CheckReport {
         rows,
         format: req.format,
     })
+}
+
+/// The check row of one loaded formation named `file`, at `headings` (rad; None: its own).
+pub fn check_formation(
+    file: &str,
+    f: &Formation,
+    headings: Option<&[f64]>,
+    max_cond: Option<f64>,
+) -> Result<CheckRow, CommandError> {
+    check_max_cond(max_cond)?;
+    let headings = match headings {
+        Some(h) if h.len() != f.len() => {
+            return Err(bad(format!(
+                "{file}: has {} modules but --headings gives {} headings",
+                f.len(),
+                h.len()
+            )))
+        }
+        Some(h) => h.to_vec(),
+        None => f.headings().ok_or_else(|| {
+            field_err(
+                file,
+                "modules",
+                "not every module has a `heading` (give --headings FILE)",
+            )
+        })?,
+    };
+    Ok(report::check(file, f, &headings, max_cond))
 }
 
 impl CheckReport {
@@ -200,6 +222,17 @@ mod tests {
         let rep = run(&req).unwrap();
         assert_eq!(rep.failed(), 1);
         assert!(rep.text().contains("FAIL") && rep.summary().contains("1 failed"));
+        let f = read_formation(&req.files[0]).unwrap();
+        let row = check_formation("t", &f, Some(&[0.5, 1.6, 2.7]), None).unwrap();
+        assert!(row.failure.is_none() && row.n == 3);
+        let e = check_formation("t", &f, None, None).unwrap_err();
+        assert!(matches!(e, CommandError::Formation(_)), "{e}");
+        let e = check_formation("t", &f, Some(&[0.0]), None).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("has 3 modules but --headings gives 1"),
+            "{e}"
+        );
         req.max_cond = Some(0.5);
         assert!(run(&req).unwrap_err().to_string().contains("--max-cond"));
         std::fs::remove_dir_all(&dir).unwrap();

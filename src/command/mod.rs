@@ -151,6 +151,15 @@ pub fn plant_model(model: &str, physics: Option<&Path>) -> Result<PlantModel, Co
         .map(PhysicsSettings::from_json_file)
         .transpose()
         .ctx(|| "--physics".to_string())?;
+    plant_model_with(model, physics)
+}
+
+/// The plant model `model` ("kinematic" or "dynamic") with `physics` overriding the dynamic
+/// model's defaults.
+pub fn plant_model_with(
+    model: &str,
+    physics: Option<PhysicsSettings>,
+) -> Result<PlantModel, CommandError> {
     PlantModel::parse(model, physics).map_err(|e| bad(format!("--model: {e}")))
 }
 

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Serialize, Serializer};
 
-use super::{read_formation, worker_threads, CommandError, Context, Verdict};
+use super::{bad, read_formation, worker_threads, CommandError, Context, Verdict};
 use crate::formation::Formation;
 use crate::io::{FigureName, OutputSet};
 use crate::optimize::{self, OptimizeSettings, Solution, SolverChoice, DEFAULT_SEED};
@@ -91,10 +91,46 @@ impl Serialize for OptimizeReport {
     }
 }
 
-/// Runs `optimize`.
+/// The energy check level named `none` (None), `quick`, `full` or `dynamic`.
+pub fn energy_check_level(name: &str) -> Result<Option<EnergyCheckLevel>, CommandError> {
+    Ok(Some(match name {
+        "none" => return Ok(None),
+        "quick" => EnergyCheckLevel::Quick,
+        "full" => EnergyCheckLevel::Full,
+        "dynamic" => EnergyCheckLevel::Dynamic,
+        other => {
+            return Err(bad(format!(
+                "--energy-check: unknown energy check \"{other}\" (expected none, quick, full or dynamic)"
+            )))
+        }
+    }))
+}
+
+/// The solver named `both`, `nelder-mead` or `pso`.
+pub fn solver_choice(name: &str) -> Result<SolverChoice, CommandError> {
+    match name {
+        "both" => Ok(SolverChoice::Both),
+        "nelder-mead" => Ok(SolverChoice::NelderMead),
+        "pso" => Ok(SolverChoice::Pso),
+        other => Err(bad(format!(
+            "--solver: unknown solver \"{other}\" (expected both, nelder-mead or pso)"
+        ))),
+    }
+}
+
+/// Runs `optimize` on the formation file `req.formation`.
 pub fn run(req: &OptimizeRequest) -> Result<OptimizeReport, CommandError> {
-    let plot = req.plot.as_deref().map(FigureName::parse).transpose()?;
+    req.plot.as_deref().map(FigureName::parse).transpose()?;
     let formation = read_formation(&req.formation)?;
+    run_on(req, &formation)
+}
+
+/// Runs `optimize` on an already loaded `formation` (`req.formation` is not read).
+pub fn run_on(
+    req: &OptimizeRequest,
+    formation: &Formation,
+) -> Result<OptimizeReport, CommandError> {
+    let plot = req.plot.as_deref().map(FigureName::parse).transpose()?;
     let settings = OptimizeSettings {
         solver: req.solver,
         starts: req.starts,
@@ -104,7 +140,7 @@ pub fn run(req: &OptimizeRequest) -> Result<OptimizeReport, CommandError> {
     };
     let objective = Objective::new(&formation.positions(), formation.wheel_radius);
     let solution = optimize::optimize(&objective, &settings);
-    let mut result = report::result_formation(&formation, &solution, &settings);
+    let mut result = report::result_formation(formation, &solution, &settings);
     let check = req
         .energy_check
         .map(|level| {
@@ -267,6 +303,36 @@ mod tests {
         assert!(v["energy_check"]["bound_min_relative_slack"].is_number());
         assert_eq!(rep.verdict(), Verdict::Passed);
         assert!(rep.summary().contains("energy check (quick"));
+    }
+
+    #[test]
+    fn names_parse_and_a_loaded_formation_gives_the_file_result() {
+        assert_eq!(energy_check_level("none").unwrap(), None);
+        assert_eq!(
+            energy_check_level("full").unwrap(),
+            Some(EnergyCheckLevel::Full)
+        );
+        let e = energy_check_level("fast").unwrap_err().to_string();
+        assert!(
+            e.starts_with("--energy-check: ") && e.contains("\"fast\""),
+            "{e}"
+        );
+        assert_eq!(solver_choice("pso").unwrap(), SolverChoice::Pso);
+        assert!(solver_choice("x")
+            .unwrap_err()
+            .to_string()
+            .starts_with("--solver"));
+        let req = OptimizeRequest {
+            starts: 1,
+            threads: 1,
+            energy_check: None,
+            ..OptimizeRequest::new(triangle())
+        };
+        let from_file = run(&req).unwrap();
+        let f = read_formation(&triangle()).unwrap();
+        let loaded = run_on(&req, &f).unwrap();
+        assert_eq!(loaded.solution.headings, from_file.solution.headings);
+        assert!(loaded.result.energy_check.is_none());
     }
 
     #[test]

@@ -12,6 +12,7 @@ use crate::formation::Formation;
 use crate::io::{FigureName, OutputSet};
 use crate::optimize::DEFAULT_SEED;
 use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT};
+use crate::physics::PhysicsSettings;
 use crate::plot::series::Grid;
 use crate::sim::energy::DirectionSweep;
 use crate::sim::{self, SimReport, SimSettings, SimTrace, Structure};
@@ -79,6 +80,19 @@ impl Default for SimOptions {
 impl SimOptions {
     /// The trajectory and validated simulation settings for wheels of radius `wheel_radius` (m).
     pub fn build(&self, wheel_radius: f64) -> Result<(Trajectory, SimSettings), CommandError> {
+        self.build_with(wheel_radius, None)
+    }
+
+    /// As [`SimOptions::build`], with `physics` (when given) in place of the `physics` file.
+    pub fn build_with(
+        &self,
+        wheel_radius: f64,
+        physics: Option<&PhysicsSettings>,
+    ) -> Result<(Trajectory, SimSettings), CommandError> {
+        let model = || match physics {
+            Some(p) => super::plant_model_with(&self.model, Some(p.clone())),
+            None => super::plant_model(&self.model, self.physics.as_deref()),
+        };
         let trajectory = Trajectory::parse(&self.trajectory).ctx(|| "--trajectory".to_string())?;
         let settings = SimSettings {
             duration: self
@@ -100,7 +114,7 @@ impl SimOptions {
             },
             payload_mass: self.payload,
             record: true,
-            model: super::plant_model(&self.model, self.physics.as_deref())?,
+            model: model()?,
         };
         settings.validate().map_err(|e| bad(format!("--{e}")))?;
         Ok((trajectory, settings))
@@ -179,12 +193,23 @@ pub fn structure_of(file: &Path, formation: &Formation) -> Result<Structure, Com
     Structure::from_formation(formation).ctx(|| file.display().to_string())
 }
 
-/// Runs `simulate`.
+/// Runs `simulate` on the file `req.file`.
 pub fn run(req: &SimulateRequest) -> Result<SimulateReport, CommandError> {
     req.outputs.figure()?;
     let formation = read_formation(&req.file)?;
+    run_on(req, formation, None)
+}
+
+/// Runs `simulate` on an already loaded `formation` (named `req.file` in errors, which is not
+/// read), with `physics` (when given) in place of the `physics` file.
+pub fn run_on(
+    req: &SimulateRequest,
+    formation: Formation,
+    physics: Option<&PhysicsSettings>,
+) -> Result<SimulateReport, CommandError> {
+    req.outputs.figure()?;
     let structure = structure_of(&req.file, &formation)?;
-    let (trajectory, settings) = req.sim.build(formation.wheel_radius)?;
+    let (trajectory, settings) = req.sim.build_with(formation.wheel_radius, physics)?;
     let (report, trace) =
         sim::simulate(&structure, &trajectory, &settings).map_err(super::other)?;
     let trace = trace.ok_or_else(|| bad("no time series recorded"))?;
@@ -220,6 +245,34 @@ impl SimulateReport {
             Value::Object(report::sim_config_json(&self.settings)),
         );
         out
+    }
+
+    /// The columns of the CSV (`stage` writes with `csv`) by name, one value per step (SI units;
+    /// `saturated` as 0 or 1; `i0..` in A and `slip0..` in m/s under the dynamic model).
+    pub fn columns(&self) -> Vec<(String, Vec<f64>)> {
+        let trace = &self.trace;
+        let n = trace.n;
+        let pick = |v: &[[f64; 3]], k: usize| v.iter().map(|p| p[k]).collect::<Vec<f64>>();
+        let per_wheel = |v: &[f64], i: usize| v.iter().skip(i).step_by(n.max(1)).copied().collect();
+        let mut cols: Vec<(String, Vec<f64>)> = vec![("t".into(), trace.t.clone())];
+        let groups: [(&[[f64; 3]], [&str; 3]); 4] = [
+            (&trace.reference, ["x_ref", "y_ref", "psi_ref"]),
+            (&trace.pose, ["x", "y", "psi"]),
+            (&trace.error, ["e_x", "e_y", "e_psi"]),
+            (&trace.twist, ["vx", "vy", "wz"]),
+        ];
+        for (values, names) in groups {
+            cols.extend((0..3).map(|k| (names[k].to_string(), pick(values, k))));
+        }
+        cols.extend((0..n).map(|i| (format!("w{i}"), per_wheel(&trace.wheels, i))));
+        cols.push(("sum_w2".into(), trace.power.clone()));
+        let saturated = trace.saturated.iter().map(|&s| f64::from(u8::from(s)));
+        cols.push(("saturated".into(), saturated.collect()));
+        if trace.has_dynamics() {
+            cols.extend((0..n).map(|i| (format!("i{i}"), per_wheel(&trace.currents, i))));
+            cols.extend((0..n).map(|i| (format!("slip{i}"), per_wheel(&trace.slips, i))));
+        }
+        cols
     }
 
     /// The run's figure: path, errors and wheel speeds.
@@ -332,6 +385,35 @@ mod tests {
         assert_eq!(json["steps"], json!(rep.report.steps));
         let csv = std::fs::read_to_string(dir.join("r.csv")).unwrap();
         assert_eq!(csv.lines().count(), rep.report.steps + 1);
+        // The named columns are the CSV's, header and values.
+        let cols = rep.columns();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let names: Vec<&str> = cols.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, header);
+        let second: Vec<f64> = lines
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert_eq!(cols.iter().map(|(_, v)| v[1]).collect::<Vec<f64>>(), second);
+        // A loaded formation gives the file's report; physics settings given replace the file.
+        let loaded = run_on(&req, f.clone(), None).unwrap();
+        assert_eq!(loaded.to_map(), rep.to_map());
+        let dynamic = SimulateRequest {
+            sim: SimOptions {
+                model: "dynamic".into(),
+                physics: Some(dir.join("no-such-physics.json")),
+                ..req.sim.clone()
+            },
+            ..req.clone()
+        };
+        let e = run(&dynamic).unwrap_err().to_string();
+        assert!(e.starts_with("--physics"), "{e}");
+        let physics = PhysicsSettings::default();
+        let d = run_on(&dynamic, f, Some(&physics)).unwrap();
+        assert!(d.report.extras.is_some());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

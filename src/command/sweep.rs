@@ -127,12 +127,8 @@ pub fn run(req: &SweepRequest, progress: &dyn SweepProgress) -> Result<SweepRepo
     }
     let plot = req.plot.as_deref().map(FigureName::parse).transpose()?;
     let threads = worker_threads(req.threads)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .ctx(|| "cannot start the worker threads".to_string())?;
-    let sources = sweep_run::collect_sources(&req.inputs).map_err(super::other)?;
-    let items = sweep_run::load(&pool, sweep_run::shard(sources, shard));
+    let pool = thread_pool(threads)?;
+    let items = load_inputs(req, &pool, shard)?;
     let mut report = SweepReport {
         summary: Summary::new(),
         rows: Vec::new(),
@@ -155,6 +151,108 @@ pub fn run(req: &SweepRequest, progress: &dyn SweepProgress) -> Result<SweepRepo
     }
     report.items = items;
     Ok(report)
+}
+
+/// A pool of `threads` worker threads.
+fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, CommandError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .ctx(|| "cannot start the worker threads".to_string())
+}
+
+/// The inputs of `req` (only those of `shard`) loaded on `pool`, in input order.
+fn load_inputs(
+    req: &SweepRequest,
+    pool: &rayon::ThreadPool,
+    shard: Option<(usize, usize)>,
+) -> Result<Vec<Result<Formation, row::Failure>>, CommandError> {
+    let sources = sweep_run::collect_sources(&req.inputs).map_err(super::other)?;
+    Ok(sweep_run::load(pool, sweep_run::shard(sources, shard)))
+}
+
+impl SweepRequest {
+    /// The optimizer settings of every formation (one thread each: the pool runs formations).
+    pub fn optimize_settings(&self) -> OptimizeSettings {
+        OptimizeSettings {
+            starts: self.starts,
+            seed: self.seed,
+            threads: 1,
+            ..OptimizeSettings::default()
+        }
+    }
+}
+
+/// A sweep's rows computed on demand, batch by batch, with nothing written: for front ends that
+/// hand rows to their caller as they come (the Python iterator). Rows equal `run`'s, in input order.
+#[derive(Debug)]
+pub struct SweepRows {
+    formations: Vec<Formation>,
+    failures: Vec<row::Failure>,
+    next: usize,
+    threads: usize,
+    pool: rayon::ThreadPool,
+    options: OptimizeSettings,
+}
+
+/// Loads the inputs of `req` for [`SweepRows`]: `inputs`, `shard`, `seed`, `starts` and `threads`
+/// are used; the outputs, `resume` and `merge` are not.
+pub fn rows(req: &SweepRequest) -> Result<SweepRows, CommandError> {
+    let shard = req.shard.as_deref().map(sweep_run::parse_shard);
+    let shard = shard.transpose().map_err(super::other)?;
+    let threads = worker_threads(req.threads)?;
+    let pool = thread_pool(threads)?;
+    let (mut formations, mut failures) = (Vec::new(), Vec::new());
+    for item in load_inputs(req, &pool, shard)? {
+        match item {
+            Ok(f) => formations.push(f),
+            Err(e) => failures.push(e),
+        }
+    }
+    Ok(SweepRows {
+        formations,
+        failures,
+        next: 0,
+        threads,
+        pool,
+        options: req.optimize_settings(),
+    })
+}
+
+impl SweepRows {
+    /// Number of formations to optimize (inputs that failed to load are in `failures`).
+    pub fn len(&self) -> usize {
+        self.formations.len()
+    }
+
+    /// Whether there is no formation to optimize.
+    pub fn is_empty(&self) -> bool {
+        self.formations.is_empty()
+    }
+
+    /// Whether every row has been computed.
+    pub fn is_done(&self) -> bool {
+        self.next >= self.formations.len()
+    }
+
+    /// The worker threads the rows are computed on.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Inputs that could not be loaded, with the reason.
+    pub fn failures(&self) -> &[row::Failure] {
+        &self.failures
+    }
+
+    /// The next (at most `count`) rows, computed in parallel; empty when done.
+    pub fn next_batch(&mut self, count: usize) -> Vec<SweepRow> {
+        let end = (self.next + count.max(1)).min(self.formations.len());
+        let todo: Vec<&Formation> = self.formations[self.next..end].iter().collect();
+        let outcomes = sweep_run::optimize_batch(&self.pool, &todo, &self.options, None, &|| {});
+        self.next = end;
+        outcomes.into_iter().map(|o| o.row).collect()
+    }
 }
 
 /// Opens the row output: a new file with its CSV header, the file to resume (its rows go into
@@ -240,12 +338,7 @@ fn optimize_all(
         progress.notice(&format!("sweep: skipped {}: {}", e.source, e.reason));
         report.summary.fail(e);
     }
-    let options = OptimizeSettings {
-        starts: req.starts,
-        seed: req.seed,
-        threads: 1,
-        ..OptimizeSettings::default()
-    };
+    let options = req.optimize_settings();
     progress.start(plan.todo.len());
     let tick = || progress.tick();
     for batch in plan.todo.chunks(chunk) {
@@ -413,6 +506,37 @@ mod tests {
         };
         let again = std::fs::read_to_string(&out).unwrap();
         assert_eq!(names(&again), names(&text));
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn streamed_rows_equal_the_written_rows() {
+        let d = dir("rows");
+        let out = d.join("r.jsonl");
+        let mut req = request(&out);
+        std::fs::write(d.join("bad.json"), "{}").unwrap();
+        req.inputs.push(d.join("bad.json").display().to_string());
+        run(&req, &Quiet).unwrap();
+        // Each row but its wall-clock time.
+        let key = |line: &str| line[..line.find("\"elapsed_s\"").unwrap()].to_string();
+        let written: Vec<String> = std::fs::read_to_string(&out)
+            .unwrap()
+            .lines()
+            .map(key)
+            .collect();
+        let mut rows = rows(&SweepRequest { threads: 2, ..req }).unwrap();
+        assert_eq!(
+            (rows.len(), rows.failures().len(), rows.threads()),
+            (4, 1, 2)
+        );
+        let mut lines = Vec::new();
+        while !rows.is_done() {
+            let batch = rows.next_batch(3);
+            assert!(!batch.is_empty() && batch.len() <= 3);
+            lines.extend(batch.iter().map(|r| key(&r.line(Format::Jsonl))));
+        }
+        assert_eq!(lines, written);
+        assert!(rows.next_batch(3).is_empty());
         std::fs::remove_dir_all(&d).unwrap();
     }
 
