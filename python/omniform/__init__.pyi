@@ -146,7 +146,8 @@ def optimize(
     energy_check: str = "quick",
 ) -> Result:
     """Optimizes the wheel headings (solver: both, nelder-mead or pso; energy_check: none,
-    quick, full or dynamic); the result is the same for any thread count. GIL released."""
+    quick, full or dynamic); threads None or 0 uses every core, and the result is the same for
+    any thread count. GIL released."""
 
 def check(
     formation: _FormationLike,
@@ -184,7 +185,8 @@ def sweep(
     threads: Optional[int] = None,
     seed: int = ...,
 ) -> Sweep:
-    """Optimizes files, directories and family specs (e.g. "polyhex:n=3..8"); Ctrl-C stops it."""
+    """Optimizes files, directories and family specs (e.g. "polyhex:n=3..8"); threads None or 0
+    uses every core (rows never depend on it); Ctrl-C stops it."""
 
 def kinematic_matrix(
     positions: npt.ArrayLike, headings: npt.ArrayLike, wheel_radius: float = 0.028

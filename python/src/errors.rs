@@ -50,7 +50,59 @@ pub fn simulation(e: impl std::fmt::Display) -> PyErr {
     SimulationError::new_err(e.to_string())
 }
 
-/// A `SweepError` with the library's message.
-pub fn sweep(e: omniform::sweep::run::SweepError) -> PyErr {
-    SweepError::new_err(e.to_string())
+/// The kinds of error a command's failure maps to (a formation error is always a `FormationError`).
+#[derive(Debug, Clone, Copy)]
+pub enum Kind {
+    /// `OmniformError` itself.
+    Input,
+    /// `SimulationError`.
+    Simulation,
+    /// `SweepError`.
+    Sweep,
+}
+
+/// The Python exception of a command's error: its message with every cause (as the command line
+/// prints it) and options named by their keyword (`--max-cond` becomes `max_cond`).
+pub fn command(e: omniform::command::CommandError, kind: Kind) -> PyErr {
+    let mut text = e.to_string();
+    let mut cause = std::error::Error::source(&e);
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    let text = keyword_names(&text);
+    match (&e, kind) {
+        (omniform::command::CommandError::Formation(_), _) => FormationError::new_err(text),
+        (_, Kind::Input) => OmniformError::new_err(text),
+        (_, Kind::Simulation) => SimulationError::new_err(text),
+        (_, Kind::Sweep) => SweepError::new_err(text),
+    }
+}
+
+/// `text` with each command-line option `--name-with-dashes` (at a word's start) written
+/// `name_with_dashes`; any other `--` is kept.
+fn keyword_names(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find("--") {
+        let word_start = !out
+            .chars()
+            .chain(rest[..at].chars())
+            .next_back()
+            .is_some_and(|c| c.is_alphanumeric());
+        out.push_str(&rest[..at]);
+        let after = &rest[at + 2..];
+        let len = after
+            .find(|c: char| !(c.is_ascii_lowercase() || c == '-'))
+            .unwrap_or(after.len());
+        if word_start && after.starts_with(|c: char| c.is_ascii_lowercase()) {
+            out.push_str(&after[..len].replace('-', "_"));
+        } else {
+            out.push_str(&rest[at..at + 2 + len]);
+        }
+        rest = &after[len..];
+    }
+    out.push_str(rest);
+    out
 }

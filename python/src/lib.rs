@@ -1,8 +1,10 @@
 //! The `omniform._omniform` extension module: Python types and functions over the omniform library.
 //!
-//! A thin layer: every number comes from a library call (`omniform::api`, `report`, `kinematics`,
-//! `objective`, `sweep`); this crate converts arguments, releases the GIL around long work and maps
-//! library errors to Python exceptions with the library's messages. The pure-Python package
+//! A thin layer: optimize, check, simulate and sweep build the request of the library's command
+//! layer (`omniform::command`) from their keyword arguments, run it and convert its report; every
+//! other number comes from a library call (`report`, `kinematics`, `objective`). This crate
+//! converts arguments, releases the GIL around long work and maps library errors to Python
+//! exceptions with the library's messages. The pure-Python package
 //! `omniform` (python/omniform) re-exports it with array coercion and typed signatures.
 
 mod arrays;
@@ -60,14 +62,6 @@ pub(crate) fn py_to_json(obj: &Bound<'_, PyAny>) -> PyResult<String> {
         .import("json")?
         .call_method1("dumps", (obj,))?
         .extract()
-}
-
-/// Worker threads: the given count, else every core (never changes a result).
-pub(crate) fn thread_count(threads: Option<usize>) -> usize {
-    threads
-        .or_else(|| std::thread::available_parallelism().ok().map(|n| n.get()))
-        .unwrap_or(1)
-        .max(1)
 }
 
 #[pymodule]

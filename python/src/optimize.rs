@@ -7,10 +7,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyAny;
 
-use crate::errors;
+use crate::errors::{self, Kind};
 use crate::formation::{formation_arg, save_text, PyFormation};
-use omniform::api::{self, Optimized};
-use omniform::optimize::{OptimizeSettings, SolverChoice, DEFAULT_SEED};
+use omniform::command::check::check_formation;
+use omniform::command::optimize::{self as command, OptimizeReport, OptimizeRequest};
+use omniform::optimize::DEFAULT_SEED;
 use omniform::report;
 
 /// The largest number of random starts `optimize` accepts (as the command line).
@@ -19,7 +20,7 @@ const MAX_STARTS: usize = 100_000;
 /// Optimal headings of a formation and how good they are; `to_dict()` is the CLI's result file.
 #[pyclass(name = "Result", module = "omniform", frozen)]
 pub struct PyOptimizeResult {
-    inner: Optimized,
+    inner: OptimizeReport,
     source: String,
 }
 
@@ -135,17 +136,6 @@ impl PyOptimizeResult {
     }
 }
 
-fn solver_choice(name: &str) -> PyResult<SolverChoice> {
-    match name {
-        "both" => Ok(SolverChoice::Both),
-        "nelder-mead" => Ok(SolverChoice::NelderMead),
-        "pso" => Ok(SolverChoice::Pso),
-        other => Err(PyValueError::new_err(format!(
-            "solver: unknown solver \"{other}\" (expected both, nelder-mead or pso)"
-        ))),
-    }
-}
-
 /// Checked random-start count (1 ..= 100,000, as the command line).
 pub fn starts_arg(starts: usize) -> PyResult<usize> {
     if (1..=MAX_STARTS).contains(&starts) {
@@ -159,7 +149,7 @@ pub fn starts_arg(starts: usize) -> PyResult<usize> {
 
 /// Optimizes the wheel headings of `formation` (minimize cond(M) + σ_max(M)²), GIL released.
 #[pyfunction]
-#[pyo3(signature = (formation, *, seed = DEFAULT_SEED, starts = 8, solver = "both", threads = None,
+#[pyo3(signature = (formation, *, seed = DEFAULT_SEED, starts = command::DEFAULT_STARTS, solver = "both", threads = None,
     energy_check = "quick"))]
 pub fn optimize(
     py: Python<'_>,
@@ -171,18 +161,18 @@ pub fn optimize(
     energy_check: &str,
 ) -> PyResult<PyOptimizeResult> {
     let f = formation_arg(formation)?;
-    let settings = OptimizeSettings {
-        solver: solver_choice(solver)?,
+    let input = |e| errors::command(e, Kind::Input);
+    let req = OptimizeRequest {
+        solver: command::solver_choice(solver).map_err(input)?,
         starts: starts_arg(starts)?,
         seed,
-        threads: crate::thread_count(threads),
-        polish: true,
+        threads: threads.unwrap_or(0),
+        energy_check: command::energy_check_level(energy_check).map_err(input)?,
+        ..OptimizeRequest::new(&f.source)
     };
-    let level = api::energy_check_level(energy_check)
-        .map_err(|e| PyValueError::new_err(format!("energy_check: {e}")))?;
     let inner = py
-        .detach(|| api::optimize_formation(&f.inner, &settings, level))
-        .map_err(|e| errors::simulation(format!("energy check: {e}")))?;
+        .detach(|| command::run_on(&req, &f.inner))
+        .map_err(|e| errors::command(e, Kind::Simulation))?;
     Ok(PyOptimizeResult {
         inner,
         source: f.source,
@@ -198,29 +188,8 @@ pub fn check<'py>(
     headings: Option<Vec<f64>>,
     max_cond: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if let Some(c) = max_cond.filter(|c| !(c.is_finite() && *c >= 1.0)) {
-        return Err(PyValueError::new_err(format!(
-            "max_cond must be a number ≥ 1, got {c}"
-        )));
-    }
     let f = formation_arg(formation)?;
-    let n = f.inner.len();
-    let headings = match headings {
-        Some(h) if h.len() != n => {
-            return Err(PyValueError::new_err(format!(
-                "{}: has {n} modules but headings gives {} headings",
-                f.source,
-                h.len()
-            )))
-        }
-        Some(h) => h,
-        None => f.inner.headings().ok_or_else(|| {
-            errors::FormationError::new_err(format!(
-                "{}: field `modules`: not every module has a `heading` (give headings=...)",
-                f.source
-            ))
-        })?,
-    };
-    let row = report::check(&f.source, &f.inner, &headings, max_cond);
+    let row = check_formation(&f.source, &f.inner, headings.as_deref(), max_cond)
+        .map_err(|e| errors::command(e, Kind::Input))?;
     crate::value_to_py(py, &report::check_row_json(&row))
 }

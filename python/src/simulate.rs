@@ -6,12 +6,10 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
 
-use crate::errors;
+use crate::errors::{self, Kind};
 use crate::formation::formation_arg;
-use omniform::api::{self, SimOptions};
+use omniform::command::simulate::{self as command, RunOutputs, SimOptions, SimulateRequest};
 use omniform::physics::PhysicsSettings;
-use omniform::sim::PlantModel;
-use omniform::trajectory::Trajectory;
 
 /// Gains given as one number for all three DoF or as three numbers (x, y, ψ).
 fn gains(name: &str, value: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 3]>> {
@@ -26,20 +24,20 @@ fn gains(name: &str, value: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 
     })
 }
 
-/// The plant model named `model`, with physics settings from a dict or a JSON file.
-fn plant_model(model: &str, physics: Option<&Bound<'_, PyAny>>) -> PyResult<PlantModel> {
-    let settings = match physics {
-        None => None,
+/// Physics settings given as a dict (parsed here) or a JSON file's path (read by the command).
+fn physics_arg(
+    physics: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(Option<PhysicsSettings>, Option<PathBuf>)> {
+    match physics {
+        None => Ok((None, None)),
         Some(p) if p.is_instance_of::<PyDict>() => {
             let text = crate::py_to_json(p)?;
-            Some(PhysicsSettings::from_json_str(&text, "physics").map_err(errors::simulation)?)
+            let settings =
+                PhysicsSettings::from_json_str(&text, "physics").map_err(errors::simulation)?;
+            Ok((Some(settings), None))
         }
-        Some(p) => {
-            let path: PathBuf = p.extract()?;
-            Some(PhysicsSettings::from_json_file(&path).map_err(errors::simulation)?)
-        }
-    };
-    PlantModel::parse(model, settings).map_err(|e| errors::simulation(format!("model: {e}")))
+        Some(p) => Ok((None, Some(p.extract()?))),
+    }
 }
 
 /// Simulates a formation with headings (a `Result`, a `Formation` or a result file's path) under
@@ -69,35 +67,38 @@ pub fn simulate<'py>(
     physics: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let f = formation_arg(formation)?;
-    let path = Trajectory::parse(trajectory)
-        .map_err(|e| errors::simulation(format!("trajectory: {e}")))?;
-    let options = SimOptions {
-        duration,
-        dt,
-        delay,
-        noise,
-        noise_psi,
-        seed,
-        saturation,
-        max_wheel_speed,
-        offset,
-        kp: gains("kp", kp)?,
-        ki: gains("ki", ki)?,
-        payload,
-        model: Some(plant_model(model, physics)?),
+    let (settings, physics_file) = physics_arg(physics)?;
+    let d = SimOptions::default();
+    let req = SimulateRequest {
+        file: PathBuf::from(&f.source),
+        sim: SimOptions {
+            trajectory: trajectory.to_string(),
+            duration,
+            dt: dt.unwrap_or(d.dt),
+            delay: delay.unwrap_or(d.delay),
+            noise: noise.unwrap_or(d.noise),
+            noise_psi: noise_psi.unwrap_or(d.noise_psi),
+            seed: seed.unwrap_or(d.seed),
+            saturation: saturation.unwrap_or(d.saturation),
+            max_wheel_speed,
+            offset: offset.unwrap_or(d.offset),
+            kp: gains("kp", kp)?.unwrap_or(d.kp),
+            ki: gains("ki", ki)?.unwrap_or(d.ki),
+            payload: payload.unwrap_or(d.payload),
+            model: model.to_string(),
+            physics: physics_file,
+        },
+        outputs: RunOutputs::default(),
     };
-    let settings = options
-        .settings(&path, f.inner.wheel_radius)
-        .map_err(errors::simulation)?;
     let run = py
-        .detach(|| api::simulate_formation(&f.inner, &path, &settings))
-        .map_err(|e| errors::simulation(format!("{}: {e}", f.source)))?;
+        .detach(|| command::run_on(&req, f.inner, settings.as_ref()))
+        .map_err(|e| errors::command(e, Kind::Simulation))?;
     let series = PyDict::new(py);
-    for (name, values) in api::trace_columns(&run.trace) {
+    for (name, values) in run.columns() {
         series.set_item(name, PyArray1::from_vec(py, values))?;
     }
     let out = PyDict::new(py);
-    let report = serde_json::Value::Object(run.report);
+    let report = serde_json::Value::Object(run.to_map());
     out.set_item("report", crate::value_to_py(py, &report)?)?;
     out.set_item("series", series)?;
     Ok(out)

@@ -7,15 +7,13 @@ use std::collections::VecDeque;
 use std::path::PathBuf;
 
 use numpy::PyArray1;
-use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
 
-use crate::errors;
-use omniform::formation::Formation;
-use omniform::optimize::{OptimizeSettings, DEFAULT_SEED};
-use omniform::sweep::row::{Failure, Format, SweepRow};
-use omniform::sweep::run;
+use crate::errors::{self, Kind};
+use omniform::command::sweep::{self as command, SweepRequest, SweepRows};
+use omniform::optimize::DEFAULT_SEED;
+use omniform::sweep::row::{Format, SweepRow};
 
 /// Formations optimized per thread in one batch (small, so an interrupt is seen soon).
 const ROWS_PER_THREAD: usize = 8;
@@ -23,24 +21,17 @@ const ROWS_PER_THREAD: usize = 8;
 /// An iterator over sweep rows (dicts with the CLI's JSONL keys; `headings` as an array, rad).
 #[pyclass(name = "Sweep", module = "omniform")]
 pub struct PySweep {
-    formations: Vec<Formation>,
-    failures: Vec<Failure>,
-    next: usize,
+    rows: SweepRows,
     pending: VecDeque<SweepRow>,
-    pool: rayon::ThreadPool,
-    options: OptimizeSettings,
     batch: usize,
 }
 
 impl PySweep {
     /// Optimizes the next batch of formations into `pending` (GIL released).
     fn fill(&mut self, py: Python<'_>) {
-        let end = (self.next + self.batch).min(self.formations.len());
-        let todo: Vec<&Formation> = self.formations[self.next..end].iter().collect();
-        let (pool, options) = (&self.pool, &self.options);
-        let outcomes = py.detach(|| run::optimize_batch(pool, &todo, options, None, &|| {}));
-        self.pending.extend(outcomes.into_iter().map(|o| o.row));
-        self.next = end;
+        let (rows, batch) = (&mut self.rows, self.batch);
+        let next = py.detach(|| rows.next_batch(batch));
+        self.pending.extend(next);
     }
 }
 
@@ -59,7 +50,7 @@ impl PySweep {
 
     fn __next__<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
         py.check_signals()?;
-        if self.pending.is_empty() && self.next < self.formations.len() {
+        if self.pending.is_empty() && !self.rows.is_done() {
             self.fill(py);
             py.check_signals()?;
         }
@@ -71,13 +62,14 @@ impl PySweep {
 
     /// Number of formations to sweep (inputs that failed to load are in `failures`).
     fn __len__(&self) -> usize {
-        self.formations.len()
+        self.rows.len()
     }
 
     /// Inputs that could not be loaded: dicts with `source` and `reason` (file and field named).
     #[getter]
     fn failures<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        self.failures
+        self.rows
+            .failures()
             .iter()
             .map(|f| {
                 let d = PyDict::new(py);
@@ -104,7 +96,7 @@ fn input_list(inputs: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
 /// Sweeps formation files, directories (`*.json`, recursive) and family specs (e.g.
 /// `"polyhex:n=3..8"`); returns an iterator of row dicts in input order, for any thread count.
 #[pyfunction]
-#[pyo3(signature = (specs_or_paths, *, starts = 4, threads = None, seed = DEFAULT_SEED))]
+#[pyo3(signature = (specs_or_paths, *, starts = command::DEFAULT_STARTS, threads = None, seed = DEFAULT_SEED))]
 pub fn sweep(
     py: Python<'_>,
     specs_or_paths: &Bound<'_, PyAny>,
@@ -112,28 +104,20 @@ pub fn sweep(
     threads: Option<usize>,
     seed: u64,
 ) -> PyResult<PySweep> {
-    let inputs = input_list(specs_or_paths)?;
-    let threads = crate::thread_count(threads);
-    let options = OptimizeSettings {
+    let req = SweepRequest {
+        inputs: input_list(specs_or_paths)?,
         starts: crate::optimize::starts_arg(starts)?,
+        threads: threads.unwrap_or(0),
         seed,
-        threads: 1,
-        ..OptimizeSettings::default()
+        ..SweepRequest::default()
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| PyRuntimeError::new_err(format!("cannot start the worker threads: {e}")))?;
-    let (formations, failures) = py
-        .detach(|| omniform::api::sweep_inputs(&inputs, &pool))
-        .map_err(errors::sweep)?;
+    let rows = py
+        .detach(|| command::rows(&req))
+        .map_err(|e| errors::command(e, Kind::Sweep))?;
+    let batch = rows.threads() * ROWS_PER_THREAD;
     Ok(PySweep {
-        formations,
-        failures,
-        next: 0,
+        rows,
         pending: VecDeque::new(),
-        pool,
-        options,
-        batch: threads * ROWS_PER_THREAD,
+        batch,
     })
 }
