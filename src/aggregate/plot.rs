@@ -6,10 +6,11 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use plotters::coord::types::RangedCoordf64;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{Frame, Outcome, Phase, Stage, Timeline};
 use crate::plot::series::{colour, module_outline, Grid, Panel, Series};
+use crate::plot::drawing::{equal_ranges, metre_mesh, wheel_arrow, Chart};
 use crate::plot::{PlotError, Render};
 use crate::sim::ModuleTrace;
 use crate::trajectory::Trajectory;
@@ -71,6 +72,7 @@ pub fn module_tracking_grid(title: &str, trace: &ModuleTrace) -> Grid {
                 ],
                 outlines,
                 equal_axes: true,
+                ..Panel::default()
             },
             err_panel("x", "mm", 0, 1e3, 0),
             err_panel("y", "mm", 1, 1e3, 1),
@@ -236,30 +238,54 @@ pub fn paths_grid(outcome: &Outcome, trajectory: &Trajectory) -> Grid {
             series,
             outlines: path_outlines(tl),
             equal_axes: true,
+            ..Panel::default()
         }],
     }
 }
 
-/// Square world bounds (centre, half-width, m) that hold every module and the object at all times.
-fn world_bounds(outcome: &Outcome) -> ([f64; 2], f64) {
-    let tl = &outcome.timeline;
+/// A view (centre, half-sizes, m) holding every point of `pts` padded by one module diameter `d`.
+fn view_of(pts: impl Iterator<Item = [f64; 2]>, d: f64) -> View {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for f in &tl.frames {
-        for p in f
-            .poses
-            .iter()
-            .map(|p| [p[0], p[1]])
-            .chain(std::iter::once([f.object[0], f.object[1]]))
-        {
-            lo = [lo[0].min(p[0]), lo[1].min(p[1])];
-            hi = [hi[0].max(p[0]), hi[1].max(p[1])];
-        }
+    for p in pts.filter(|p| p[0].is_finite() && p[1].is_finite()) {
+        lo = [lo[0].min(p[0]), lo[1].min(p[1])];
+        hi = [hi[0].max(p[0]), hi[1].max(p[1])];
     }
     if !lo[0].is_finite() {
-        return ([0.0, 0.0], 1.0);
+        return View {
+            centre: [0.0, 0.0],
+            half: [1.0, 1.0],
+        };
     }
-    let half = 0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1]) + tl.diameter;
-    ([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])], half)
+    View {
+        centre: [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])],
+        half: [0.5 * (hi[0] - lo[0]) + d, 0.5 * (hi[1] - lo[1]) + d],
+    }
+}
+
+/// What a frame shows: the centre (m) and the half-sizes (m) that must be visible.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct View {
+    centre: [f64; 2],
+    half: [f64; 2],
+}
+
+/// Every module centre and object outline point of `frames`.
+fn frame_points<'a>(tl: &'a Timeline, frames: &'a [Frame]) -> impl Iterator<Item = [f64; 2]> + 'a {
+    frames.iter().flat_map(move |f| {
+        let object = object_outline(tl, f.object).into_iter().map(|q| [q.0, q.1]);
+        f.poses.iter().map(|p| [p[0], p[1]]).chain(object)
+    })
+}
+
+/// The animation's fixed view: every module and the object at all times.
+fn world_view(outcome: &Outcome) -> View {
+    let tl = &outcome.timeline;
+    view_of(frame_points(tl, &tl.frames), tl.diameter)
+}
+
+/// The view of frame `k` alone, so a snapshot of the assembled structure frames it.
+fn frame_view(tl: &Timeline, k: usize) -> View {
+    view_of(frame_points(tl, &tl.frames[k..=k]), tl.diameter)
 }
 
 /// Colour of module `i` in frame `f`: its stage colour while it moves, blue once docked (or
@@ -276,12 +302,14 @@ fn module_colour(tl: &Timeline, f: &Frame, i: usize) -> RGBColor {
     }
 }
 
-/// Draws module `i` of frame `f`: its body in [`module_colour`] and its wheel as a black bar.
+/// Draws module `i` of frame `f`: its body in [`module_colour`] and its wheel heading as an arrow
+/// (the convention of `plot`); `module_px` is how many pixels one diameter spans.
 fn draw_module<DB: DrawingBackend>(
-    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    chart: &mut Chart<'_, DB>,
     tl: &Timeline,
     f: &Frame,
     i: usize,
+    module_px: f64,
 ) -> Result<(), PlotError> {
     let p = f.poses[i];
     let col = module_colour(tl, f, i);
@@ -300,58 +328,60 @@ fn draw_module<DB: DrawingBackend>(
             col.stroke_width(1),
         )))
         .map_err(draw_err)?;
-    let bar = wheel_bar(p, 0.3 * tl.diameter);
-    chart
-        .draw_series(std::iter::once(PathElement::new(
-            bar,
-            BLACK.stroke_width(3),
-        )))
-        .map_err(draw_err)?;
-    Ok(())
+    wheel_arrow(chart, [p[0], p[1]], p[2], tl.diameter, module_px)
 }
 
-/// The wheel of a module at `pose` (x m, y m, θ rad) as a bar of half-length `half` (m) along θ.
-fn wheel_bar(pose: [f64; 3], half: f64) -> Vec<(f64, f64)> {
-    let (s, c) = pose[2].sin_cos();
-    let (dx, dy) = (half * c, half * s);
-    vec![(pose[0] - dx, pose[1] - dy), (pose[0] + dx, pose[1] + dy)]
-}
+/// Height of a frame's title band, pixels.
+const FRAME_TITLE: u32 = 30;
+/// Margin around a frame's chart, pixels.
+const FRAME_MARGIN: u32 = 10;
+/// Height of a frame's x tick and axis labels, pixels.
+const FRAME_X_LABELS: u32 = 42;
+/// Width of a frame's y tick and axis labels, pixels.
+const FRAME_Y_LABELS: u32 = 62;
 
-/// Draws one instant of the run: object (red), modules (blue once docked, orange or blue while
-/// they move, grey while they wait) with their wheels as black bars, and the trail of the
-/// structure origin during transport.
+/// Draws one instant of the run on equal axes in metres over `view`: object (red), modules (blue
+/// once docked, orange or blue while they move, grey while they wait) with their wheel headings as
+/// arrows, and the trail of the structure origin during transport.
 fn draw_frame<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     outcome: &Outcome,
     frame: usize,
-    bounds: ([f64; 2], f64),
+    view: View,
 ) -> Result<(), PlotError> {
     let tl = &outcome.timeline;
     let f = &tl.frames[frame];
-    let (c, half) = bounds;
     root.fill(&WHITE).map_err(draw_err)?;
     let what = match (f.phase, f.moving) {
         (Phase::Approach | Phase::Dock, Some(m)) => format!("{} ({})", f.phase.name(), tl.ids[m]),
         (s, _) => s.name().to_string(),
     };
-    let mut chart = ChartBuilder::on(root)
-        .caption(
+    let (title_area, chart_area) = root.split_vertically(FRAME_TITLE);
+    let (w, h) = chart_area.dim_in_pixel();
+    let style = ("sans-serif", 18)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Center));
+    title_area
+        .draw(&Text::new(
             format!("{}: t = {:.1} s, {what}", outcome.report.formation, f.t),
-            ("sans-serif", 18),
-        )
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(45)
-        .build_cartesian_2d((c[0] - half)..(c[0] + half), (c[1] - half)..(c[1] + half))
+            ((w / 2) as i32, (FRAME_TITLE / 2 + 2) as i32),
+            style,
+        ))
         .map_err(draw_err)?;
-    chart
-        .configure_mesh()
-        .x_labels(5)
-        .y_labels(5)
-        .label_style(("sans-serif", 11))
-        .light_line_style(RGBColor(240, 240, 240))
-        .draw()
+    let px = (
+        w.saturating_sub(2 * FRAME_MARGIN + FRAME_Y_LABELS),
+        h.saturating_sub(2 * FRAME_MARGIN + FRAME_X_LABELS),
+    );
+    let (xr, yr) = equal_ranges(px, view.centre, view.half);
+    let mut chart = ChartBuilder::on(&chart_area)
+        .margin(FRAME_MARGIN)
+        .x_label_area_size(FRAME_X_LABELS)
+        .y_label_area_size(FRAME_Y_LABELS)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
         .map_err(draw_err)?;
+    metre_mesh(&mut chart, xr, yr)?;
+    let module_px = tl.diameter * px.0.max(1) as f64 / (xr.1 - xr.0);
     if f.phase == Phase::Transport {
         let trail: Vec<(f64, f64)> = tl.frames[..=frame]
             .iter()
@@ -373,7 +403,7 @@ fn draw_frame<DB: DrawingBackend>(
         )))
         .map_err(draw_err)?;
     for i in 0..f.poses.len() {
-        draw_module(&mut chart, tl, f, i)?;
+        draw_module(&mut chart, tl, f, i, module_px)?;
     }
     Ok(())
 }
@@ -392,12 +422,13 @@ impl Render for Snapshot<'_> {
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), PlotError> {
-        draw_frame(root, self.outcome, self.frame, world_bounds(self.outcome))
+        let view = frame_view(&self.outcome.timeline, self.frame);
+        draw_frame(root, self.outcome, self.frame, view)
     }
 }
 
-/// Draws the run at time `t` (s; the nearest later frame) to `path` (.png or .svg), as one
-/// frame of the animation.
+/// Draws the run at time `t` (s; the nearest later frame) to `path` (.png or .svg) like one frame
+/// of the animation, but framed on that instant's modules and object.
 pub fn snapshot(outcome: &Outcome, t: f64, path: &Path) -> Result<(), PlotError> {
     let frames = &outcome.timeline.frames;
     if frames.is_empty() {
@@ -430,7 +461,7 @@ pub fn animate(
     };
     let every = ((last.t - first.t) / frames.max(2).saturating_sub(1) as f64).max(1e-9);
     let picked = tl.sampled_indices(every);
-    let bounds = world_bounds(outcome);
+    let view = world_view(outcome);
     let tmp = {
         let mut s = crate::io::temp_path(path).into_os_string();
         s.push(".gif");
@@ -441,7 +472,7 @@ pub fn animate(
             .map_err(draw_err)?
             .into_drawing_area();
         for &k in &picked {
-            draw_frame(&root, outcome, k, bounds)?;
+            draw_frame(&root, outcome, k, view)?;
             root.present().map_err(draw_err)?;
         }
         Ok(())
@@ -456,4 +487,78 @@ pub fn animate(
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// The paper's Fig. 7b: every module's x and y (m) and wheel heading (deg, unwrapped) against
+/// time over the whole aggregation, one colour per module, the stage boundaries dashed grey.
+pub fn states_grid(outcome: &Outcome) -> Grid {
+    let r = &outcome.report;
+    let stages: Vec<String> = r
+        .stages
+        .iter()
+        .map(|s| format!("{} {:.1}–{:.1} s", s.name.name(), s.start, s.end))
+        .collect();
+    Grid {
+        title: format!(
+            "{}: module positions and wheel headings over time (paper Fig. 7b); {}",
+            r.formation,
+            stages.join(", ")
+        ),
+        cols: 1,
+        panel_size: (1000, 320),
+        panels: vec![
+            state_panel(outcome, 0, "x position", "x (m)"),
+            state_panel(outcome, 1, "y position", "y (m)"),
+            state_panel(outcome, 2, "wheel heading", "θ (deg)"),
+        ],
+    }
+}
+
+/// Component `c` (0 = x m, 1 = y m, 2 = heading, drawn in degrees and unwrapped) of every module's
+/// pose against time, with a dashed vertical line at every stage boundary.
+fn state_panel(outcome: &Outcome, c: usize, title: &str, y_label: &str) -> Panel {
+    let tl = &outcome.timeline;
+    let n = tl.ids.len();
+    let mut series = Vec::with_capacity(n + 4);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..n {
+        let mut prev: Option<f64> = None;
+        let pts: Vec<(f64, f64)> = tl
+            .frames
+            .iter()
+            .map(|f| {
+                let raw = f.poses[i][c];
+                let v = match (c, prev) {
+                    (2, Some(p)) => p + crate::trajectory::wrap_angle(raw - p),
+                    _ => raw,
+                };
+                prev = Some(v);
+                let y = if c == 2 { v.to_degrees() } else { v };
+                (lo, hi) = (lo.min(y), hi.max(y));
+                (f.t, y)
+            })
+            .collect();
+        let label = if n <= 12 { tl.ids[i].clone() } else { String::new() };
+        series.push(Series {
+            width: 1,
+            ..Series::solid(label, thin(pts, 1500), colour(i))
+        });
+    }
+    if lo.is_finite() {
+        let boundaries = outcome.report.stages.iter().map(|s| s.start);
+        let last = outcome.report.stages.last().map(|s| s.end);
+        for t in boundaries.chain(last) {
+            series.push(Series {
+                width: 1,
+                ..Series::dashed("", vec![(t, lo), (t, hi)], colour(7))
+            });
+        }
+    }
+    Panel {
+        title: title.to_string(),
+        x_label: "t (s)".into(),
+        y_label: y_label.to_string(),
+        series,
+        ..Panel::default()
+    }
 }

@@ -50,8 +50,9 @@ step of every stage), min_clearance_undocked, overlap_free, caged and the cage c
 escape_gap), stages [{name, start, end}] (s), the assignment, the docking order and the transport
 tracking errors (x, y m; psi rad) and energy. --out DIR also writes DIR/report.json,
 DIR/timeline.json (every module's pose, --frame-interval apart), DIR/paths.png and .svg (every
-path coloured by stage, the paper's Fig. 7), DIR/assembled.png (the structure once the wheels
-are turned) and DIR/aggregation.gif (the animation).
+path coloured by stage, the paper's Fig. 7), DIR/states.png (every module's x, y and wheel heading
+against time, the paper's Fig. 7b), DIR/assembled.png (the structure once the wheels are turned)
+and DIR/aggregation.gif (the animation).
 Exit status: 0 ok, 1 two bodies overlapped during the run, 2 bad input (object not caged, bad
 start file, overlapping starts, too few modules, unreachable slot, ...).";
 
@@ -99,7 +100,7 @@ pub struct Args {
     /// Seed of the heading optimizer (used when the formation has no headings).
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
-    /// Directory for report.json, timeline.json, paths.png/.svg and aggregation.gif.
+    /// Directory for report.json, timeline.json, paths.png/.svg, states.png, assembled.png and aggregation.gif.
     #[arg(long, short)]
     out: Option<PathBuf>,
     /// Time between frames of timeline.json, s.
@@ -165,6 +166,10 @@ fn write_files(
         grid.save(&p)
             .with_context(|| format!("cannot draw {}", p.display()))?;
     }
+    let p = dir.join("states.png");
+    plot::states_grid(outcome)
+        .save(&p)
+        .with_context(|| format!("cannot draw {}", p.display()))?;
     if let Some(st) = outcome.report.span(Stage::Reorient) {
         let p = dir.join("assembled.png");
         plot::snapshot(outcome, st.end, &p)

@@ -23,6 +23,8 @@ Configurations: `optimized` (the file's headings when it is a result of `optimiz
 now with the default settings), the files given with --headings, and unless --no-alternatives:
 tangential, parallel+rotated (all 0 with every third wheel at 90°), alternating 0/90°, random
 (seeded). Rank-deficient configurations are listed as skipped: they cannot follow a 3-DoF path.
+A configuration whose headings equal the optimized ones (modulo π, within 1e-9 rad) is marked
+\"= optimized\" in the table, listed in the JSON's same_as_optimized and drawn dashed in --plot.
 
 Columns: cond(M); σmax² (1/m², the worst-case Σω² per unit twist); energy on the task (rad²/s);
 RMS position and heading error; saturated share; worst_tr = max over directions of Σω² at unit
@@ -64,8 +66,9 @@ pub struct Args {
     plot: Option<PathBuf>,
 }
 
-/// The human table; rows named in `beaten` get a marker.
-fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
+/// The human table; rows named in `beaten` get a marker, and so do rows in `same` (the optimized
+/// headings under another name: their figures repeat the optimized row's).
+fn table(rows: &[ConfigurationRow], beaten: &[&str], same: &[&str]) -> String {
     let dynamic = rows.iter().any(|r| r.report.extras.is_some());
     let mut s = format!(
         "{:<22} {:>8} {:>10} {:>11} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10}",
@@ -89,8 +92,11 @@ fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
     s.push('\n');
     for r in rows {
         let rep = &r.report;
-        let marker = if beaten.contains(&r.configuration.name.as_str()) {
+        let name = r.configuration.name.as_str();
+        let marker = if beaten.contains(&name) {
             " ← lower worst case than optimized"
+        } else if same.contains(&name) {
+            " = optimized (same headings)"
         } else {
             ""
         };
@@ -189,6 +195,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             .unwrap_or_default();
         return Err(anyhow::anyhow!("the optimized headings cannot run: {reason}").into());
     };
+    let same = compare::duplicates_of(&rows, "optimized");
     let worst = opt.sweep.translation_max_exact;
     let beaten: Vec<&str> = rows
         .iter()
@@ -242,6 +249,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         "least_energy": least,
         "cheaper_than_optimized_on_task": cheaper_on_task,
         "beats_optimized_worst_case_translation": beaten,
+        "same_as_optimized": same,
         "optimized_on_energy_floor": on_floor,
         "energy_floor": floor,
         "verdict": verdict,
@@ -266,7 +274,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
             .save(p)
             .with_context(|| format!("cannot draw {}", p.display()))?;
     }
-    let mut human = table(&rows, &beaten);
+    let mut human = table(&rows, &beaten, &same);
     for s in &skipped {
         human.push_str(&format!(
             "{:<22} skipped: {}\n",

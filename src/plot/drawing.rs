@@ -20,7 +20,7 @@ const MODULE_EDGE: RGBColor = RGBColor(49, 110, 170);
 /// Dock edges between the centers of docked modules.
 const DOCK: RGBColor = RGBColor(140, 140, 140);
 /// Wheel heading arrows.
-pub(super) const ARROW: RGBColor = RGBColor(217, 72, 1);
+pub(crate) const ARROW: RGBColor = RGBColor(217, 72, 1);
 /// Structure origin and its x/y axes.
 const AXES: RGBColor = RGBColor(30, 30, 30);
 
@@ -49,7 +49,7 @@ const AXIS_LEN: f64 = 0.4;
 const PAD: f64 = 0.15;
 
 /// The chart a figure is drawn on: metres along both axes.
-type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+pub(crate) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Maps a plotters error into [`PlotError::Draw`].
 pub(super) fn draw_err<E: std::error::Error + Send + Sync>(
@@ -237,28 +237,7 @@ impl Figure {
             )
             .map_err(draw_err)?;
 
-        let (pw, ph) = chart.plotting_area().dim_in_pixel();
-        let nx = (pw / 90).max(3) as usize;
-        let ny = (ph / 70).max(3) as usize;
-        let dec_x = tick_decimals((self.x_range.1 - self.x_range.0) / nx as f64);
-        let dec_y = tick_decimals((self.y_range.1 - self.y_range.0) / ny as f64);
-        let fmt_x = move |v: &f64| fmt_tick(*v, dec_x);
-        let fmt_y = move |v: &f64| fmt_tick(*v, dec_y);
-        chart
-            .configure_mesh()
-            .x_labels(nx)
-            .y_labels(ny)
-            .x_label_formatter(&fmt_x)
-            .y_label_formatter(&fmt_y)
-            .x_desc("x [m]")
-            .y_desc("y [m]")
-            .axis_desc_style(("sans-serif", 15))
-            .label_style(("sans-serif", 12))
-            .bold_line_style(RGBColor(220, 220, 220))
-            .light_line_style(RGBColor(242, 242, 242))
-            .draw()
-            .map_err(draw_err)?;
-
+        metre_mesh(&mut chart, self.x_range, self.y_range)?;
         self.draw_modules(&mut chart)?;
         self.draw_arrows(&mut chart)?;
         self.draw_ids(&mut chart)
@@ -305,22 +284,11 @@ impl Figure {
     /// origin and its axes.
     fn draw_arrows<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
         let (d, module_px) = self.module_size();
-        let arrow_w = (module_px / 45.0).round().clamp(1.0, 3.0) as u32;
-        let arrow_style = stroke(ARROW, arrow_w);
-        let half = ARROW_LEN * d / 2.0;
         for (c, h) in self.centers.iter().zip(&self.headings) {
             let Some(theta) = h.filter(|t| t.is_finite()) else {
                 continue;
             };
-            let (shaft, head) = arrow(
-                *c,
-                [theta.cos(), theta.sin()],
-                -half,
-                half,
-                0.17 * d,
-                0.075 * d,
-            );
-            draw_arrow(chart, shaft, head, arrow_style)?;
+            wheel_arrow(chart, *c, theta, d, module_px)?;
         }
         // The structure origin and its x/y axes, over the arrows; labels beside the tips.
         let o = self.origin;
@@ -373,8 +341,50 @@ impl Figure {
     }
 }
 
+/// The grid, ticks and "x [m]" / "y [m]" axis labels of a chart in metres over `x_range` ×
+/// `y_range`, with about one tick every 90 px (x) and 70 px (y) and as many decimals as they need.
+pub(crate) fn metre_mesh<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+) -> Result<(), PlotError> {
+    let (pw, ph) = chart.plotting_area().dim_in_pixel();
+    let nx = (pw / 90).max(3) as usize;
+    let ny = (ph / 70).max(3) as usize;
+    let dec_x = tick_decimals((x_range.1 - x_range.0) / nx as f64);
+    let dec_y = tick_decimals((y_range.1 - y_range.0) / ny as f64);
+    let fmt_x = move |v: &f64| fmt_tick(*v, dec_x);
+    let fmt_y = move |v: &f64| fmt_tick(*v, dec_y);
+    chart
+        .configure_mesh()
+        .x_labels(nx)
+        .y_labels(ny)
+        .x_label_formatter(&fmt_x)
+        .y_label_formatter(&fmt_y)
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .axis_desc_style(("sans-serif", 15))
+        .label_style(("sans-serif", 12))
+        .bold_line_style(RGBColor(220, 220, 220))
+        .light_line_style(RGBColor(242, 242, 242))
+        .draw()
+        .map_err(draw_err)
+}
+
+/// Data ranges (m) centred on `centre` that hold a box of half-sizes `half` (m) and fill a
+/// plotting area of `px` pixels with the same number of pixels per metre along x and y.
+pub(crate) fn equal_ranges(px: (u32, u32), centre: [f64; 2], half: [f64; 2]) -> ((f64, f64), (f64, f64)) {
+    let (pw, ph) = (px.0.max(1) as f64, px.1.max(1) as f64);
+    let scale = (pw / (2.0 * half[0].max(1e-9))).min(ph / (2.0 * half[1].max(1e-9)));
+    let (hx, hy) = (0.5 * pw / scale, 0.5 * ph / scale);
+    (
+        (centre[0] - hx, centre[0] + hx),
+        (centre[1] - hy, centre[1] + hy),
+    )
+}
+
 /// An unfilled style: lines of `colour`, `width` pixels wide.
-fn stroke(colour: RGBColor, width: u32) -> ShapeStyle {
+pub(crate) fn stroke(colour: RGBColor, width: u32) -> ShapeStyle {
     ShapeStyle {
         color: colour.to_rgba(),
         filled: false,
@@ -382,8 +392,25 @@ fn stroke(colour: RGBColor, width: u32) -> ShapeStyle {
     }
 }
 
+/// A wheel heading θ (rad) as the figures draw it: an arrow of length 0.8·d (m) through the module
+/// centre `c` (m) with its head towards θ, its stroke width scaled with the module's size on screen
+/// (`module_px`, pixels per d).
+pub(crate) fn wheel_arrow<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    c: [f64; 2],
+    theta: f64,
+    d: f64,
+    module_px: f64,
+) -> Result<(), PlotError> {
+    let arrow_w = (module_px / 45.0).round().clamp(1.0, 3.0) as u32;
+    let half = ARROW_LEN * d / 2.0;
+    let u = [theta.cos(), theta.sin()];
+    let (shaft, head) = arrow(c, u, -half, half, 0.17 * d, 0.075 * d);
+    draw_arrow(chart, shaft, head, stroke(ARROW, arrow_w))
+}
+
 /// An arrow: its shaft stroked in `style`, its head filled in the same colour.
-fn draw_arrow<DB: DrawingBackend>(
+pub(crate) fn draw_arrow<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     shaft: Pts,
     head: Pts,
@@ -424,12 +451,12 @@ fn contour(c: [f64; 2], d: f64) -> Vec<(f64, f64)> {
 }
 
 /// A polyline or polygon in data coordinates, metres.
-type Pts = Vec<(f64, f64)>;
+pub(crate) type Pts = Vec<(f64, f64)>;
 
 /// An arrow along unit direction `u` from `c + from·u` to `c + to·u` (metres): the shaft, which
 /// stops at the base of the head, and the head triangle of length `head_len` and half-width
 /// `head_half`.
-fn arrow(
+pub(crate) fn arrow(
     c: [f64; 2],
     u: [f64; 2],
     from: f64,
@@ -478,7 +505,7 @@ fn caption_lines(f: &Formation, caption: &Caption) -> Vec<String> {
 }
 
 /// A number with about six significant digits; scientific notation when very large or small.
-pub(super) fn fmt_num(v: f64) -> String {
+pub(crate) fn fmt_num(v: f64) -> String {
     if v.is_nan() {
         return "NaN".into();
     }
@@ -506,14 +533,14 @@ pub(super) fn fmt_num(v: f64) -> String {
 }
 
 /// Decimals needed to print ticks spaced at least `step` metres apart.
-fn tick_decimals(step: f64) -> usize {
+pub(crate) fn tick_decimals(step: f64) -> usize {
     if !(step.is_finite() && step > 0.0) {
         return 2;
     }
     (-step.log10()).ceil().clamp(0.0, 9.0) as usize
 }
 
-fn fmt_tick(v: f64, decimals: usize) -> String {
+pub(crate) fn fmt_tick(v: f64, decimals: usize) -> String {
     let s = format!("{v:.decimals$}");
     match s.strip_prefix('-') {
         Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),

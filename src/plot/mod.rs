@@ -6,7 +6,7 @@
 //! Text uses the DejaVu Sans font bundled by the `dejavu` crate, registered once on first use.
 //! Files are written atomically (temporary file beside the target, then rename).
 
-mod drawing;
+pub(crate) mod drawing;
 pub mod series;
 pub mod simulation;
 

@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use plotters::coord::Shift;
+use plotters::element::ComposedElement;
 use plotters::prelude::*;
 
 use super::{PlotError, Render};
@@ -32,6 +33,43 @@ pub fn colour(k: usize) -> RGBColor {
     PALETTE[k % PALETTE.len()]
 }
 
+/// Shape of the point markers on a series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MarkerShape {
+    /// A filled circle.
+    Circle,
+    /// A filled triangle.
+    Triangle,
+    /// A cross.
+    Cross,
+    /// An open square.
+    Square,
+}
+
+impl MarkerShape {
+    /// Shape `k` of the four, cycling.
+    pub fn nth(k: usize) -> MarkerShape {
+        [
+            MarkerShape::Circle,
+            MarkerShape::Triangle,
+            MarkerShape::Cross,
+            MarkerShape::Square,
+        ][k % 4]
+    }
+}
+
+/// Point markers on a series: one every `every` points, the first at index `phase`, so that
+/// curves lying on each other stay distinguishable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Markers {
+    /// Marker shape.
+    pub shape: MarkerShape,
+    /// Points between two markers (≥ 1).
+    pub every: usize,
+    /// Index of the first marked point.
+    pub phase: usize,
+}
+
 /// One line of a panel.
 #[derive(Debug, Clone)]
 pub struct Series {
@@ -45,6 +83,8 @@ pub struct Series {
     pub dashed: bool,
     /// Stroke width, pixels.
     pub width: u32,
+    /// Point markers along the line (none: a plain line).
+    pub markers: Option<Markers>,
 }
 
 impl Series {
@@ -56,6 +96,7 @@ impl Series {
             colour,
             dashed: false,
             width: 2,
+            markers: None,
         }
     }
 
@@ -83,6 +124,8 @@ pub struct Panel {
     pub outlines: Vec<(Vec<(f64, f64)>, RGBColor)>,
     /// Same scale on both axes (XY paths).
     pub equal_axes: bool,
+    /// A fixed y range (low, high) in the panel's units instead of the data range.
+    pub y_range: Option<(f64, f64)>,
 }
 
 /// A figure: a title and panels in a grid (row-major).
@@ -171,6 +214,9 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
 ) -> Result<(), PlotError> {
     let (mut xr, mut yr) = bounds(panel);
+    if let Some(r) = panel.y_range {
+        yr = r;
+    }
     let (label_x, label_y) = (45u32, 70u32);
     if panel.equal_axes {
         let (w, h) = area.dim_in_pixel();
@@ -226,13 +272,22 @@ fn draw_panel<DB: DrawingBackend>(
         if !s.label.is_empty() {
             any_label = true;
             let dashed = s.dashed;
+            let shape = s.markers.map(|m| m.shape);
             drawn.label(&s.label).legend(move |(x, y)| {
-                if dashed {
-                    PathElement::new(vec![(x, y), (x + 8, y)], c.stroke_width(w))
-                } else {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(w))
-                }
+                let len = if dashed { 8 } else { 20 };
+                let line = PathElement::new(vec![(-10, 0), (len - 10, 0)], c.stroke_width(w));
+                marker_element((x + 10, y), shape, c) + line
             });
+        }
+        if let Some(m) = s.markers {
+            let every = m.every.max(1);
+            let marked = s
+                .points
+                .iter()
+                .skip(m.phase % every)
+                .step_by(every)
+                .map(|&p| marker_element(p, Some(m.shape), c));
+            chart.draw_series(marked).map_err(draw_err)?;
         }
     }
     if any_label {
@@ -246,6 +301,49 @@ fn draw_panel<DB: DrawingBackend>(
             .map_err(draw_err)?;
     }
     Ok(())
+}
+
+/// The outline of a marker of `shape` in pixels around its centre (y down), about 9 px across.
+fn marker_polygon(shape: MarkerShape) -> Vec<(i32, i32)> {
+    match shape {
+        MarkerShape::Circle => (0..8)
+            .map(|k| {
+                let a = (k as f64 + 0.5) * std::f64::consts::FRAC_PI_4;
+                ((4.5 * a.cos()).round() as i32, (4.5 * a.sin()).round() as i32)
+            })
+            .collect(),
+        MarkerShape::Triangle => vec![(0, -5), (5, 4), (-5, 4)],
+        MarkerShape::Square => vec![(-4, -4), (4, -4), (4, 4), (-4, 4)],
+        MarkerShape::Cross => vec![
+            (-1, -5),
+            (1, -5),
+            (1, -1),
+            (5, -1),
+            (5, 1),
+            (1, 1),
+            (1, 5),
+            (-1, 5),
+            (-1, 1),
+            (-5, 1),
+            (-5, -1),
+            (-1, -1),
+        ],
+    }
+}
+
+/// A filled marker of `shape` (none: an invisible one) in `colour` centred at `at`.
+fn marker_element<C, DB: DrawingBackend>(
+    at: C,
+    shape: Option<MarkerShape>,
+    colour: RGBColor,
+) -> ComposedElement<C, DB, Polygon<(i32, i32)>, Polygon<(i32, i32)>> {
+    let (pts, style) = match shape {
+        Some(m) => (marker_polygon(m), colour.filled()),
+        None => (vec![(0, 0)], colour.mix(0.0).filled()),
+    };
+    // An empty element composed with one polygon is not nameable outside plotters; with two it is.
+    let anchor = Polygon::new(vec![(0, 0)], colour.mix(0.0).filled());
+    EmptyElement::at(at) + anchor + Polygon::new(pts, style)
 }
 
 /// The 24-gon contour (face-to-face diameter `d`, metres) of a module centred at `c`, rotated by `psi`.

@@ -2,7 +2,7 @@
 
 use plotters::style::RGBColor;
 
-use super::series::{colour, module_outline, Grid, Panel, Series};
+use super::series::{colour, module_outline, Grid, MarkerShape, Markers, Panel, Series};
 use crate::kinematics::structure_to_world;
 use crate::sim::compare::ConfigurationRow;
 use crate::sim::energy_check::EnergyCheck;
@@ -233,14 +233,47 @@ fn wheel_panel(trace: &SimTrace, max_wheel_speed: f64) -> Panel {
     wheels
 }
 
+/// Relative spread (max − min) / max of the energy rate over directions at or below which a curve
+/// is called isotropic and drawn flat: round-off in an isotropic translational block is ~1e-15
+/// relative, and 1 ppm of the level is far below one pixel.
+pub const ISOTROPY_TOLERANCE: f64 = 1e-6;
+
+/// The level of `curve` (its largest y) when the spread of its y values is at most
+/// [`ISOTROPY_TOLERANCE`] of it; `None` for an anisotropic or empty curve.
+pub fn isotropic_level(curve: &[(f64, f64)]) -> Option<f64> {
+    let (lo, hi) = curve
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+    (hi.is_finite() && lo.is_finite() && hi - lo <= ISOTROPY_TOLERANCE * hi.abs()).then_some(hi)
+}
+
+/// How row `k` of an energy figure is drawn: the reference (k = 0) wide and solid under the
+/// others; the others thinner with markers (staggered so coinciding curves stay visible),
+/// dashed when their headings are the reference's.
+fn styled(series: Series, k: usize, same: bool) -> Series {
+    if k == 0 {
+        return Series { width: 4, ..series };
+    }
+    let every = (series.points.len() / 12).max(1);
+    Series {
+        dashed: same,
+        markers: Some(Markers {
+            shape: MarkerShape::nth(k - 1),
+            every,
+            phase: (k * every) / 5,
+        }),
+        ..series
+    }
+}
+
 /// Two panels for heading configurations: cumulative energy on the task (rows with a trace) and
 /// the translation energy rate at unit speed against direction (the worst case is what the
-/// optimum bounds).
-fn energy_grid<'a>(
-    title: String,
-    rows: impl IntoIterator<Item = (&'a ConfigurationRow, RGBColor)>,
-    dt: f64,
-) -> Grid {
+/// optimum bounds). The first row is the reference: rows with its headings are labelled
+/// "= reference" and drawn dashed; when every direction curve is isotropic the panel shows one
+/// flat level on [0, 1.25 × level] and says so instead of magnifying round-off.
+fn energy_grid(title: String, rows: &[(&ConfigurationRow, RGBColor)], dt: f64) -> Grid {
     let mut energy = Panel {
         title: "cumulative energy on the task".into(),
         x_label: "t (s)".into(),
@@ -253,20 +286,34 @@ fn energy_grid<'a>(
         y_label: "Σω² per (m/s)²".into(),
         ..Panel::default()
     };
-    for (row, c) in rows {
-        let name = &row.configuration.name;
-        if let Some(trace) = &row.trace {
-            energy.series.push(Series::solid(
-                format!("{name} (E = {:.1})", row.report.energy),
-                cumulative_energy(trace, dt),
-                c,
-            ));
+    let reference = rows.first().map(|(r, _)| &r.configuration);
+    let mut levels = Vec::new();
+    for (k, &(row, c)) in rows.iter().enumerate() {
+        let same = k > 0
+            && reference.is_some_and(|r| {
+                crate::sim::compare::same_headings(&r.headings, &row.configuration.headings)
+            });
+        let mut name = row.configuration.name.clone();
+        if let (true, Some(r)) = (same, reference) {
+            name.push_str(&format!(" (= {})", r.name));
         }
-        sweep.series.push(Series::solid(
-            name.clone(),
-            direction_curve(&row.structure),
-            c,
-        ));
+        if let Some(trace) = &row.trace {
+            let label = format!("{name} (E = {:.1})", row.report.energy);
+            let s = Series::solid(label, cumulative_energy(trace, dt), c);
+            energy.series.push(styled(s, k, same));
+        }
+        let curve = direction_curve(&row.structure);
+        let level = isotropic_level(&curve);
+        levels.push(level);
+        if level.is_some() {
+            name.push_str(" (isotropic)");
+        }
+        sweep.series.push(styled(Series::solid(name, curve, c), k, same));
+    }
+    let flat: Option<Vec<f64>> = levels.into_iter().collect();
+    if let Some(top) = flat.and_then(|l| l.into_iter().reduce(f64::max)) {
+        sweep.title = format!("isotropic: Σω² = {top:.1} per (m/s)² in every direction");
+        sweep.y_range = Some((0.0, 1.25 * top));
     }
     Grid {
         title,
@@ -276,26 +323,36 @@ fn energy_grid<'a>(
     }
 }
 
-/// The `compare` figure: [`energy_grid`] of every configuration.
+/// The `compare` figure: [`energy_grid`] of every configuration, the one named "optimized" (if
+/// any) as the reference.
 pub fn comparison_grid(title: &str, rows: &[ConfigurationRow], dt: f64) -> Grid {
-    energy_grid(
-        title.to_string(),
-        rows.iter().enumerate().map(|(k, r)| (r, colour(k))),
-        dt,
-    )
+    let mut coloured: Vec<(&ConfigurationRow, RGBColor)> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| (r, colour(k)))
+        .collect();
+    if let Some(k) = coloured
+        .iter()
+        .position(|(r, _)| r.configuration.name == "optimized")
+    {
+        let opt = coloured.remove(k);
+        coloured.insert(0, opt);
+    }
+    energy_grid(title.to_string(), &coloured, dt)
 }
 
 /// The energy-check figure of `optimize`: [`energy_grid`] of the optimal headings and the baseline.
 pub fn energy_check_grid(name: &str, check: &EnergyCheck) -> Grid {
-    let rows = std::iter::once((&check.optimal, colour(3)))
-        .chain(check.baseline.as_ref().map(|b| (b, colour(0))));
+    let rows: Vec<_> = std::iter::once((&check.optimal, colour(3)))
+        .chain(check.baseline.as_ref().map(|b| (b, colour(0))))
+        .collect();
     energy_grid(
         format!(
             "{name}: energy check ({}, {})",
             check.level.name(),
             check.trajectory.name()
         ),
-        rows,
+        &rows,
         check.settings.dt,
     )
 }

@@ -2,7 +2,7 @@
 //! the 0.25 m circle from an offset.
 
 use super::{mm_deg, offset_text, param, step, Context, ErrorRow, ReproduceError, Section};
-use crate::sim::{simulate_module, ModuleSettings};
+use crate::sim::{simulate_module, ErrorStats, ModuleSettings};
 use crate::trajectory::Trajectory;
 
 /// Runs the section.
@@ -17,19 +17,25 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     };
     let (rep, trace) = simulate_module(&circle, &config).map_err(step("case 1"))?;
     let fig = sec.figure(&ctx.settings.out, "case1.png");
-    crate::aggregate::plot::module_tracking_grid(
-        "Case 1: one module tracks a 0.25 m circle",
-        trace.as_ref().expect("recorded"),
-    )
-    .save(&fig)
-    .map_err(step("case 1 figure"))?;
-    let row = ErrorRow {
-        case: "Case 1: one module, 0.25 m circle (after the first 20 %)".into(),
-        rms: [rep.rms_error.x, rep.rms_error.y, rep.rms_error.heading],
-        max: [rep.max_error.x, rep.max_error.y, rep.max_error.heading],
+    let trace = trace.as_ref().ok_or_else(|| ReproduceError::Step {
+        step: "case 1",
+        message: "the module run recorded no trace".into(),
+    })?;
+    crate::aggregate::plot::module_tracking_grid("Case 1: one module tracks a 0.25 m circle", trace)
+        .save(&fig)
+        .map_err(step("case 1 figure"))?;
+    // The table's statistic for every case: the whole run from t = 0.
+    let whole = ErrorStats::of_series(&trace.error, 0);
+    sec.errors.push(ErrorRow {
+        case: "Case 1: one module, 0.25 m circle".into(),
+        rms: whole.rms.into(),
+        max: whole.max.into(),
         energy: None,
-    };
-    let ([rx, ry, rh], [mx, my, mh]) = (mm_deg(row.rms), mm_deg(row.max));
+    });
+    let ([rx, ry, rh], [mx, my, mh]) = (
+        mm_deg(rep.rms_error.into()),
+        mm_deg(rep.max_error.into()),
+    );
     sec.body = format!(
         "A lone module (unicycle: wheel speed and steering rate, |v| ≤ 0.073 m/s) with the module \
          controller (Kanayama's tracking law, errors taken in the module's own frame) starts {} off \
@@ -42,6 +48,5 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
         rep.delay * 1e3,
         rep.final_error.x.hypot(rep.final_error.y),
     );
-    sec.errors.push(row);
     Ok(sec)
 }

@@ -28,7 +28,8 @@ fn body(report: &AggregateReport, modules: usize, object: &Object) -> String {
          the structure carries {} kg along the figure-eight. Stages: {}\
          minimum clearance between bodies not docked to each other: {:.2} mm (at t = {:.1} s, {} / {}); \
          overlap-free: {}. Transport RMS error {:.3} mm, {:.3} mm, {:.3}°, energy {:.2} rad²/s.\n\n\
-         ![paths](case3-paths.png)\n\n![animation](case3.gif)\n\n",
+         ![paths](case3-paths.png)\n\nEvery module's position and wheel heading over time (paper \
+         Fig. 7b):\n\n![states](case3-states.png)\n\n![animation](case3.gif)\n\n",
         modules,
         object.spec(),
         r.caged,
@@ -73,6 +74,10 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     let paths = sec.figure(&ctx.settings.out, "case3-paths.png");
     aplot::paths_grid(&outcome, &trajectory)
         .save(&paths)
+        .map_err(step("case 3 figure"))?;
+    let states = sec.figure(&ctx.settings.out, "case3-states.png");
+    aplot::states_grid(&outcome)
+        .save(&states)
         .map_err(step("case 3 figure"))?;
     let gif = sec.figure(&ctx.settings.out, "case3.gif");
     let frames = if ctx.settings.quick { 40 } else { 120 };

@@ -11,6 +11,11 @@ use super::{mm_deg, Context, ReproduceError, Section};
 pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     let mut sec = Section::new("Tracking errors");
     sec.body.push_str(
+        "One statistic for every row: the RMS and the maximum of the tracking error over the whole \
+         run, from t = 0 to its end, start offsets and transients included (Cases 1 and 2 start off \
+         the reference; Case 1's text above also gives the figures after its first 20 %).\n\n",
+    );
+    sec.body.push_str(
         "| case | RMS x (mm) | RMS y (mm) | RMS heading (deg) | max x (mm) | max y (mm) | max heading (deg) | energy (rad²/s) |\n\
          |---|---|---|---|---|---|---|---|\n",
     );

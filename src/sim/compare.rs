@@ -39,6 +39,33 @@ pub fn tangential(positions: &[[f64; 2]]) -> Vec<f64> {
     headings
 }
 
+/// Headings closer than this (rad, modulo π) count as the same configuration: θ and θ + π give
+/// the same M up to a row sign, and the optimizer's output agrees with a closed form to ~1e-15.
+pub const SAME_HEADINGS_TOLERANCE: f64 = 1e-9;
+
+/// Whether `a` and `b` are the same configuration: equal length and every heading within
+/// [`SAME_HEADINGS_TOLERANCE`] rad of the other's, modulo π.
+pub fn same_headings(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            let d = (x - y).rem_euclid(PI);
+            d.min(PI - d) <= SAME_HEADINGS_TOLERANCE
+        })
+}
+
+/// Names of the rows other than `reference` whose headings are `reference`'s (in row order);
+/// empty when no row is named `reference`.
+pub fn duplicates_of<'a>(rows: &'a [ConfigurationRow], reference: &str) -> Vec<&'a str> {
+    let Some(r) = rows.iter().find(|r| r.configuration.name == reference) else {
+        return Vec::new();
+    };
+    rows.iter()
+        .filter(|o| o.configuration.name != reference)
+        .filter(|o| same_headings(&o.configuration.headings, &r.configuration.headings))
+        .map(|o| o.configuration.name.as_str())
+        .collect()
+}
+
 /// The hand-designed alternatives: tangential, all parallel with every third wheel turned 90°,
 /// alternating 0/90°, and uniformly random in [0, π) from `seed`.
 pub fn alternatives(positions: &[[f64; 2]], seed: u64) -> Vec<Configuration> {
@@ -163,6 +190,39 @@ mod tests {
             assert!((r[0] * th.cos() + r[1] * th.sin()).abs() < 1e-15);
         }
         assert_eq!(t[3], 0.0);
+    }
+
+    #[test]
+    fn same_headings_is_modulo_pi_and_duplicates_are_found() {
+        assert!(same_headings(&[0.1, 3.0], &[0.1 + PI, 3.0 - PI]));
+        assert!(same_headings(&[0.0], &[PI - 1e-12]));
+        assert!(!same_headings(&[0.1, 3.0], &[0.1, 3.0 + 1e-6]));
+        assert!(!same_headings(&[0.1], &[0.1, 0.2]));
+        let pos = [[0.1, 0.0], [-0.05, 0.0866], [-0.05, -0.0866]];
+        let t = tangential(&pos);
+        let configs = vec![
+            Configuration {
+                name: "optimized".into(),
+                headings: t.iter().map(|h| h + PI).collect(),
+            },
+            Configuration {
+                name: "tangential".into(),
+                headings: t.clone(),
+            },
+            Configuration {
+                name: "other".into(),
+                headings: vec![0.0, 1.0, 2.0],
+            },
+        ];
+        let cfg = SimSettings {
+            duration: 1.0,
+            record: false,
+            ..SimSettings::default()
+        };
+        let tr = Trajectory::parse("circle").unwrap();
+        let (rows, _) = compare(&pos, 0.028, configs, &tr, &cfg).unwrap();
+        assert_eq!(duplicates_of(&rows, "optimized"), ["tangential"]);
+        assert!(duplicates_of(&rows, "missing").is_empty());
     }
 
     #[test]

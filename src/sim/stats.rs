@@ -109,6 +109,16 @@ impl ErrorStats {
         }
     }
 
+    /// The summary of a recorded series of per-step errors (m, m, rad) over the steps
+    /// k ≥ `window_start`, its last entry taken as the final error.
+    pub fn of_series(errors: &[[f64; 3]], window_start: usize) -> ErrorSummary {
+        let mut stats = ErrorStats::new(window_start);
+        for (k, e) in errors.iter().enumerate() {
+            stats.add(k, *e);
+        }
+        stats.finish(errors.last().copied().unwrap_or([0.0; 3]))
+    }
+
     /// The summary, with `final_error` the error after the last step (m, m, rad).
     pub fn finish(&self, final_error: [f64; 3]) -> ErrorSummary {
         let window = self.count.max(1) as f64;
@@ -125,6 +135,18 @@ impl ErrorStats {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_series_summary_covers_its_window_and_ends_at_its_last_entry() {
+        let errors = [[3.0, 0.0, 0.0], [1.0, -2.0, 0.5], [-1.0, 2.0, 0.0]];
+        let whole = ErrorStats::of_series(&errors, 0);
+        assert_eq!(whole.max, DofError::from([3.0, 2.0, 0.5]));
+        assert!((whole.rms.x - (11.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        let late = ErrorStats::of_series(&errors, 1);
+        assert_eq!(late.max, DofError::from([1.0, 2.0, 0.5]));
+        assert_eq!(late.final_error, DofError::from([1.0, 2.0, 0.0]));
+        assert_eq!(late.initial.x, 3.0);
+    }
 
     #[test]
     fn the_window_leaves_out_the_first_steps_but_not_the_initial_error() {

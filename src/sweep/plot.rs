@@ -6,6 +6,10 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use crate::plot::drawing::{equal_ranges, wheel_arrow, Chart};
+use crate::plot::series::module_outline;
 use crate::plot::{PlotError, Render};
 
 fn draw_err<E: std::fmt::Debug>(e: E) -> PlotError {
@@ -144,7 +148,8 @@ pub struct Shape {
     pub diameter: f64,
 }
 
-/// Draws small multiples of `shapes` (modules to scale, wheel axes as segments) to `path`.
+/// Draws small multiples of `shapes` to `path`: modules to one shared scale (with a scale bar of
+/// one module diameter in every panel), wheel headings as arrows.
 pub fn draw_shapes(shapes: &[Shape], path: &Path) -> Result<(), PlotError> {
     let cols = shapes.len().clamp(1, 4);
     let rows = shapes.len().div_ceil(cols).max(1);
@@ -166,6 +171,37 @@ impl Render for ShapesPlot<'_> {
     }
 }
 
+/// Half-width (m) of the square every best-shape panel shows: the largest shape's extent from
+/// its centroid plus 0.6 d, so that all panels share one scale.
+fn shared_half_width(shapes: &[Shape]) -> f64 {
+    shapes
+        .iter()
+        .map(|shape| {
+            let c = centroid(&shape.positions);
+            let reach = shape
+                .positions
+                .iter()
+                .map(|p| (p[0] - c[0]).abs().max((p[1] - c[1]).abs()))
+                .fold(0.0f64, f64::max);
+            reach + 0.6 * shape.diameter
+        })
+        .fold(0.0f64, f64::max)
+        .max(1e-3)
+}
+
+fn centroid(positions: &[[f64; 2]]) -> [f64; 2] {
+    let n = positions.len().max(1) as f64;
+    [
+        positions.iter().map(|p| p[0]).sum::<f64>() / n,
+        positions.iter().map(|p| p[1]).sum::<f64>() / n,
+    ]
+}
+
+/// Height of a best-shape panel's title band, pixels.
+const SHAPE_TITLE: u32 = 22;
+/// Margin around a best-shape panel's drawing, pixels.
+const SHAPE_MARGIN: u32 = 8;
+
 fn render_shapes<DB: DrawingBackend>(
     shapes: &[Shape],
     rows: usize,
@@ -174,52 +210,91 @@ fn render_shapes<DB: DrawingBackend>(
 ) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(draw_err)?;
     let panels = root.split_evenly((rows, cols));
-    let blue = RGBColor(60, 90, 170);
+    let half = shared_half_width(shapes);
     for (shape, area) in shapes.iter().zip(panels.iter()) {
-        let d = shape.diameter;
-        let n = shape.positions.len().max(1) as f64;
-        let cx = shape.positions.iter().map(|p| p[0]).sum::<f64>() / n;
-        let cy = shape.positions.iter().map(|p| p[1]).sum::<f64>() / n;
-        let half = shape
-            .positions
-            .iter()
-            .map(|p| (p[0] - cx).abs().max((p[1] - cy).abs()))
-            .fold(0.0f64, f64::max)
-            + 0.6 * d;
-        let mut chart = ChartBuilder::on(area)
-            .caption(&shape.title, ("sans-serif", 13))
-            .margin(8)
-            .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))
+        let (title, body) = area.split_vertically(SHAPE_TITLE);
+        let (w, h) = body.dim_in_pixel();
+        title
+            .draw(&Text::new(
+                shape.title.clone(),
+                ((w / 2) as i32, (SHAPE_TITLE / 2 + 2) as i32),
+                ("sans-serif", 13)
+                    .into_font()
+                    .color(&BLACK)
+                    .pos(Pos::new(HPos::Center, VPos::Center)),
+            ))
             .map_err(draw_err)?;
-        for p in &shape.positions {
-            let contour: Vec<(f64, f64)> = (0..24)
-                .map(|k| {
-                    let a = (k as f64 + 0.5) * std::f64::consts::PI / 12.0;
-                    (p[0] + 0.5 * d * a.cos(), p[1] + 0.5 * d * a.sin())
-                })
-                .collect();
-            chart
-                .draw_series(std::iter::once(Polygon::new(
-                    contour.clone(),
-                    RGBColor(225, 230, 240).filled(),
-                )))
-                .map_err(draw_err)?;
-            let mut closed = contour;
-            closed.push(closed[0]);
-            chart
-                .draw_series(std::iter::once(PathElement::new(closed, blue)))
-                .map_err(draw_err)?;
-        }
-        for (p, t) in shape.positions.iter().zip(&shape.headings) {
-            let (s, c) = t.sin_cos();
-            let l = 0.38 * d;
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(p[0] - l * c, p[1] - l * s), (p[0] + l * c, p[1] + l * s)],
-                    RED.stroke_width(2),
-                )))
-                .map_err(draw_err)?;
-        }
+        let px = (w.saturating_sub(2 * SHAPE_MARGIN), h.saturating_sub(2 * SHAPE_MARGIN));
+        let (xr, yr) = equal_ranges(px, centroid(&shape.positions), [half, half]);
+        let mut chart = ChartBuilder::on(&body)
+            .margin(SHAPE_MARGIN)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(draw_err)?;
+        draw_shape(&mut chart, shape, px.0 as f64 / (xr.1 - xr.0))?;
+        scale_bar(&mut chart, xr, yr, shape.diameter)?;
     }
+    Ok(())
+}
+
+/// One shape: module contours to scale and wheel headings as arrows (the convention of `plot`);
+/// `px_per_m` is the shared scale.
+fn draw_shape<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    shape: &Shape,
+    px_per_m: f64,
+) -> Result<(), PlotError> {
+    let d = shape.diameter;
+    let blue = RGBColor(60, 90, 170);
+    for p in &shape.positions {
+        let contour = module_outline((p[0], p[1]), d, 0.0);
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                contour.clone(),
+                RGBColor(225, 230, 240).filled(),
+            )))
+            .map_err(draw_err)?;
+        let mut closed = contour;
+        closed.push(closed[0]);
+        chart
+            .draw_series(std::iter::once(PathElement::new(closed, blue)))
+            .map_err(draw_err)?;
+    }
+    for (p, t) in shape.positions.iter().zip(&shape.headings) {
+        wheel_arrow(chart, *p, *t, d, d * px_per_m)?;
+    }
+    Ok(())
+}
+
+/// A scale bar one module diameter `d` long (m) in the lower left corner of the view, labelled.
+fn scale_bar<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    xr: (f64, f64),
+    yr: (f64, f64),
+    d: f64,
+) -> Result<(), PlotError> {
+    let x0 = xr.0 + 0.05 * (xr.1 - xr.0);
+    let y0 = yr.0 + 0.05 * (yr.1 - yr.0);
+    let tick = 0.015 * (yr.1 - yr.0);
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            vec![
+                (x0, y0 + tick),
+                (x0, y0),
+                (x0 + d, y0),
+                (x0 + d, y0 + tick),
+            ],
+            BLACK.stroke_width(2),
+        )))
+        .map_err(draw_err)?;
+    chart
+        .draw_series(std::iter::once(Text::new(
+            format!("{} m", crate::plot::drawing::fmt_num(d)),
+            (x0 + d + 0.02 * (xr.1 - xr.0), y0),
+            ("sans-serif", 12)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Left, VPos::Center)),
+        )))
+        .map_err(draw_err)?;
     Ok(())
 }
