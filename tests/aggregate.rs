@@ -173,6 +173,7 @@ fn aggregate_hexagon_writes_report_timeline_figures_and_animation() {
             "paths.png",
             "paths.svg",
             "report.json",
+            "states.png",
             "timeline.json"
         ]
     );

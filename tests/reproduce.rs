@@ -80,7 +80,27 @@ fn reproduce_quick_writes_the_report_and_every_linked_figure() {
     };
     assert!(rms(0) < rms(1) && rms(1) < rms(2));
     energy_under_physics(&summary, &report);
+    case3_states_and_one_error_statistic(&summary, &report);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Case 3 links the paper's Fig. 7b, and the tracking-error table says its statistic and uses it
+/// for every row: over the whole run, so Case 1's maximum includes its 50 mm start offset.
+fn case3_states_and_one_error_statistic(summary: &serde_json::Value, report: &str) {
+    assert!(report.contains("](case3-states.png)"), "no Fig. 7b");
+    let table = &report[report.find("## Tracking errors").unwrap()..];
+    assert!(
+        table.contains("One statistic for every row") && table.contains("whole run"),
+        "the table does not say its statistic"
+    );
+    let rows = summary["tracking_errors"].as_array().unwrap();
+    assert!(rows.len() >= 4);
+    let max_x = rows[0]["max_error"][0].as_f64().unwrap();
+    assert!(
+        rows[0]["case"].as_str().unwrap().starts_with("Case 1") && max_x >= 0.05 - 1e-9,
+        "Case 1's row is not over the whole run: max x error {max_x} m < its 0.05 m offset"
+    );
+    assert!(rows.iter().all(|r| !r["case"].as_str().unwrap().contains("20 %")));
 }
 
 /// Every number of `v` (recursively) is finite; returns how many there were.

@@ -264,9 +264,11 @@ fn view_of(pts: impl Iterator<Item = [f64; 2]>, d: f64) -> View {
 
 /// What a frame shows: the centre (m) and the half-sizes (m) that must be visible.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct View {
-    centre: [f64; 2],
-    half: [f64; 2],
+pub(super) struct View {
+    /// Centre of the view, m.
+    pub(super) centre: [f64; 2],
+    /// Half-width and half-height that must be visible, m.
+    pub(super) half: [f64; 2],
 }
 
 /// Every module centre and object outline point of `frames`.
@@ -284,7 +286,7 @@ fn world_view(outcome: &Outcome) -> View {
 }
 
 /// The view of frame `k` alone, so a snapshot of the assembled structure frames it.
-fn frame_view(tl: &Timeline, k: usize) -> View {
+pub(super) fn frame_view(tl: &Timeline, k: usize) -> View {
     view_of(frame_points(tl, &tl.frames[k..=k]), tl.diameter)
 }
 
@@ -500,14 +502,18 @@ pub fn states_grid(outcome: &Outcome) -> Grid {
         .collect();
     Grid {
         title: format!(
-            "{}: module positions and wheel headings over time (paper Fig. 7b); {}",
-            r.formation,
-            stages.join(", ")
+            "{}: module positions and wheel headings over time (paper Fig. 7b)",
+            r.formation
         ),
         cols: 1,
         panel_size: (1000, 320),
         panels: vec![
-            state_panel(outcome, 0, "x position", "x (m)"),
+            state_panel(
+                outcome,
+                0,
+                &format!("x position; stages (dashed): {}", stages.join(", ")),
+                "x (m)",
+            ),
             state_panel(outcome, 1, "y position", "y (m)"),
             state_panel(outcome, 2, "wheel heading", "θ (deg)"),
         ],

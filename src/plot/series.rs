@@ -387,6 +387,7 @@ mod tests {
                     ],
                     outlines: vec![(module_outline((0.0, 0.0), 0.1, 0.0), colour(7))],
                     equal_axes: true,
+                    ..Panel::default()
                 },
                 Panel {
                     title: "flat".into(),
@@ -419,6 +420,38 @@ mod tests {
         }
         // 3 panels in 2 columns: 2 rows.
         assert_eq!(grid().size(), (800, 640));
+    }
+
+    #[test]
+    fn markers_are_drawn_every_k_points_and_in_the_legend() {
+        let pts: Vec<(f64, f64)> = (0..40).map(|k| (k as f64, 1.0)).collect();
+        let count = |markers: Option<Markers>| {
+            let g = Grid {
+                title: "m".into(),
+                cols: 1,
+                panel_size: (400, 300),
+                panels: vec![Panel {
+                    series: vec![Series {
+                        markers,
+                        ..Series::solid("s", pts.clone(), colour(0))
+                    }],
+                    y_range: Some((0.0, 2.0)),
+                    ..Panel::default()
+                }],
+            };
+            g.svg().unwrap().matches("<polygon").count()
+        };
+        let plain = count(None);
+        let every = |k| {
+            Some(Markers {
+                shape: MarkerShape::nth(1),
+                every: k,
+                phase: 0,
+            })
+        };
+        // 40 points every 10: 4 markers, plus one in the legend.
+        assert_eq!(count(every(10)) - plain, 4 + 1);
+        assert_eq!(count(every(5)) - plain, 8 + 1);
     }
 
     #[test]

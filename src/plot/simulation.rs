@@ -369,3 +369,85 @@ fn direction_curve(structure: &Structure) -> Vec<(f64, f64)> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::compare::{run_configuration, tangential, Configuration};
+    use crate::sim::SimSettings;
+    use crate::trajectory::Trajectory;
+
+    /// A 2 s run of `headings` on the six-module ring (radius d) as a comparison row.
+    fn row(name: &str, headings: Vec<f64>) -> ConfigurationRow {
+        let pos: Vec<[f64; 2]> = (0..6)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::FRAC_PI_3;
+                [0.1 * a.cos(), 0.1 * a.sin()]
+            })
+            .collect();
+        let structure = Structure::new(&pos, &headings, 0.028).unwrap();
+        let settings = SimSettings {
+            duration: 2.0,
+            ..SimSettings::default()
+        };
+        let tr = Trajectory::parse("figure8").unwrap();
+        let configuration = Configuration {
+            name: name.into(),
+            headings,
+        };
+        run_configuration(configuration, structure, &tr, &settings).unwrap()
+    }
+
+    fn ring_tangential() -> Vec<f64> {
+        let pos: Vec<[f64; 2]> = (0..6)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::FRAC_PI_3;
+                [0.1 * a.cos(), 0.1 * a.sin()]
+            })
+            .collect();
+        tangential(&pos)
+    }
+
+    #[test]
+    fn an_isotropic_direction_panel_is_flat_on_a_sensible_range_and_says_so() {
+        let t = ring_tangential();
+        let shifted: Vec<f64> = t.iter().map(|h| h + std::f64::consts::PI).collect();
+        let rows = [row("optimized", t), row("tangential", shifted)];
+        let grid = comparison_grid("ring", &rows, 0.01);
+        let sweep = &grid.panels[1];
+        let level = 6.0 / (2.0 * 0.028 * 0.028);
+        let (lo, hi) = sweep.y_range.expect("a fixed range for a flat panel");
+        assert_eq!(lo, 0.0);
+        assert!((hi / (1.25 * level) - 1.0).abs() < 1e-9, "{hi}");
+        assert!(sweep.title.contains("isotropic"), "{}", sweep.title);
+        // The second configuration is the first one modulo π: labelled and drawn dashed.
+        let second = &sweep.series[1];
+        assert!(second.label.contains("(= optimized)"), "{}", second.label);
+        assert!(second.dashed && second.markers.is_some());
+        assert!(!sweep.series[0].dashed && sweep.series[0].width > second.width);
+        assert!(grid.svg().unwrap().contains("isotropic"));
+    }
+
+    #[test]
+    fn an_anisotropic_panel_keeps_its_data_range_and_distinct_rows_are_not_marked_equal() {
+        let alt = vec![0.0, 1.5707963, 0.0, 1.5707963, 0.0, 0.3];
+        let rows = [row("other", alt), row("optimized", ring_tangential())];
+        let grid = comparison_grid("ring", &rows, 0.01);
+        let sweep = &grid.panels[1];
+        assert_eq!(sweep.y_range, None);
+        assert!(!sweep.title.contains("isotropic"));
+        // The optimized row is drawn first (the reference), whatever the row order.
+        assert!(sweep.series[0].label.starts_with("optimized"));
+        assert!(!sweep.series[1].label.contains("(="));
+        assert!(!sweep.series[1].dashed);
+    }
+
+    #[test]
+    fn isotropy_uses_the_documented_relative_tolerance() {
+        let flat: Vec<(f64, f64)> = (0..10).map(|k| (k as f64, 3826.5 + 1e-9 * k as f64)).collect();
+        assert!(isotropic_level(&flat).is_some());
+        let wavy: Vec<(f64, f64)> = (0..10).map(|k| (k as f64, 3826.5 + 0.01 * k as f64)).collect();
+        assert_eq!(isotropic_level(&wavy), None);
+        assert_eq!(isotropic_level(&[]), None);
+    }
+}

@@ -298,3 +298,37 @@ fn scale_bar<DB: DrawingBackend>(
         .map_err(draw_err)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shape(title: &str, positions: Vec<[f64; 2]>) -> Shape {
+        let headings = vec![0.3; positions.len()];
+        Shape {
+            title: title.into(),
+            positions,
+            headings,
+            diameter: 0.1,
+        }
+    }
+
+    #[test]
+    fn best_shapes_share_one_scale_and_carry_a_scale_bar_and_arrows() {
+        let small = shape("n = 3", vec![[0.0, 0.0], [0.1, 0.0], [0.05, 0.0866]]);
+        let long = shape("n = 6", (0..6).map(|k| [0.1 * k as f64, 0.0]).collect());
+        // The line reaches 0.25 m from its centroid: every panel shows ±(0.25 + 0.06) m.
+        let half = shared_half_width(&[small.clone(), long.clone()]);
+        assert!((half - 0.31).abs() < 1e-12, "{half}");
+        assert_eq!(shared_half_width(&[long.clone(), small.clone()]), half);
+        let shapes = [small, long];
+        let svg = crate::plot::svg_string(&ShapesPlot {
+            shapes: &shapes,
+            rows: 1,
+            cols: 2,
+        })
+        .unwrap();
+        assert_eq!(svg.matches("0.1 m").count(), 2, "a scale bar per panel");
+        assert_eq!(svg.matches(r##"fill="#D94801""##).count(), 9, "an arrow per module");
+    }
+}
