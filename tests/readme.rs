@@ -184,7 +184,14 @@ fn every_readme_command_runs_in_order_with_its_documented_exit_code() {
     }
     for e in to_run {
         let (code, stdout, stderr) = run_sh(&scratch.0, &e.command);
-        let tail: String = stderr.chars().rev().take(3000).collect::<Vec<_>>().into_iter().rev().collect();
+        let tail: String = stderr
+            .chars()
+            .rev()
+            .take(3000)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect();
         assert_eq!(
             code,
             Some(e.exit),
@@ -231,11 +238,20 @@ fn formation_blocks(readme: &str) -> Vec<(usize, Value)> {
 #[test]
 fn the_schema_examples_are_valid_formations_that_match_their_names() {
     let blocks = formation_blocks(&readme());
-    assert!(blocks.len() >= 2, "found {} formation examples", blocks.len());
+    assert!(
+        blocks.len() >= 2,
+        "found {} formation examples",
+        blocks.len()
+    );
     let scratch = Scratch::new("readme-json");
     for (k, (line, v)) in blocks.iter().enumerate() {
         let file = scratch.write(&format!("example-{k}.json"), &v.to_string());
-        let run = scratch.run(&["plot", &file, "--out", &scratch.arg(&format!("example-{k}.svg"))]);
+        let run = scratch.run(&[
+            "plot",
+            &file,
+            "--out",
+            &scratch.arg(&format!("example-{k}.svg")),
+        ]);
         run.expect_code(0, &format!("README.md:{line}: the schema example"));
         let name = v["name"].as_str().unwrap_or_default();
         let shipped = crate_path("formations").join(format!("{name}.json"));
@@ -249,4 +265,35 @@ fn the_schema_examples_are_valid_formations_that_match_their_names() {
             );
         }
     }
+}
+
+/// The keys of the `[name]` table of Cargo.toml, as (key, value) text pairs.
+fn cargo_table(name: &str) -> Vec<(String, String)> {
+    let text = std::fs::read_to_string(crate_path("Cargo.toml")).unwrap();
+    let header = format!("[{name}]");
+    text.lines()
+        .skip_while(|l| l.trim() != header)
+        .skip(1)
+        .take_while(|l| !l.trim_start().starts_with('['))
+        .filter_map(|l| l.split_once('='))
+        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+        .collect()
+}
+
+#[test]
+fn release_builds_carry_no_debug_info_but_bench_and_profiling_builds_do() {
+    let debug = |table: &str| {
+        cargo_table(table)
+            .into_iter()
+            .find(|(k, _)| k == "debug")
+            .map(|(_, v)| v)
+    };
+    let release = debug("profile.release");
+    assert!(
+        matches!(release.as_deref(), None | Some("false" | "0" | "\"none\"")),
+        "[profile.release] debug = {release:?}: `cargo install` users get a binary with debug info"
+    );
+    assert_eq!(debug("profile.bench").as_deref(), Some("1"));
+    assert_eq!(debug("profile.profiling").as_deref(), Some("1"));
+    assert!(cargo_table("profile.profiling").contains(&("inherits".into(), "\"release\"".into())));
 }

@@ -100,7 +100,9 @@ fn case3_states_and_one_error_statistic(summary: &serde_json::Value, report: &st
         rows[0]["case"].as_str().unwrap().starts_with("Case 1") && max_x >= 0.05 - 1e-9,
         "Case 1's row is not over the whole run: max x error {max_x} m < its 0.05 m offset"
     );
-    assert!(rows.iter().all(|r| !r["case"].as_str().unwrap().contains("20 %")));
+    assert!(rows
+        .iter()
+        .all(|r| !r["case"].as_str().unwrap().contains("20 %")));
 }
 
 /// Every number of `v` (recursively) is finite; returns how many there were.

@@ -6,11 +6,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use plotters::style::text_anchor::{HPos, Pos, VPos};
-
 use super::{Frame, Outcome, Phase, Stage, Timeline};
+use crate::plot::drawing::{centred_title, equal_ranges, metre_mesh, wheel_arrow, Chart};
 use crate::plot::series::{colour, module_outline, Grid, Panel, Series};
-use crate::plot::drawing::{equal_ranges, metre_mesh, wheel_arrow, Chart};
 use crate::plot::{PlotError, Render};
 use crate::sim::ModuleTrace;
 use crate::trajectory::Trajectory;
@@ -360,17 +358,11 @@ fn draw_frame<DB: DrawingBackend>(
     };
     let (title_area, chart_area) = root.split_vertically(FRAME_TITLE);
     let (w, h) = chart_area.dim_in_pixel();
-    let style = ("sans-serif", 18)
-        .into_font()
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Center, VPos::Center));
-    title_area
-        .draw(&Text::new(
-            format!("{}: t = {:.1} s, {what}", outcome.report.formation, f.t),
-            ((w / 2) as i32, (FRAME_TITLE / 2 + 2) as i32),
-            style,
-        ))
-        .map_err(draw_err)?;
+    centred_title(
+        &title_area,
+        &format!("{}: t = {:.1} s, {what}", outcome.report.formation, f.t),
+        18.0,
+    )?;
     let px = (
         w.saturating_sub(2 * FRAME_MARGIN + FRAME_Y_LABELS),
         h.saturating_sub(2 * FRAME_MARGIN + FRAME_X_LABELS),
@@ -544,7 +536,11 @@ fn state_panel(outcome: &Outcome, c: usize, title: &str, y_label: &str) -> Panel
                 (f.t, y)
             })
             .collect();
-        let label = if n <= 12 { tl.ids[i].clone() } else { String::new() };
+        let label = if n <= 12 {
+            tl.ids[i].clone()
+        } else {
+            String::new()
+        };
         series.push(Series {
             width: 1,
             ..Series::solid(label, thin(pts, 1500), colour(i))

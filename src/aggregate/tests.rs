@@ -461,14 +461,20 @@ fn the_assembled_snapshot_frames_the_structure_on_metre_axes_with_heading_arrows
     let out = hexagon_run("line", 3, 0.045, &short(0.3));
     let tl = &out.timeline;
     let end = out.report.span(Stage::Reorient).unwrap().end;
-    let k = tl.frames.partition_point(|f| f.t < end).min(tl.frames.len() - 1);
+    let k = tl
+        .frames
+        .partition_point(|f| f.t < end)
+        .min(tl.frames.len() - 1);
     let view = plot::frame_view(tl, k);
     // The structure (centres ± d/2) fills at least half the view in both directions.
     let f = &tl.frames[k];
     for c in 0..2 {
-        let (lo, hi) = f.poses.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-            (lo.min(p[c]), hi.max(p[c]))
-        });
+        let (lo, hi) = f
+            .poses
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[c]), hi.max(p[c]))
+            });
         let extent = hi - lo + tl.diameter;
         assert!(
             extent >= view.half[c],
@@ -482,7 +488,10 @@ fn the_assembled_snapshot_frames_the_structure_on_metre_axes_with_heading_arrows
     plot::snapshot(&out, end, &svg_path).unwrap();
     let svg = std::fs::read_to_string(&svg_path).unwrap();
     std::fs::remove_dir_all(&dir).ok();
-    assert!(svg.contains("x [m]") && svg.contains("y [m]"), "no axis labels with units");
+    assert!(
+        svg.contains("x [m]") && svg.contains("y [m]"),
+        "no axis labels with units"
+    );
     // One arrow head (filled in the plot's arrow colour) per module.
     assert_eq!(svg.matches(r##"fill="#D94801""##).count(), f.poses.len());
 }
@@ -502,7 +511,12 @@ fn the_states_figure_has_every_module_and_continuous_headings() {
     // Headings are unwrapped: no jump of 180° or more between drawn points.
     for s in &grid.panels[2].series[..n] {
         for w in s.points.windows(2) {
-            assert!((w[1].1 - w[0].1).abs() < 180.0, "{}: jump at t = {}", s.label, w[1].0);
+            assert!(
+                (w[1].1 - w[0].1).abs() < 180.0,
+                "{}: jump at t = {}",
+                s.label,
+                w[1].0
+            );
         }
     }
     // x of module i follows its poses.

@@ -371,9 +371,32 @@ pub(crate) fn metre_mesh<DB: DrawingBackend>(
         .map_err(draw_err)
 }
 
+/// Writes `text` centred in `area` in a sans-serif font of `size` pixels.
+pub(crate) fn centred_title<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    text: &str,
+    size: f64,
+) -> Result<(), PlotError> {
+    let (w, h) = area.dim_in_pixel();
+    let style = ("sans-serif", size)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Center));
+    area.draw(&Text::new(
+        text.to_string(),
+        ((w / 2) as i32, (h / 2 + 2) as i32),
+        style,
+    ))
+    .map_err(draw_err)
+}
+
 /// Data ranges (m) centred on `centre` that hold a box of half-sizes `half` (m) and fill a
 /// plotting area of `px` pixels with the same number of pixels per metre along x and y.
-pub(crate) fn equal_ranges(px: (u32, u32), centre: [f64; 2], half: [f64; 2]) -> ((f64, f64), (f64, f64)) {
+pub(crate) fn equal_ranges(
+    px: (u32, u32),
+    centre: [f64; 2],
+    half: [f64; 2],
+) -> ((f64, f64), (f64, f64)) {
     let (pw, ph) = (px.0.max(1) as f64, px.1.max(1) as f64);
     let scale = (pw / (2.0 * half[0].max(1e-9))).min(ph / (2.0 * half[1].max(1e-9)));
     let (hx, hy) = (0.5 * pw / scale, 0.5 * ph / scale);

@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::ComposedElement;
 use plotters::prelude::*;
@@ -255,8 +256,28 @@ fn draw_panel<DB: DrawingBackend>(
             .draw_series(LineSeries::new(closed, c.mix(0.6).stroke_width(1)))
             .map_err(draw_err)?;
     }
+    let any_label = draw_lines(&mut chart, &panel.series)?;
+    if any_label {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font(("sans-serif", 12))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+/// Draws `series` (lines, dashes, markers) on `chart` and registers their legend entries;
+/// whether any series has a label.
+fn draw_lines<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    series: &[Series],
+) -> Result<bool, PlotError> {
     let mut any_label = false;
-    for s in &panel.series {
+    for s in series {
         let style = s.colour.stroke_width(s.width);
         let c = s.colour;
         let w = s.width;
@@ -290,17 +311,7 @@ fn draw_panel<DB: DrawingBackend>(
             chart.draw_series(marked).map_err(draw_err)?;
         }
     }
-    if any_label {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .label_font(("sans-serif", 12))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(draw_err)?;
-    }
-    Ok(())
+    Ok(any_label)
 }
 
 /// The outline of a marker of `shape` in pixels around its centre (y down), about 9 px across.
@@ -309,7 +320,10 @@ fn marker_polygon(shape: MarkerShape) -> Vec<(i32, i32)> {
         MarkerShape::Circle => (0..8)
             .map(|k| {
                 let a = (k as f64 + 0.5) * std::f64::consts::FRAC_PI_4;
-                ((4.5 * a.cos()).round() as i32, (4.5 * a.sin()).round() as i32)
+                (
+                    (4.5 * a.cos()).round() as i32,
+                    (4.5 * a.sin()).round() as i32,
+                )
             })
             .collect(),
         MarkerShape::Triangle => vec![(0, -5), (5, 4), (-5, 4)],

@@ -308,7 +308,9 @@ fn energy_grid(title: String, rows: &[(&ConfigurationRow, RGBColor)], dt: f64) -
         if level.is_some() {
             name.push_str(" (isotropic)");
         }
-        sweep.series.push(styled(Series::solid(name, curve, c), k, same));
+        sweep
+            .series
+            .push(styled(Series::solid(name, curve, c), k, same));
     }
     let flat: Option<Vec<f64>> = levels.into_iter().collect();
     if let Some(top) = flat.and_then(|l| l.into_iter().reduce(f64::max)) {
@@ -444,9 +446,13 @@ mod tests {
 
     #[test]
     fn isotropy_uses_the_documented_relative_tolerance() {
-        let flat: Vec<(f64, f64)> = (0..10).map(|k| (k as f64, 3826.5 + 1e-9 * k as f64)).collect();
+        let flat: Vec<(f64, f64)> = (0..10)
+            .map(|k| (k as f64, 3826.5 + 1e-9 * k as f64))
+            .collect();
         assert!(isotropic_level(&flat).is_some());
-        let wavy: Vec<(f64, f64)> = (0..10).map(|k| (k as f64, 3826.5 + 0.01 * k as f64)).collect();
+        let wavy: Vec<(f64, f64)> = (0..10)
+            .map(|k| (k as f64, 3826.5 + 0.01 * k as f64))
+            .collect();
         assert_eq!(isotropic_level(&wavy), None);
         assert_eq!(isotropic_level(&[]), None);
     }

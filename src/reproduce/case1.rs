@@ -21,9 +21,12 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
         step: "case 1",
         message: "the module run recorded no trace".into(),
     })?;
-    crate::aggregate::plot::module_tracking_grid("Case 1: one module tracks a 0.25 m circle", trace)
-        .save(&fig)
-        .map_err(step("case 1 figure"))?;
+    crate::aggregate::plot::module_tracking_grid(
+        "Case 1: one module tracks a 0.25 m circle",
+        trace,
+    )
+    .save(&fig)
+    .map_err(step("case 1 figure"))?;
     // The table's statistic for every case: the whole run from t = 0.
     let whole = ErrorStats::of_series(&trace.error, 0);
     sec.errors.push(ErrorRow {
@@ -32,10 +35,7 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
         max: whole.max.into(),
         energy: None,
     });
-    let ([rx, ry, rh], [mx, my, mh]) = (
-        mm_deg(rep.rms_error.into()),
-        mm_deg(rep.max_error.into()),
-    );
+    let ([rx, ry, rh], [mx, my, mh]) = (mm_deg(rep.rms_error.into()), mm_deg(rep.max_error.into()));
     sec.body = format!(
         "A lone module (unicycle: wheel speed and steering rate, |v| ≤ 0.073 m/s) with the module \
          controller (Kanayama's tracking law, errors taken in the module's own frame) starts {} off \

@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::plot::drawing::{equal_ranges, wheel_arrow, Chart};
+use crate::plot::drawing::{centred_title, equal_ranges, wheel_arrow, Chart};
 use crate::plot::series::module_outline;
 use crate::plot::{PlotError, Render};
 
@@ -214,17 +214,11 @@ fn render_shapes<DB: DrawingBackend>(
     for (shape, area) in shapes.iter().zip(panels.iter()) {
         let (title, body) = area.split_vertically(SHAPE_TITLE);
         let (w, h) = body.dim_in_pixel();
-        title
-            .draw(&Text::new(
-                shape.title.clone(),
-                ((w / 2) as i32, (SHAPE_TITLE / 2 + 2) as i32),
-                ("sans-serif", 13)
-                    .into_font()
-                    .color(&BLACK)
-                    .pos(Pos::new(HPos::Center, VPos::Center)),
-            ))
-            .map_err(draw_err)?;
-        let px = (w.saturating_sub(2 * SHAPE_MARGIN), h.saturating_sub(2 * SHAPE_MARGIN));
+        centred_title(&title, &shape.title, 13.0)?;
+        let px = (
+            w.saturating_sub(2 * SHAPE_MARGIN),
+            h.saturating_sub(2 * SHAPE_MARGIN),
+        );
         let (xr, yr) = equal_ranges(px, centroid(&shape.positions), [half, half]);
         let mut chart = ChartBuilder::on(&body)
             .margin(SHAPE_MARGIN)
@@ -277,12 +271,7 @@ fn scale_bar<DB: DrawingBackend>(
     let tick = 0.015 * (yr.1 - yr.0);
     chart
         .draw_series(std::iter::once(PathElement::new(
-            vec![
-                (x0, y0 + tick),
-                (x0, y0),
-                (x0 + d, y0),
-                (x0 + d, y0 + tick),
-            ],
+            vec![(x0, y0 + tick), (x0, y0), (x0 + d, y0), (x0 + d, y0 + tick)],
             BLACK.stroke_width(2),
         )))
         .map_err(draw_err)?;
@@ -329,6 +318,10 @@ mod tests {
         })
         .unwrap();
         assert_eq!(svg.matches("0.1 m").count(), 2, "a scale bar per panel");
-        assert_eq!(svg.matches(r##"fill="#D94801""##).count(), 9, "an arrow per module");
+        assert_eq!(
+            svg.matches(r##"fill="#D94801""##).count(),
+            9,
+            "an arrow per module"
+        );
     }
 }
