@@ -379,14 +379,19 @@ mod tests {
     use crate::sim::SimSettings;
     use crate::trajectory::Trajectory;
 
-    /// A 2 s run of `headings` on the six-module ring (radius d) as a comparison row.
-    fn row(name: &str, headings: Vec<f64>) -> ConfigurationRow {
-        let pos: Vec<[f64; 2]> = (0..6)
+    /// The six-module ring of radius d = 0.1 m.
+    fn ring() -> Vec<[f64; 2]> {
+        (0..6)
             .map(|k| {
                 let a = k as f64 * std::f64::consts::FRAC_PI_3;
                 [0.1 * a.cos(), 0.1 * a.sin()]
             })
-            .collect();
+            .collect()
+    }
+
+    /// A 2 s run of `headings` on the six-module ring (radius d) as a comparison row.
+    fn row(name: &str, headings: Vec<f64>) -> ConfigurationRow {
+        let pos = ring();
         let structure = Structure::new(&pos, &headings, 0.028).unwrap();
         let settings = SimSettings {
             duration: 2.0,
@@ -401,13 +406,7 @@ mod tests {
     }
 
     fn ring_tangential() -> Vec<f64> {
-        let pos: Vec<[f64; 2]> = (0..6)
-            .map(|k| {
-                let a = k as f64 * std::f64::consts::FRAC_PI_3;
-                [0.1 * a.cos(), 0.1 * a.sin()]
-            })
-            .collect();
-        tangential(&pos)
+        tangential(&ring())
     }
 
     #[test]

@@ -192,6 +192,28 @@ mod tests {
         assert_eq!(t[3], 0.0);
     }
 
+    /// Compares the named heading vectors on a circle of `duration` s, unrecorded.
+    fn run_named<const K: usize>(
+        pos: &[[f64; 2]],
+        named: [(&str, Vec<f64>); K],
+        duration: f64,
+    ) -> (Vec<ConfigurationRow>, Vec<Skipped>) {
+        let configs = named
+            .into_iter()
+            .map(|(name, headings)| Configuration {
+                name: name.into(),
+                headings,
+            })
+            .collect();
+        let cfg = SimSettings {
+            duration,
+            record: false,
+            ..SimSettings::default()
+        };
+        let tr = Trajectory::parse("circle").unwrap();
+        compare(pos, 0.028, configs, &tr, &cfg).unwrap()
+    }
+
     #[test]
     fn same_headings_is_modulo_pi_and_duplicates_are_found() {
         assert!(same_headings(&[0.1, 3.0], &[0.1 + PI, 3.0 - PI]));
@@ -200,27 +222,13 @@ mod tests {
         assert!(!same_headings(&[0.1], &[0.1, 0.2]));
         let pos = [[0.1, 0.0], [-0.05, 0.0866], [-0.05, -0.0866]];
         let t = tangential(&pos);
-        let configs = vec![
-            Configuration {
-                name: "optimized".into(),
-                headings: t.iter().map(|h| h + PI).collect(),
-            },
-            Configuration {
-                name: "tangential".into(),
-                headings: t.clone(),
-            },
-            Configuration {
-                name: "other".into(),
-                headings: vec![0.0, 1.0, 2.0],
-            },
+        let shifted = t.iter().map(|h| h + PI).collect();
+        let named = [
+            ("optimized", shifted),
+            ("tangential", t),
+            ("other", vec![0.0, 1.0, 2.0]),
         ];
-        let cfg = SimSettings {
-            duration: 1.0,
-            record: false,
-            ..SimSettings::default()
-        };
-        let tr = Trajectory::parse("circle").unwrap();
-        let (rows, _) = compare(&pos, 0.028, configs, &tr, &cfg).unwrap();
+        let (rows, _) = run_named(&pos, named, 1.0);
         assert_eq!(duplicates_of(&rows, "optimized"), ["tangential"]);
         assert!(duplicates_of(&rows, "missing").is_empty());
     }
@@ -229,23 +237,8 @@ mod tests {
     fn rank_deficient_configurations_are_skipped_with_the_reason() {
         let pos: [[f64; 2]; 3] = [[0.1, 0.0], [-0.05, 0.0866], [-0.05, -0.0866]];
         let radial: Vec<f64> = pos.iter().map(|p| p[1].atan2(p[0])).collect();
-        let configs = vec![
-            Configuration {
-                name: "radial".into(),
-                headings: radial,
-            },
-            Configuration {
-                name: "tangential".into(),
-                headings: tangential(&pos),
-            },
-        ];
-        let cfg = SimSettings {
-            duration: 5.0,
-            record: false,
-            ..SimSettings::default()
-        };
-        let tr = Trajectory::parse("circle").unwrap();
-        let (rows, skipped) = compare(&pos, 0.028, configs, &tr, &cfg).unwrap();
+        let named = [("radial", radial), ("tangential", tangential(&pos))];
+        let (rows, skipped) = run_named(&pos, named, 5.0);
         assert_eq!(rows.len(), 1);
         assert_eq!(skipped[0].configuration.name, "radial");
         assert!(matches!(skipped[0].reason, SimError::RankDeficient { .. }));
