@@ -4,7 +4,7 @@
 //! `cargo run --release -- …` both run the binary under test. A trailing `# exits N` comment
 //! gives the expected exit status (0 otherwise); a comment containing `not run by
 //! tests/readme.rs` marks the few commands that need a cluster, and `cargo test` / `cargo
-//! install` / `cargo build` lines are not run. Every ```json formation example must be a
+//! install` / `cargo build` / `pip install` lines (build steps) are not run. Every ```json formation example must be a
 //! valid formation, with as many modules as the shipped file of the same name.
 
 mod common;
@@ -18,8 +18,8 @@ use serde_json::Value;
 /// The marker of a command the test does not run.
 const SKIP_MARKER: &str = "not run by tests/readme.rs";
 
-/// Cargo subcommands that appear in README.md but are not examples of omniform.
-const NOT_RUN: [&str; 3] = ["cargo test", "cargo install", "cargo build"];
+/// Build and install steps that appear in README.md but are not examples of omniform.
+const NOT_RUN: [&str; 4] = ["cargo test", "cargo install", "cargo build", "pip install"];
 
 /// One command of a ```sh block.
 #[derive(Debug, Clone, PartialEq)]
@@ -62,7 +62,7 @@ fn example(line: usize, text: &str) -> Example {
     let cargo = NOT_RUN.iter().any(|c| command.starts_with(c));
     assert!(
         command.starts_with("omniform ") || cargo,
-        "README.md:{line}: a ```sh command is neither `omniform …` nor a known cargo command: {command}"
+        "README.md:{line}: a ```sh command is neither `omniform …` nor a known build step: {command}"
     );
     Example {
         line,

@@ -345,12 +345,15 @@ fn marker_polygon(shape: MarkerShape) -> Vec<(i32, i32)> {
     }
 }
 
+/// A marker element: an anchor at a data point and polygons in pixels around it.
+type Marker<C, DB> = ComposedElement<C, DB, Polygon<(i32, i32)>, Polygon<(i32, i32)>>;
+
 /// A filled marker of `shape` (none: an invisible one) in `colour` centred at `at`.
 fn marker_element<C, DB: DrawingBackend>(
     at: C,
     shape: Option<MarkerShape>,
     colour: RGBColor,
-) -> ComposedElement<C, DB, Polygon<(i32, i32)>, Polygon<(i32, i32)>> {
+) -> Marker<C, DB> {
     let (pts, style) = match shape {
         Some(m) => (marker_polygon(m), colour.filled()),
         None => (vec![(0, 0)], colour.mix(0.0).filled()),

@@ -431,7 +431,7 @@ mod tests {
 
     #[test]
     fn an_anisotropic_panel_keeps_its_data_range_and_distinct_rows_are_not_marked_equal() {
-        let alt = vec![0.0, 1.5707963, 0.0, 1.5707963, 0.0, 0.3];
+        let alt = vec![0.0, 1.5, 0.0, 1.5, 0.0, 0.3];
         let rows = [row("other", alt), row("optimized", ring_tangential())];
         let grid = comparison_grid("ring", &rows, 0.01);
         let sweep = &grid.panels[1];
