@@ -7,7 +7,8 @@
 //!   ε·cond², so the fast path is used only when cond < [`FAST_PATH_MAX_COND`];
 //! - **SVD**: faer's singular values of the n × 3 matrix M, used near rank loss and for reports.
 //!
-//! Rank rule: rank M < 3 when σ_min ≤ max(n, 3)·ε·σ_max (the LAPACK/numpy rule); f = ∞ then.
+//! Rank rule: rank M < 3 when σ_min ≤ max(n, 3)·ε·σ_max (the LAPACK/numpy rule; [`numerical_rank`]);
+//! f = ∞ then. The fast path never decides rank: below cond 100 M is full rank by a wide margin.
 
 use faer::Mat;
 
@@ -156,9 +157,7 @@ impl Objective {
     /// f(θ) and its parts from faer's SVD of M (the reference computation).
     pub fn evaluate_svd(&self, theta: &[f64]) -> Evaluation {
         let s = self.singular_values(theta);
-        let n = self.x.len();
-        let tol = (n.max(3) as f64) * f64::EPSILON * s[0];
-        let rank = s.iter().filter(|&&v| v > tol).count();
+        let rank = numerical_rank(s, self.x.len());
         Evaluation::from_sigmas(s[0], s[2], rank, Method::Svd)
     }
 
@@ -298,6 +297,21 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     )
 }
 
+/// The rank tolerance max(n, 3)·ε·σ_max (1/m) for an n × 3 matrix M with largest singular value
+/// `sigma_max` (1/m): singular values at or below it count as zero.
+#[inline]
+pub fn rank_tolerance(rows: usize, sigma_max: f64) -> f64 {
+    (rows.max(3) as f64) * f64::EPSILON * sigma_max
+}
+
+/// Numerical rank of an n × 3 matrix M (`rows` = n) from its singular values (1/m, descending):
+/// how many exceed [`rank_tolerance`] (0 when they are NaN).
+#[inline]
+pub fn numerical_rank(singular_values: [f64; 3], rows: usize) -> usize {
+    let tol = rank_tolerance(rows, singular_values[0]);
+    singular_values.iter().filter(|&&v| v > tol).count()
+}
+
 /// LB = max(1, √(n / (2 Σ|r_i|²))) + n / (2R²) for positions in metres (structure frame), R in metres.
 pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
     let n = positions.len() as f64;
@@ -309,6 +323,10 @@ pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
     };
     cond_floor + n / (2.0 * wheel_radius * wheel_radius)
 }
+
+#[cfg(test)]
+#[path = "objective_rank_tests.rs"]
+mod rank_tests;
 
 #[cfg(test)]
 mod tests {
