@@ -162,3 +162,12 @@ fn the_fast_path_serves_cond_below_100_and_the_svd_above() {
         assert_eq!(seen, [true, true], "n {n}: both sides of cond 100 visited");
     }
 }
+
+#[test]
+fn the_accessors_return_what_was_given() {
+    let (positions, _, _) = orthogonal_column(5, 0.0);
+    let obj = Objective::new(&positions, R);
+    assert_eq!((obj.len(), obj.is_empty(), obj.wheel_radius()), (5, false, R));
+    assert_eq!(obj.positions(), positions);
+    assert!(Objective::new(&[], R).is_empty());
+}

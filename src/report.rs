@@ -349,6 +349,10 @@ pub fn ros_params_yaml(node: &str, formation: &Formation, headings: &[f64]) -> S
 }
 
 #[cfg(test)]
+#[path = "report_tests.rs"]
+mod builder_tests;
+
+#[cfg(test)]
 mod tests {
     use super::*;
     use crate::formation::families;
