@@ -56,15 +56,35 @@ fn a_singular_value_at_the_tolerance_is_zero_and_one_ulp_above_is_not() {
             let tol = (n.max(3) as f64) * 2.220_446_049_250_313e-16 * sigma_max;
             let rank = |s2: f64, s3: f64| numerical_rank([sigma_max, s2, s3], n);
             assert_eq!(rank(0.5 * sigma_max, tol), 2, "n {n}: σ_min = tol");
-            assert_eq!(rank(0.5 * sigma_max, tol.next_up()), 3, "n {n}: one ulp above");
-            assert_eq!(rank(0.5 * sigma_max, tol.next_down()), 2, "n {n}: one ulp below");
-            assert_eq!(rank(0.5 * sigma_max, 2.0 * tol), 3, "n {n}: twice the tolerance");
+            assert_eq!(
+                rank(0.5 * sigma_max, tol.next_up()),
+                3,
+                "n {n}: one ulp above"
+            );
+            assert_eq!(
+                rank(0.5 * sigma_max, tol.next_down()),
+                2,
+                "n {n}: one ulp below"
+            );
+            assert_eq!(
+                rank(0.5 * sigma_max, 2.0 * tol),
+                3,
+                "n {n}: twice the tolerance"
+            );
             assert_eq!(rank(0.5 * sigma_max, 0.5 * tol), 2, "n {n}: half of it");
             assert_eq!(rank(tol.next_up(), tol.next_up()), 3, "n {n}");
             assert_eq!(rank(tol, 0.0), 1, "n {n}: two zero singular values");
             // cond 1e7 and 1e12 are far from the tolerance: full rank.
-            assert_eq!(rank(0.5 * sigma_max, 1e-7 * sigma_max), 3, "n {n}: cond 1e7");
-            assert_eq!(rank(0.5 * sigma_max, 1e-12 * sigma_max), 3, "n {n}: cond 1e12");
+            assert_eq!(
+                rank(0.5 * sigma_max, 1e-7 * sigma_max),
+                3,
+                "n {n}: cond 1e7"
+            );
+            assert_eq!(
+                rank(0.5 * sigma_max, 1e-12 * sigma_max),
+                3,
+                "n {n}: cond 1e12"
+            );
         }
     }
     assert_eq!(numerical_rank([0.0; 3], 3), 0, "the zero matrix");
@@ -80,7 +100,10 @@ fn the_orthogonal_column_has_the_singular_values_it_was_built_for() {
             let max = want[0].max(want[2]);
             assert!((s[0] / max - 1.0).abs() < 1e-14, "n {n}: {s:?} vs {want:?}");
             // faer is accurate to a small fraction of ε·σ_max on this matrix.
-            assert!((s[2] - want[1]).abs() < 0.25 * f64::EPSILON * max, "n {n} ratio {ratio}");
+            assert!(
+                (s[2] - want[1]).abs() < 0.25 * f64::EPSILON * max,
+                "n {n} ratio {ratio}"
+            );
         }
     }
 }
@@ -91,7 +114,11 @@ fn cond_1e7_and_1e12_are_full_rank_on_both_paths() {
         for cond in [1e7, 1e12] {
             let (obj, th, want) = with_ratio(n, 1.0 / cond);
             let svd = obj.evaluate_svd(&th);
-            assert_eq!((svd.rank, svd.method), (3, Method::Svd), "n {n} cond {cond:e}");
+            assert_eq!(
+                (svd.rank, svd.method),
+                (3, Method::Svd),
+                "n {n} cond {cond:e}"
+            );
             assert!((svd.cond / cond - 1.0).abs() < 1e-3, "n {n}: {svd:?}");
             assert_eq!(svd.objective, svd.cond + svd.sigma_max * svd.sigma_max);
             assert!((svd.sigma_min / want[1] - 1.0).abs() < 1e-3);
@@ -109,7 +136,10 @@ fn twice_the_tolerance_is_full_rank_and_half_of_it_is_not() {
         let (obj, th, _) = with_ratio(n, 2.0 * tol);
         for e in [obj.evaluate_svd(&th), obj.evaluate(&th)] {
             assert_eq!(e.rank, 3, "n {n}: {e:?}");
-            assert!(e.objective.is_finite() && e.cond > 0.4 / tol, "n {n}: {e:?}");
+            assert!(
+                e.objective.is_finite() && e.cond > 0.4 / tol,
+                "n {n}: {e:?}"
+            );
         }
         let (obj, th, _) = with_ratio(n, 0.5 * tol);
         for e in [obj.evaluate_svd(&th), obj.evaluate(&th)] {
@@ -154,7 +184,10 @@ fn the_fast_path_serves_cond_below_100_and_the_svd_above() {
             seen[gram as usize] = true;
             assert_eq!(fast.method == Method::Gram, gram, "n {n} cond {}", svd.cond);
             assert_eq!(fast.rank, 3);
-            for (a, b) in [(fast.sigma_max, svd.sigma_max), (fast.sigma_min, svd.sigma_min)] {
+            for (a, b) in [
+                (fast.sigma_max, svd.sigma_max),
+                (fast.sigma_min, svd.sigma_min),
+            ] {
                 assert!((a / b - 1.0).abs() < 1e-10, "n {n}: {fast:?} {svd:?}");
             }
             assert!((fast.objective / svd.objective - 1.0).abs() < 1e-10);
@@ -167,7 +200,10 @@ fn the_fast_path_serves_cond_below_100_and_the_svd_above() {
 fn the_accessors_return_what_was_given() {
     let (positions, _, _) = orthogonal_column(5, 0.0);
     let obj = Objective::new(&positions, R);
-    assert_eq!((obj.len(), obj.is_empty(), obj.wheel_radius()), (5, false, R));
+    assert_eq!(
+        (obj.len(), obj.is_empty(), obj.wheel_radius()),
+        (5, false, R)
+    );
     assert_eq!(obj.positions(), positions);
     assert!(Objective::new(&[], R).is_empty());
 }

@@ -11,7 +11,14 @@ use crate::sim::PlantModel;
 fn quick_check() -> EnergyCheck {
     let f = families::grid(2, 3).unwrap();
     let th = [0.3, 1.9, 2.6, 0.8, 1.2, 2.2];
-    run(&f.positions(), &th, f.wheel_radius, EnergyCheckLevel::Quick, false).unwrap()
+    run(
+        &f.positions(),
+        &th,
+        f.wheel_radius,
+        EnergyCheckLevel::Quick,
+        false,
+    )
+    .unwrap()
 }
 
 fn extras(electrical_energy: f64) -> ExtrasTotals {
@@ -51,7 +58,10 @@ fn the_energy_check_object_copies_the_optimal_run_and_compares_the_baseline() {
     assert_eq!(b["cond"], json!(base.structure.evaluation().cond));
     assert_eq!(b["steps"], json!(base.report.steps));
     assert_eq!(b["directions"], json!(base.sweep.directions));
-    assert_eq!(b["mean_translation_energy"], json!(base.sweep.translation_mean));
+    assert_eq!(
+        b["mean_translation_energy"],
+        json!(base.sweep.translation_mean)
+    );
 }
 
 #[test]
@@ -100,7 +110,10 @@ fn simulation_and_settings_maps_carry_their_fields() {
     let mut s = c.settings.clone();
     s.initial_offset = [0.01, -0.02, 0.3];
     let m = sim_config_json(&s);
-    assert_eq!(m["initial_offset"], json!({"x": 0.01, "y": -0.02, "psi": 0.3}));
+    assert_eq!(
+        m["initial_offset"],
+        json!({"x": 0.01, "y": -0.02, "psi": 0.3})
+    );
     assert_eq!(m["kp"]["x"], json!(s.gains.kp[0]));
     assert_eq!((&m["delay"], &m["seed"]), (&json!(s.delay), &json!(s.seed)));
     assert!(!m.contains_key("model"));
@@ -110,7 +123,10 @@ fn simulation_and_settings_maps_carry_their_fields() {
     assert!(m.contains_key("physics") && m.contains_key("wheel_scaling"));
     let sweep = sweep_json(&c.optimal.sweep);
     let max_deg = c.optimal.sweep.translation_max_direction.to_degrees();
-    assert_eq!(sweep["worst_case_translation_direction_deg"], json!(max_deg));
+    assert_eq!(
+        sweep["worst_case_translation_direction_deg"],
+        json!(max_deg)
+    );
     assert_eq!(sweep["directions"], json!(c.optimal.sweep.directions));
 }
 
@@ -155,8 +171,13 @@ fn check_verdicts_at_the_cond_limit_and_on_a_recorded_failed_bound() {
     let t = crate::kinematics::tangential_headings(&f.positions());
     let ok = check("r.json", &f, &t, None);
     let cond = ok.evaluation.cond;
-    assert!(check("r.json", &f, &t, Some(cond)).failure.is_none(), "cond = limit passes");
-    assert!(check("r.json", &f, &t, Some(cond.next_down())).failure.is_some());
+    assert!(
+        check("r.json", &f, &t, Some(cond)).failure.is_none(),
+        "cond = limit passes"
+    );
+    assert!(check("r.json", &f, &t, Some(cond.next_down()))
+        .failure
+        .is_some());
     let mut recorded = f.clone();
     recorded.energy_check = Some(object(json!({"bound_holds": false})));
     let bad = check("r.json", &recorded, &t, None);
@@ -166,8 +187,14 @@ fn check_verdicts_at_the_cond_limit_and_on_a_recorded_failed_bound() {
     assert!(check("r.json", &recorded, &t, None).failure.is_none());
     let row = check_row_json(&ok);
     assert_eq!((&row["n"], &row["rank"]), (&json!(6), &json!(3)));
-    assert_eq!((&row["cond"], &row["verdict"]), (&json!(cond), &json!("pass")));
+    assert_eq!(
+        (&row["cond"], &row["verdict"]),
+        (&json!(cond), &json!("pass"))
+    );
     assert_eq!(row["sigma_max"], json!(ok.evaluation.sigma_max));
     let bad = check_row_json(&check("p.json", &f, &[0.0; 6], None));
-    assert_eq!((&bad["cond"], &bad["verdict"]), (&Value::Null, &json!("fail")));
+    assert_eq!(
+        (&bad["cond"], &bad["verdict"]),
+        (&Value::Null, &json!("fail"))
+    );
 }

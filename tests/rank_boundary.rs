@@ -88,7 +88,11 @@ fn json_reports_rank_three_above_the_tolerance_and_two_below() {
     for (row, (_, case)) in rows.iter().zip(&files) {
         let what = &case.stem;
         assert_eq!(row["name"], json!(what));
-        let (rank, verdict) = if case.full_rank { (3, "pass") } else { (2, "fail") };
+        let (rank, verdict) = if case.full_rank {
+            (3, "pass")
+        } else {
+            (2, "fail")
+        };
         assert_eq!(row["rank"], json!(rank), "{what}: {row}");
         assert_eq!(row["verdict"], json!(verdict), "{what}: {row}");
         let (smin, smax) = (row["sigma_min"].as_f64(), row["sigma_max"].as_f64());
@@ -101,11 +105,20 @@ fn json_reports_rank_three_above_the_tolerance_and_two_below() {
             let cond = row["cond"].as_f64().expect("finite cond");
             // The σ_min bound above, relative: within 0.25·ε/ratio (+ rounding) of 1/ratio.
             let slack = 0.3 * f64::EPSILON / case.ratio + 1e-12;
-            assert!((cond * case.ratio - 1.0).abs() < slack, "{what}: cond {cond:e}");
-            assert!((cond - smax / smin).abs() <= 1e-12 * cond, "{what}: cond {cond:e}");
+            assert!(
+                (cond * case.ratio - 1.0).abs() < slack,
+                "{what}: cond {cond:e}"
+            );
+            assert!(
+                (cond - smax / smin).abs() <= 1e-12 * cond,
+                "{what}: cond {cond:e}"
+            );
             assert!(row["objective"].as_f64().is_some() && row["reason"].is_null());
         } else {
-            assert!(row["cond"].is_null() && row["objective"].is_null(), "{what}");
+            assert!(
+                row["cond"].is_null() && row["objective"].is_null(),
+                "{what}"
+            );
             let reason = row["reason"].as_str().expect("a reason");
             assert!(reason.contains("rank 2 < 3"), "{what}: {reason}");
         }
@@ -138,7 +151,12 @@ fn text_and_junit_give_the_same_verdicts() {
         assert!(xml_case.contains(&format!("name=\"{}\"", case.stem)));
         let rank = if case.full_rank { "rank=3 " } else { "rank=2 " };
         assert!(xml_case.contains(rank), "{}: {xml_case}", case.stem);
-        assert_eq!(xml_case.contains("<failure"), !case.full_rank, "{}", case.stem);
+        assert_eq!(
+            xml_case.contains("<failure"),
+            !case.full_rank,
+            "{}",
+            case.stem
+        );
     }
 }
 
