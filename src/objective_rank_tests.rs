@@ -173,7 +173,7 @@ fn the_fast_path_serves_cond_below_100_and_the_svd_above() {
             let (positions, th, _) = orthogonal_column(n, 1e-9 * 1.05f64.powi(k));
             let obj = Objective::new(&positions, R);
             let (fast, svd) = (obj.evaluate(&th), obj.evaluate_svd(&th));
-            if svd.rank < 3 || !(svd.cond < 1e6) {
+            if svd.rank < 3 || svd.cond >= 1e6 {
                 continue;
             }
             let margin = (svd.cond / FAST_PATH_MAX_COND).ln().abs();
