@@ -193,13 +193,18 @@ impl Formation {
     }
 
     /// Structure origin in file coordinates (metres): the given `origin` or the centroid.
+    ///
+    /// The centroid sums each coordinate in ascending order, so it is the same to the last bit
+    /// whatever order the file lists the modules in.
     pub fn origin_point(&self) -> [f64; 2] {
         self.origin.unwrap_or_else(|| {
             let n = self.modules.len() as f64;
-            let (sx, sy) = self
-                .modules
-                .iter()
-                .fold((0.0, 0.0), |(a, b), m| (a + m.x, b + m.y));
+            let sorted_sum = |mut v: Vec<f64>| {
+                v.sort_by(f64::total_cmp);
+                v.iter().sum::<f64>()
+            };
+            let sx = sorted_sum(self.modules.iter().map(|m| m.x).collect());
+            let sy = sorted_sum(self.modules.iter().map(|m| m.y).collect());
             [sx / n, sy / n]
         })
     }

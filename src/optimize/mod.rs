@@ -13,6 +13,7 @@
 
 pub mod floor;
 pub mod kink;
+mod order;
 pub mod problem;
 pub mod sqp;
 
@@ -31,6 +32,8 @@ use crate::objective::{Evaluation, Objective};
 use floor::FloorProblem;
 use problem::HeadingCost;
 use sqp::Sqp;
+
+pub use order::{canonical_order, optimize};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Random floor-polish starts per requested start (they are cheap: O(n) per SQP iteration).
@@ -178,8 +181,9 @@ struct Candidate {
     dual_feasible: bool,
 }
 
-/// Finds optimal wheel headings for `objective` (see the module docs for the method).
-pub fn optimize(objective: &Objective, options: &OptimizeSettings) -> Solution {
+/// The search in the modules' given order (see the module docs for the method); callers use
+/// [`optimize`], which first puts the modules in a canonical order.
+fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     let start = Instant::now();
     let floor = FloorProblem::new(&objective.positions());
     let mut tasks = Vec::new();
