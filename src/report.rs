@@ -213,6 +213,17 @@ pub fn result_formation(
     f
 }
 
+/// `check` marks M near-singular when cond(M) exceeds this many times the reference cond: the
+/// optimum's (recorded in a result file's `optimization`, else found by a short optimization for
+/// formations of at most [`NEAR_SINGULAR_OPTIMIZE_MAX_N`] modules), or for larger formations the
+/// certified floor max(1, √(n/(2Σ|r_i|²))) that no headings can beat. At 100 times the best
+/// achievable cond the weakest twist direction needs 100 times more wheel speed, relative to the
+/// strongest, than the best headings would: rank is still full, but such headings are a mistake.
+pub const NEAR_SINGULAR_FACTOR: f64 = 100.0;
+
+/// Largest formation for which `check` runs the optimizer to quote the optimum's cond.
+pub const NEAR_SINGULAR_OPTIMIZE_MAX_N: usize = 64;
+
 /// Verdict of the full-rank check for one formation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CheckRow {
@@ -228,6 +239,10 @@ pub struct CheckRow {
     pub bound_holds: Option<bool>,
     /// None when the check passes, else why it fails.
     pub failure: Option<String>,
+    /// Whether M is near-singular: full rank, but cond above [`NEAR_SINGULAR_FACTOR`] × the reference.
+    pub near_singular: bool,
+    /// The warning to print when `near_singular`, with the reference (optimum's) cond.
+    pub warning: Option<String>,
 }
 
 /// Checks that M is full rank (and cond ≤ `max_cond` when given) at the given headings (radians).
@@ -259,6 +274,11 @@ pub fn check(
     } else {
         None
     };
+    let warning = if evaluation.rank == 3 {
+        near_singular_warning(formation, &objective, evaluation.cond)
+    } else {
+        None
+    };
     CheckRow {
         file: file.to_string(),
         name: formation.name.clone(),
@@ -266,7 +286,76 @@ pub fn check(
         evaluation,
         bound_holds,
         failure,
+        near_singular: warning.is_some(),
+        warning,
     }
+}
+
+/// The near-singular warning for headings with `cond`, or None (see [`NEAR_SINGULAR_FACTOR`]).
+fn near_singular_warning(formation: &Formation, objective: &Objective, cond: f64) -> Option<String> {
+    let n = formation.len() as f64;
+    let s: f64 = formation.positions().iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum();
+    let floor = (n / (2.0 * s)).sqrt().max(1.0);
+    if cond <= NEAR_SINGULAR_FACTOR * floor {
+        return None;
+    }
+    let recorded = formation
+        .optimization
+        .as_ref()
+        .and_then(|m| m.get("cond"))
+        .and_then(Value::as_f64)
+        .filter(|c| c.is_finite());
+    let optimum = recorded.or_else(|| {
+        (formation.len() <= NEAR_SINGULAR_OPTIMIZE_MAX_N).then(|| {
+            let quick = OptimizeSettings {
+                starts: 2,
+                threads: 1,
+                ..OptimizeSettings::default()
+            };
+            crate::optimize::optimize(objective, &quick).evaluation.cond
+        })
+    });
+    let (reference, what) = match optimum {
+        Some(c) => (c.max(floor), format!("the optimum's cond is {c:.4}")),
+        None => (floor, format!("no headings can get below cond {floor:.4}")),
+    };
+    (cond > NEAR_SINGULAR_FACTOR * reference).then(|| {
+        format!(
+            "near-singular M: cond {cond:.4} is more than {NEAR_SINGULAR_FACTOR} times the best \
+             achievable ({what}); the weakest twist direction needs {:.0} times the wheel speed",
+            cond / reference
+        )
+    })
+}
+
+/// The text report of check rows: one line per file, `PASS`/`FAIL`, rank, cond, σ (1/m), and a
+/// `warning:` line under a near-singular one.
+pub fn check_text(rows: &[CheckRow]) -> String {
+    let mut s = String::new();
+    for r in rows {
+        let e = &r.evaluation;
+        s += &format!(
+            "{}: {} (n = {}, rank {}, cond {:.4}, σmin {:.4} 1/m, σmax {:.4} 1/m{}){}\n",
+            r.file,
+            if r.failure.is_none() { "PASS" } else { "FAIL" },
+            r.n,
+            e.rank,
+            e.cond,
+            e.sigma_min,
+            e.sigma_max,
+            r.bound_holds
+                .map(|b| format!(", bound_holds {b}"))
+                .unwrap_or_default(),
+            r.failure
+                .as_ref()
+                .map(|w| format!(": {w}"))
+                .unwrap_or_default()
+        );
+        if let Some(w) = &r.warning {
+            s += &format!("{}: warning: {w}\n", r.file);
+        }
+    }
+    s
 }
 
 /// JSON value of a check row.
@@ -282,8 +371,10 @@ pub fn check_row_json(row: &CheckRow) -> Value {
         "sigma_max": e.sigma_max,
         "objective": finite_or_null(e.objective),
         "bound_holds": row.bound_holds,
+        "near_singular": row.near_singular,
         "verdict": if row.failure.is_none() { "pass" } else { "fail" },
         "reason": row.failure,
+        "warning": row.warning,
     })
 }
 
@@ -295,7 +386,9 @@ fn finite_or_null(v: f64) -> Value {
     }
 }
 
-/// JUnit XML for check rows: one test case per formation, failures with their reason.
+/// JUnit XML for check rows: one test case per formation, failures with their reason, a
+/// `near_singular` property and the warning in `system-err`. Well-formed XML 1.0 for any names:
+/// markup characters are escaped, and characters XML 1.0 forbids (see [`xml_text`]) are replaced.
 pub fn junit_xml(rows: &[CheckRow]) -> String {
     let failures = rows.iter().filter(|r| r.failure.is_some()).count();
     let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -307,16 +400,20 @@ pub fn junit_xml(rows: &[CheckRow]) -> String {
     for r in rows {
         let e = &r.evaluation;
         s += &format!(
-            "    <testcase classname=\"omniform.check\" name=\"{}\" file=\"{}\">\n      <system-out>rank={} cond={:.6} sigma_min={:.6} sigma_max={:.6}</system-out>\n",
-            xml_escape(&r.name),
-            xml_escape(&r.file),
-            e.rank,
-            e.cond,
-            e.sigma_min,
-            e.sigma_max
+            "    <testcase classname=\"omniform.check\" name=\"{}\" file=\"{}\">\n      <properties><property name=\"near_singular\" value=\"{}\"/></properties>\n",
+            xml_text(&r.name),
+            xml_text(&r.file),
+            r.near_singular
         );
         if let Some(why) = &r.failure {
-            s += &format!("      <failure message=\"{}\"/>\n", xml_escape(why));
+            s += &format!("      <failure message=\"{}\"/>\n", xml_text(why));
+        }
+        s += &format!(
+            "      <system-out>rank={} cond={:.6} sigma_min={:.6} sigma_max={:.6}</system-out>\n",
+            e.rank, e.cond, e.sigma_min, e.sigma_max
+        );
+        if let Some(w) = &r.warning {
+            s += &format!("      <system-err>warning: {}</system-err>\n", xml_text(w));
         }
         s += "    </testcase>\n";
     }
@@ -324,12 +421,27 @@ pub fn junit_xml(rows: &[CheckRow]) -> String {
     s
 }
 
-fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-        .replace('\'', "&apos;")
+/// `s` as XML 1.0 character data or attribute value: `&`, `<`, `>`, `"`, `'` escaped, tab, line
+/// feed and carriage return as character references (so attribute values keep them), and every
+/// character XML 1.0 forbids even escaped (U+0000–U+001F but those three, U+FFFE, U+FFFF)
+/// replaced by U+FFFD.
+pub fn xml_text(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            '\t' => out.push_str("&#9;"),
+            '\n' => out.push_str("&#10;"),
+            '\r' => out.push_str("&#13;"),
+            '\u{0}'..='\u{1f}' | '\u{fffe}' | '\u{ffff}' => out.push('\u{fffd}'),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// ROS 2 parameter YAML for a robot controller: module ids, wheel headings (rad), wheel radius (m).

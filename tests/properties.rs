@@ -593,3 +593,90 @@ proptest! {
         }
     }
 }
+
+/// The formation of `centers` listed in `order`, with the structure origin at `origin` (metres)
+/// when given, read through the validator like a file.
+fn listed(centers: &[[f64; 2]], order: &[usize], origin: Option<[f64; 2]>) -> Formation {
+    let modules: Vec<serde_json::Value> = order
+        .iter()
+        .map(|&i| serde_json::json!({"id": format!("m{i}"), "x": centers[i][0], "y": centers[i][1]}))
+        .collect();
+    let mut file = serde_json::json!({"name": "listed", "modules": modules});
+    if let Some(o) = origin {
+        file["origin"] = serde_json::json!(o);
+    }
+    Formation::from_json_str(&file.to_string(), "listed.json", "listed")
+        .unwrap_or_else(|e| panic!("rejected: {e}"))
+}
+
+proptest! {
+    #![proptest_config(cases(32))]
+
+    /// (i) Module order never changes the optimum, bit for bit, for the centroid origin and for
+    /// origins up to the farthest the validator accepts (100 × (radius + d) from the centroid).
+    #[test]
+    fn any_module_order_gives_bit_identical_optima_even_for_far_origins(
+        (s, perm) in shape().prop_flat_map(|s| {
+            let n = s.len();
+            (Just(s), Just((0..n).collect::<Vec<usize>>()).prop_shuffle())
+        }),
+        far in prop_oneof![Just(None), (0.0f64..0.99, 0.0..2.0 * PI).prop_map(Some)],
+    ) {
+        let base = s.formation();
+        let origin = far.map(|(frac, angle)| {
+            let c = base.origin_point();
+            let rho = base.positions().iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
+            let dist = frac * 100.0 * (rho + D);
+            [c[0] + dist * angle.cos(), c[1] + dist * angle.sin()]
+        });
+        let identity: Vec<usize> = (0..s.len()).collect();
+        let (a, b) = (listed(&s.centers, &identity, origin), listed(&s.centers, &perm, origin));
+        let opts = OptimizeSettings { starts: 2, threads: 1, ..OptimizeSettings::default() };
+        let sa = optimize(&Objective::new(&a.positions(), a.wheel_radius), &opts);
+        let sb = optimize(&Objective::new(&b.positions(), b.wheel_radius), &opts);
+        prop_assert_eq!(sa.objective.to_bits(), sb.objective.to_bits(), "origin {:?}", origin);
+        for (k, &i) in perm.iter().enumerate() {
+            prop_assert_eq!(sa.headings[i].to_bits(), sb.headings[k].to_bits(), "module {}", i);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(cases(48))]
+
+    /// (j) Near-singular headings (equal up to 10⁻¹..10⁻¹² rad): the simulator either refuses
+    /// them (rank-deficient, or cond beyond `MAX_SIMULATED_COND`) or its energy bound holds.
+    #[test]
+    fn near_singular_headings_are_refused_or_keep_the_energy_bound(
+        (s, jitter) in shape().prop_flat_map(|s| {
+            let n = s.len();
+            (Just(s), prop::collection::vec(-1.0f64..1.0, n))
+        }),
+        base in 0.0f64..PI,
+        exponent in 1i32..=12,
+        which in 0usize..3,
+    ) {
+        use omniform::sim::{simulate, SimError, SimSettings, Structure, MAX_SIMULATED_COND};
+        use omniform::trajectory::Trajectory;
+        let f = s.formation();
+        let scale = 10f64.powi(-exponent);
+        let theta: Vec<f64> = jitter.iter().map(|j| base + scale * j).collect();
+        let structure = match Structure::new(&f.positions(), &theta, f.wheel_radius) {
+            Ok(st) => st,
+            Err(SimError::RankDeficient { .. }) => return Ok(()),
+            Err(SimError::NearSingular { cond, .. }) => {
+                prop_assert!(cond > MAX_SIMULATED_COND);
+                return Ok(());
+            }
+            Err(e) => return Err(TestCaseError::fail(format!("unexpected error {e}"))),
+        };
+        let tr = Trajectory::parse(["figure8", "line:direction=0.3", "circle"][which]).unwrap();
+        let cfg = SimSettings { duration: 5.0, record: false, ..SimSettings::default() };
+        let (rep, _) = simulate(&structure, &tr, &cfg).unwrap();
+        prop_assert!(
+            rep.bound_holds,
+            "cond {:.3e}: bound failed at {} steps (min relative slack {:.3e})",
+            structure.evaluation().cond, rep.bound_violations, rep.bound_min_relative_slack
+        );
+    }
+}

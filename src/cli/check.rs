@@ -93,26 +93,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         rows.push(report::check(&file, &f, &headings, args.max_cond));
     }
     let text = match args.format {
-        Format::Text => {
-            let mut s = String::new();
-            for r in &rows {
-                let e = &r.evaluation;
-                s +=
-                    &format!(
-                    "{}: {} (n = {}, rank {}, cond {:.4}, σmin {:.4} 1/m, σmax {:.4} 1/m{}){}\n",
-                    r.file,
-                    if r.failure.is_none() { "PASS" } else { "FAIL" },
-                    r.n,
-                    e.rank,
-                    e.cond,
-                    e.sigma_min,
-                    e.sigma_max,
-                    r.bound_holds.map(|b| format!(", bound_holds {b}")).unwrap_or_default(),
-                    r.failure.as_ref().map(|w| format!(": {w}")).unwrap_or_default()
-                );
-            }
-            s
-        }
+        Format::Text => report::check_text(&rows),
         Format::Json => {
             let v: Vec<serde_json::Value> = rows.iter().map(report::check_row_json).collect();
             let mut s = serde_json::to_string_pretty(&v).context("cannot serialize")?;
@@ -122,9 +103,15 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         Format::Junit => report::junit_xml(&rows),
     };
     write_output(args.out.as_ref(), &text)?;
+    if !matches!(args.format, Format::Text) {
+        for (r, w) in rows.iter().filter_map(|r| Some((r, r.warning.as_ref()?))) {
+            eprintln!("{}: warning: {w}", r.file);
+        }
+    }
     let failed = rows.iter().filter(|r| r.failure.is_some()).count();
+    let near = rows.iter().filter(|r| r.near_singular).count();
     eprintln!(
-        "checked {} formation(s): {} passed, {} failed",
+        "checked {} formation(s): {} passed, {} failed, {near} near-singular",
         rows.len(),
         rows.len() - failed,
         failed

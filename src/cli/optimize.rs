@@ -128,7 +128,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
                 level,
                 args.plot.is_some(),
             )
-            .context("energy check")?,
+            .with_context(|| format!("{}: energy check", args.formation.display()))?,
         ),
         None => None,
     };

@@ -7,6 +7,7 @@
 
 pub mod families;
 pub mod file;
+pub mod ranges;
 mod validate;
 
 use std::path::Path;
@@ -112,6 +113,19 @@ pub(crate) fn field_err(
     }
 }
 
+/// Centroid of the module centers, metres. Each coordinate is summed in ascending order, so the
+/// centroid is the same to the last bit whatever order the file lists the modules in.
+pub(crate) fn centroid(modules: &[Module]) -> [f64; 2] {
+    let n = modules.len() as f64;
+    let sorted_sum = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.iter().sum::<f64>()
+    };
+    let sx = sorted_sum(modules.iter().map(|m| m.x).collect());
+    let sy = sorted_sum(modules.iter().map(|m| m.y).collect());
+    [sx / n, sy / n]
+}
+
 impl Formation {
     /// Reads and validates a formation file; `-` reads standard input.
     pub fn from_path(path: &Path) -> Result<Formation, FormationError> {
@@ -193,20 +207,8 @@ impl Formation {
     }
 
     /// Structure origin in file coordinates (metres): the given `origin` or the centroid.
-    ///
-    /// The centroid sums each coordinate in ascending order, so it is the same to the last bit
-    /// whatever order the file lists the modules in.
     pub fn origin_point(&self) -> [f64; 2] {
-        self.origin.unwrap_or_else(|| {
-            let n = self.modules.len() as f64;
-            let sorted_sum = |mut v: Vec<f64>| {
-                v.sort_by(f64::total_cmp);
-                v.iter().sum::<f64>()
-            };
-            let sx = sorted_sum(self.modules.iter().map(|m| m.x).collect());
-            let sy = sorted_sum(self.modules.iter().map(|m| m.y).collect());
-            [sx / n, sy / n]
-        })
+        self.origin.unwrap_or_else(|| centroid(&self.modules))
     }
 
     /// Module centers r_i in the structure frame, metres.

@@ -4,6 +4,7 @@
 
 use std::collections::HashMap;
 
+use super::ranges;
 use super::file::{FormationFile, ModuleEntry, SCHEMA_VERSION};
 use super::{
     field_err, Formation, FormationError, Module, DEFAULT_MODULE_DIAMETER, DEFAULT_WHEEL_RADIUS,
@@ -19,13 +20,21 @@ impl Formation {
         stem: &str,
     ) -> Result<Formation, FormationError> {
         check_schema_version(raw.schema_version, file)?;
-        let wheel_radius = positive(file, "wheel_radius", raw.wheel_radius, DEFAULT_WHEEL_RADIUS)?;
-        let module_diameter = positive(
+        let wheel_radius = ranges::length_in_range(
+            file,
+            "wheel_radius",
+            raw.wheel_radius,
+            DEFAULT_WHEEL_RADIUS,
+            ranges::WHEEL_RADIUS_RANGE,
+        )?;
+        let module_diameter = ranges::length_in_range(
             file,
             "module_diameter",
             raw.module_diameter,
             DEFAULT_MODULE_DIAMETER,
+            ranges::MODULE_DIAMETER_RANGE,
         )?;
+        ranges::check_wheel_fits(file, wheel_radius, module_diameter)?;
         check_origin(raw.origin, file)?;
         let n = raw.modules.len();
         if n < 3 {
@@ -36,6 +45,7 @@ impl Formation {
             ));
         }
         let placed = place_modules(&raw.modules, module_diameter, file)?;
+        ranges::check_coordinates(file, &placed.modules, module_diameter)?;
         check_overlaps(&placed.modules, module_diameter, file)?;
         let docks_declared = raw.docks.is_some();
         let docks = match &raw.docks {
@@ -59,7 +69,7 @@ impl Formation {
             ));
         }
         let name = raw.name.unwrap_or_else(|| stem.to_string());
-        Ok(Formation {
+        let formation = Formation {
             name,
             wheel_radius,
             module_diameter,
@@ -69,7 +79,18 @@ impl Formation {
             docks_declared,
             optimization: raw.optimization,
             energy_check: raw.energy_check,
-        })
+        };
+        if let Some(origin) = formation.origin {
+            let centroid = super::centroid(&formation.modules);
+            ranges::check_origin_distance(
+                file,
+                origin,
+                centroid,
+                &formation.modules,
+                module_diameter,
+            )?;
+        }
+        Ok(formation)
     }
 }
 
@@ -276,18 +297,6 @@ fn declared_docks(
         }
     }
     Ok(docks)
-}
-
-fn positive(file: &str, field: &str, v: Option<f64>, default: f64) -> Result<f64, FormationError> {
-    match v {
-        None => Ok(default),
-        Some(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Some(v) => Err(field_err(
-            file,
-            field,
-            format!("must be a positive number of metres, got {v}"),
-        )),
-    }
 }
 
 fn finite(file: &str, field: &str, v: f64) -> Result<f64, FormationError> {

@@ -22,7 +22,9 @@ pub struct EnergyAccount {
     pub min_slack: f64,
     /// min over steps with V ≠ 0 of the slack relative to σ_max²‖V‖² (1 when none moved).
     pub min_relative_slack: f64,
-    /// Steps where the bound failed by more than rounding (1e-9 relative).
+    /// Relative tolerance of the bound ([`super::bound_tolerance`] of cond(M)).
+    pub tolerance: f64,
+    /// Steps where the bound failed by more than rounding (`tolerance`, relative).
     pub violations: usize,
     /// Largest |ω_i| reached, rad/s.
     pub max_wheel_speed: f64,
@@ -31,10 +33,11 @@ pub struct EnergyAccount {
 }
 
 impl EnergyAccount {
-    /// An empty account for a structure with σ_max² = `sigma_max_sq`.
-    pub fn new(sigma_max_sq: f64) -> EnergyAccount {
+    /// An empty account for a structure with σ_max² = `sigma_max_sq` (1/m²) and cond(M) = `cond`.
+    pub fn new(sigma_max_sq: f64, cond: f64) -> EnergyAccount {
         EnergyAccount {
             sigma_max_sq,
+            tolerance: super::bound_tolerance(cond),
             energy: 0.0,
             min_slack: f64::INFINITY,
             min_relative_slack: 1.0,
@@ -56,7 +59,7 @@ impl Observer<WheelStep> for EnergyAccount {
         if bound > 0.0 {
             self.min_relative_slack = self.min_relative_slack.min(slack / bound);
         }
-        if slack < -1e-9 * bound.max(f64::MIN_POSITIVE) {
+        if slack < -self.tolerance * bound.max(f64::MIN_POSITIVE) {
             self.violations += 1;
         }
         self.energy += power * step.dt;
@@ -194,7 +197,7 @@ mod tests {
 
     #[test]
     fn the_account_sums_energy_checks_the_bound_and_adds_extras() {
-        let mut a = EnergyAccount::new(2.0);
+        let mut a = EnergyAccount::new(2.0, 1.0);
         let mut rec = WheelStep::new(2);
         rec.wheels = vec![1.0, -1.0];
         rec.power = 2.0;

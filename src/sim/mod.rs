@@ -41,7 +41,7 @@ pub use module_run::{
 pub use plant::{integrate_unicycle, payload_response};
 pub use signals::Gaussian;
 pub use stats::{DofError, ErrorStats};
-pub use structure::Structure;
+pub use structure::{bound_tolerance, Structure, MAX_SIMULATED_COND};
 pub use structure_run::{simulate, simulate_on, SimReport, SimSettings, SimTrace};
 
 /// Why a simulation cannot run.
@@ -50,6 +50,27 @@ pub enum SimError {
     /// The formation has no (or not every) wheel heading.
     #[error("the formation has no wheel headings (run `omniform optimize` first, or give every module a \"heading\")")]
     NoHeadings,
+    /// A heading is not a finite number (radians).
+    #[error("the heading of module {index} is not a finite number ({value}): the headings were not computed")]
+    NonFiniteHeading {
+        /// Module index.
+        index: usize,
+        /// The heading value, radians.
+        value: f64,
+    },
+    /// The headings make M so ill-conditioned that the least-squares twist, and with it the energy
+    /// bound, cannot be computed reliably (docs/design.md#controllers-and-the-energy-bound).
+    #[error(
+        "the headings are near-singular: cond(M) = {cond:.3e} exceeds {limit:.0e}, beyond which the \
+         twist V = M⁺Ω the wheels produce is lost to rounding; choose better conditioned headings \
+         (`omniform optimize`)"
+    )]
+    NearSingular {
+        /// cond(M) of the headings.
+        cond: f64,
+        /// The largest cond a simulation accepts ([`structure::MAX_SIMULATED_COND`]).
+        limit: f64,
+    },
     /// The headings make M rank-deficient.
     #[error(
         "M has rank {rank} < 3 with these headings (σ_min = {sigma_min:.3e}, σ_max = {sigma_max:.3e} 1/m): \

@@ -4,6 +4,18 @@ use super::SimError;
 use crate::formation::Formation;
 use crate::objective::{Evaluation, Objective};
 
+/// The largest cond(M) a simulation accepts. M⁺ is formed from the normal equations, so the twist
+/// V = M⁺Ω carries a relative rounding error of order ε·cond² (ε = 2.2e-16): 2e-4 at cond = 1e6,
+/// which keeps the per-step energy bound meaningful; past it the bound would only test rounding.
+pub const MAX_SIMULATED_COND: f64 = 1.0e6;
+
+/// Relative tolerance of the per-step energy bound Σω² ≤ σ_max²‖V‖² (dimensionless): a step fails
+/// only when the slack is below −tol·σ_max²‖V‖², with tol = 1e-9 + ε·cond², the rounding of the
+/// least-squares twist at this conditioning (measured errors stay below ε·cond²/20).
+pub fn bound_tolerance(cond: f64) -> f64 {
+    1e-9 + f64::EPSILON * cond * cond
+}
+
 /// A rigid structure with fixed wheel headings: rows of M, the pseudo-inverse and singular values.
 #[derive(Debug, Clone)]
 pub struct Structure {
@@ -23,8 +35,12 @@ impl Structure {
         headings: &[f64],
         wheel_radius: f64,
     ) -> Result<Structure, SimError> {
-        if headings.len() != positions.len() || headings.iter().any(|h| !h.is_finite()) {
+        if headings.len() != positions.len() {
             return Err(SimError::NoHeadings);
+        }
+        if let Some(index) = headings.iter().position(|h| !h.is_finite()) {
+            let value = headings[index];
+            return Err(SimError::NonFiniteHeading { index, value });
         }
         let evaluation = Objective::new(positions, wheel_radius).evaluate_svd(headings);
         if evaluation.rank < 3 {
@@ -32,6 +48,12 @@ impl Structure {
                 rank: evaluation.rank,
                 sigma_min: evaluation.sigma_min,
                 sigma_max: evaluation.sigma_max,
+            });
+        }
+        if evaluation.cond > MAX_SIMULATED_COND {
+            return Err(SimError::NearSingular {
+                cond: evaluation.cond,
+                limit: MAX_SIMULATED_COND,
             });
         }
         let rows: Vec<[f64; 3]> = positions

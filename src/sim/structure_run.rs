@@ -251,7 +251,7 @@ pub fn simulate_on<P: Plant<Step = WheelStep>>(
         Saturation::Off
     };
     let mut observer = (
-        EnergyAccount::new(structure.sigma_max_sq()),
+        EnergyAccount::new(structure.sigma_max_sq(), structure.evaluation().cond),
         settings
             .record
             .then(|| SimTrace::with_capacity(structure.len(), plan.steps)),

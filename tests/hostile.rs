@@ -1,0 +1,151 @@
+//! Hostile and extreme inputs through the command line (issue 12): near-singular headings, far
+//! origins, module order, physical ranges, file names in errors, CSV and JUnit round trips, and
+//! result files that never overwrite each other.
+//!
+//! Every test runs the built binary in its own temporary directory (tests/common).
+
+use std::collections::HashMap;
+
+use serde_json::{json, Value};
+
+mod common;
+use common::{formation_arg, Scratch};
+
+/// A line of four modules 0.1 m apart with the given headings (radians).
+fn line_with_headings(headings: [f64; 4]) -> String {
+    let modules: Vec<Value> = headings
+        .iter()
+        .enumerate()
+        .map(|(i, h)| json!({"id": format!("m{i}"), "x": 0.1 * i as f64, "y": 0.0, "heading": h}))
+        .collect();
+    json!({"name": "line-4-near-singular", "modules": modules}).to_string()
+}
+
+/// A 3×4 grid (0.1 m pitch) whose structure origin is 21 m away (75 structure radii, inside the
+/// accepted range), modules listed in `order`.
+fn far_grid(order: &[usize]) -> String {
+    let modules: Vec<Value> = order
+        .iter()
+        .map(|&k| json!({"id": format!("g{k}"), "x": 0.1 * (k % 4) as f64, "y": 0.1 * (k / 4) as f64}))
+        .collect();
+    json!({"name": "far-grid", "origin": [15.0, 15.0], "modules": modules}).to_string()
+}
+
+/// Headings by module id of a result file.
+fn headings_by_id(result: &Value) -> HashMap<String, u64> {
+    result["modules"]
+        .as_array()
+        .expect("modules")
+        .iter()
+        .map(|m| {
+            let h = m["heading"].as_f64().expect("heading");
+            (m["id"].as_str().expect("id").to_string(), h.to_bits())
+        })
+        .collect()
+}
+
+#[test]
+fn near_singular_headings_are_refused_by_simulate_with_their_cond() {
+    let s = Scratch::new("near-singular-simulate");
+    let file = s.write(
+        "near.json",
+        &line_with_headings([0.3, 0.300000001, 0.3, 0.300000003]),
+    );
+    let run = s.run(&["simulate", &file, "--trajectory", "figure8"]);
+    run.expect_code(2, "simulate on near-singular headings");
+    assert!(
+        run.stderr.contains("near.json") && run.stderr.contains("cond(M) = 1.195e9"),
+        "the error names the file and cond:\n{}",
+        run.describe()
+    );
+    // Inside the limit (cond ≈ 4e5) the run is accepted and its bound holds on every path.
+    let file = s.write(
+        "ill.json",
+        &line_with_headings([0.3, 0.300003, 0.3, 0.300009]),
+    );
+    for path in ["figure8", "line", "circle"] {
+        let run = s.run(&["simulate", &file, "--trajectory", path]);
+        run.expect_code(0, path);
+        assert_eq!(run.json(path)["bound_holds"], json!(true), "{path}");
+    }
+}
+
+#[test]
+fn module_order_never_changes_the_optimum_even_with_a_far_origin() {
+    let s = Scratch::new("far-origin-order");
+    let sorted: Vec<usize> = (0..12).collect();
+    let shuffled = [7, 2, 11, 0, 5, 9, 1, 4, 10, 3, 8, 6];
+    let mut results = Vec::new();
+    for (name, order) in [("sorted.json", &sorted[..]), ("shuffled.json", &shuffled[..])] {
+        let file = s.write(name, &far_grid(order));
+        let run = s.run(&["optimize", &file, "--starts", "2", "--threads", "1"]);
+        run.expect_code(0, name);
+        results.push(run.json(name));
+    }
+    let (a, b) = (&results[0], &results[1]);
+    assert_eq!(
+        a["optimization"]["objective"], b["optimization"]["objective"],
+        "the objective depends on the module order"
+    );
+    assert_eq!(headings_by_id(a), headings_by_id(b), "headings by module id differ");
+}
+
+/// A triangle of docked modules with the given top-level fields merged in.
+fn triangle_with(fields: Value, d: f64) -> String {
+    let mut f = json!({"modules": [
+        {"x": 0.0, "y": 0.0}, {"x": d, "y": 0.0}, {"x": 0.5 * d, "y": 0.8660254037844386 * d}
+    ]});
+    for (k, v) in fields.as_object().expect("object") {
+        f[k] = v.clone();
+    }
+    f.to_string()
+}
+
+#[test]
+fn numbers_outside_the_physical_ranges_are_rejected_naming_file_and_field() {
+    let s = Scratch::new("physical-ranges");
+    let cases = [
+        ("tiny-d.json", triangle_with(json!({"module_diameter": 1e-151}), 1e-151), "module_diameter"),
+        ("huge-d.json", triangle_with(json!({"module_diameter": 1e299}), 1e299), "module_diameter"),
+        ("tiny-r.json", triangle_with(json!({"wheel_radius": 1e-151}), 0.1), "wheel_radius"),
+        ("wide-r.json", triangle_with(json!({"wheel_radius": 0.06}), 0.1), "wheel_radius"),
+        ("far-origin.json", triangle_with(json!({"origin": [1e308, 0.0]}), 0.1), "origin"),
+        ("km-origin.json", far_grid(&[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]).replace("[15.0,15.0]", "[1000.0,1000.0]"), "origin"),
+        ("far-module.json", triangle_with(json!({}), 0.1).replace("{\"x\":0.0,\"y\":0.0}", "{\"x\":1e300,\"y\":0.0}"), "modules[0].x"),
+    ];
+    for (name, text, field) in &cases {
+        let file = s.write(name, text);
+        for (args, code) in [
+            (vec!["optimize", &file], 2),
+            (vec!["optimize", &file, "--energy-check", "none"], 2),
+            (vec!["plot", &file, "--out", "p.svg"], 2),
+            // A sweep reports a bad file, counts it as failed (exit 1) and writes no row for it.
+            (vec!["sweep", &file], 1),
+        ] {
+            let run = s.run(&args);
+            run.expect_code(code, &format!("{args:?}"));
+            assert!(
+                run.stderr.contains(name) && run.stderr.contains(&format!("`{field}`")),
+                "{args:?}: the error names {name} and `{field}`:\n{}",
+                run.describe()
+            );
+            assert!(!run.stdout.contains("null") && !run.stdout.contains("inf"), "{}", run.describe());
+        }
+    }
+}
+
+#[test]
+fn energy_check_errors_inside_optimize_name_the_file() {
+    // The dynamic model is built for the paper's module (d = 0.1 m): a 0.2 m module is accepted
+    // by the file format but refused by the dynamic energy check, whose error names the file.
+    let s = Scratch::new("energy-check-names-file");
+    let file = s.write("wide.json", &triangle_with(json!({"module_diameter": 0.2}), 0.2));
+    let run = s.run(&["optimize", &file, "--energy-check", "dynamic"]);
+    run.expect_code(2, "dynamic energy check of a 0.2 m module");
+    assert!(
+        run.stderr.contains("wide.json: energy check"),
+        "{}",
+        run.describe()
+    );
+    assert!(!run.stderr.contains("no wheel headings"), "{}", run.describe());
+}
