@@ -202,6 +202,26 @@ pub fn optimization_report(solution: &Solution, options: &OptimizeSettings) -> M
     }))
 }
 
+/// The first figure of `solution` that is not a finite number (headings, objective, cond, σ,
+/// bound, gap), or None. Writers refuse such a solution rather than write `null` or `inf`.
+pub fn non_finite_field(solution: &Solution) -> Option<&'static str> {
+    let e = &solution.evaluation;
+    if solution.headings.iter().any(|h| !h.is_finite()) {
+        return Some("headings");
+    }
+    [
+        ("objective", solution.objective),
+        ("cond", e.cond),
+        ("sigma_max", e.sigma_max),
+        ("sigma_min", e.sigma_min),
+        ("lower_bound", solution.lower_bound),
+        ("gap", solution.gap),
+    ]
+    .into_iter()
+    .find(|(_, v)| !v.is_finite())
+    .map(|(k, _)| k)
+}
+
 /// The result formation: `formation` with the optimal headings and the `optimization` report.
 pub fn result_formation(
     formation: &Formation,
@@ -292,9 +312,17 @@ pub fn check(
 }
 
 /// The near-singular warning for headings with `cond`, or None (see [`NEAR_SINGULAR_FACTOR`]).
-fn near_singular_warning(formation: &Formation, objective: &Objective, cond: f64) -> Option<String> {
+fn near_singular_warning(
+    formation: &Formation,
+    objective: &Objective,
+    cond: f64,
+) -> Option<String> {
     let n = formation.len() as f64;
-    let s: f64 = formation.positions().iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum();
+    let s: f64 = formation
+        .positions()
+        .iter()
+        .map(|p| p[0] * p[0] + p[1] * p[1])
+        .sum();
     let floor = (n / (2.0 * s)).sqrt().max(1.0);
     if cond <= NEAR_SINGULAR_FACTOR * floor {
         return None;

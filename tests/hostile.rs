@@ -76,7 +76,10 @@ fn module_order_never_changes_the_optimum_even_with_a_far_origin() {
     let sorted: Vec<usize> = (0..12).collect();
     let shuffled = [7, 2, 11, 0, 5, 9, 1, 4, 10, 3, 8, 6];
     let mut results = Vec::new();
-    for (name, order) in [("sorted.json", &sorted[..]), ("shuffled.json", &shuffled[..])] {
+    for (name, order) in [
+        ("sorted.json", &sorted[..]),
+        ("shuffled.json", &shuffled[..]),
+    ] {
         let file = s.write(name, &far_grid(order));
         let run = s.run(&["optimize", &file, "--starts", "2", "--threads", "1"]);
         run.expect_code(0, name);
@@ -87,7 +90,11 @@ fn module_order_never_changes_the_optimum_even_with_a_far_origin() {
         a["optimization"]["objective"], b["optimization"]["objective"],
         "the objective depends on the module order"
     );
-    assert_eq!(headings_by_id(a), headings_by_id(b), "headings by module id differ");
+    assert_eq!(
+        headings_by_id(a),
+        headings_by_id(b),
+        "headings by module id differ"
+    );
 }
 
 /// A triangle of docked modules with the given top-level fields merged in.
@@ -105,13 +112,43 @@ fn triangle_with(fields: Value, d: f64) -> String {
 fn numbers_outside_the_physical_ranges_are_rejected_naming_file_and_field() {
     let s = Scratch::new("physical-ranges");
     let cases = [
-        ("tiny-d.json", triangle_with(json!({"module_diameter": 1e-151}), 1e-151), "module_diameter"),
-        ("huge-d.json", triangle_with(json!({"module_diameter": 1e299}), 1e299), "module_diameter"),
-        ("tiny-r.json", triangle_with(json!({"wheel_radius": 1e-151}), 0.1), "wheel_radius"),
-        ("wide-r.json", triangle_with(json!({"wheel_radius": 0.06}), 0.1), "wheel_radius"),
-        ("far-origin.json", triangle_with(json!({"origin": [1e308, 0.0]}), 0.1), "origin"),
-        ("km-origin.json", far_grid(&[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]).replace("[15.0,15.0]", "[1000.0,1000.0]"), "origin"),
-        ("far-module.json", triangle_with(json!({}), 0.1).replace("{\"x\":0.0,\"y\":0.0}", "{\"x\":1e300,\"y\":0.0}"), "modules[0].x"),
+        (
+            "tiny-d.json",
+            triangle_with(json!({"module_diameter": 1e-151}), 1e-151),
+            "module_diameter",
+        ),
+        (
+            "huge-d.json",
+            triangle_with(json!({"module_diameter": 1e299}), 1e299),
+            "module_diameter",
+        ),
+        (
+            "tiny-r.json",
+            triangle_with(json!({"wheel_radius": 1e-151}), 0.1),
+            "wheel_radius",
+        ),
+        (
+            "wide-r.json",
+            triangle_with(json!({"wheel_radius": 0.06}), 0.1),
+            "wheel_radius",
+        ),
+        (
+            "far-origin.json",
+            triangle_with(json!({"origin": [1e308, 0.0]}), 0.1),
+            "origin",
+        ),
+        (
+            "km-origin.json",
+            far_grid(&[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11])
+                .replace("[15.0,15.0]", "[1000.0,1000.0]"),
+            "origin",
+        ),
+        (
+            "far-module.json",
+            triangle_with(json!({}), 0.1)
+                .replace("{\"x\":0.0,\"y\":0.0}", "{\"x\":1e300,\"y\":0.0}"),
+            "modules[0].x",
+        ),
     ];
     for (name, text, field) in &cases {
         let file = s.write(name, text);
@@ -129,7 +166,11 @@ fn numbers_outside_the_physical_ranges_are_rejected_naming_file_and_field() {
                 "{args:?}: the error names {name} and `{field}`:\n{}",
                 run.describe()
             );
-            assert!(!run.stdout.contains("null") && !run.stdout.contains("inf"), "{}", run.describe());
+            assert!(
+                !run.stdout.contains("null") && !run.stdout.contains("inf"),
+                "{}",
+                run.describe()
+            );
         }
     }
 }
@@ -139,7 +180,10 @@ fn energy_check_errors_inside_optimize_name_the_file() {
     // The dynamic model is built for the paper's module (d = 0.1 m): a 0.2 m module is accepted
     // by the file format but refused by the dynamic energy check, whose error names the file.
     let s = Scratch::new("energy-check-names-file");
-    let file = s.write("wide.json", &triangle_with(json!({"module_diameter": 0.2}), 0.2));
+    let file = s.write(
+        "wide.json",
+        &triangle_with(json!({"module_diameter": 0.2}), 0.2),
+    );
     let run = s.run(&["optimize", &file, "--energy-check", "dynamic"]);
     run.expect_code(2, "dynamic energy check of a 0.2 m module");
     assert!(
@@ -147,5 +191,111 @@ fn energy_check_errors_inside_optimize_name_the_file() {
         "{}",
         run.describe()
     );
-    assert!(!run.stderr.contains("no wheel headings"), "{}", run.describe());
+    assert!(
+        !run.stderr.contains("no wheel headings"),
+        "{}",
+        run.describe()
+    );
+}
+
+/// Names that break naive CSV, JSON Lines and XML writers.
+const HOSTILE_NAMES: [&str; 8] = [
+    "line\n",
+    "say \"hi\"",
+    "a,b,c",
+    "\r\nquoted,\"both\"\n",
+    "ünïcødé 形 🚀",
+    " padded ",
+    "",
+    "x\n3,1,2,3,4,5,6,7,3,0.1 0.2,5,0.0\n",
+];
+
+fn hostile_rows() -> Vec<omniform::sweep::row::SweepRow> {
+    HOSTILE_NAMES
+        .iter()
+        .enumerate()
+        .map(|(k, name)| omniform::sweep::row::SweepRow {
+            name: name.to_string(),
+            n: 3 + k,
+            objective: 1925.5 + k as f64,
+            cond: 12.25,
+            sigma_max: 43.7,
+            sigma_min: 3.57,
+            lower_bound: 1925.5,
+            gap: k as f64 * 1e-3,
+            rank: 3,
+            headings: vec![0.5, 1.5e-300, 3.0],
+            evaluations: 100 + k as u64,
+            elapsed_s: 0.25,
+        })
+        .collect()
+}
+
+#[test]
+fn sweep_rows_with_hostile_names_survive_a_cut_anywhere() {
+    use omniform::sweep::row::{csv_header, Format};
+    use omniform::sweep::run::read_rows;
+    let s = Scratch::new("csv-cut-anywhere");
+    let rows = hostile_rows();
+    for format in [Format::Csv, Format::Jsonl] {
+        let mut full = if format == Format::Csv { csv_header() } else { String::new() };
+        for r in &rows {
+            full.push_str(&r.line(format));
+        }
+        let path = s.path("rows.out");
+        std::fs::write(&path, &full).unwrap();
+        assert_eq!(read_rows(&path, format, false).unwrap().rows, rows, "{format:?} round trip");
+        // Every cut for the truncation; the resume step on every third (file writes dominate).
+        for cut in 0..=full.len() {
+            std::fs::write(&path, &full.as_bytes()[..cut]).unwrap();
+            let got = read_rows(&path, format, true)
+                .unwrap_or_else(|e| panic!("{format:?} cut at byte {cut}: {e}"))
+                .rows;
+            assert_eq!(got[..], rows[..got.len()], "{format:?} cut at {cut}: not a prefix");
+            // Resume: append what is missing; the file then holds every row exactly once.
+            let mut text = std::fs::read_to_string(&path).unwrap();
+            assert!(full.starts_with(&text), "{format:?} cut at {cut}: truncated off a boundary");
+            if cut % 3 != 0 {
+                continue;
+            }
+            if format == Format::Csv && !text.starts_with("name,") {
+                text = csv_header() + &text;
+            }
+            for r in &rows[got.len()..] {
+                text.push_str(&r.line(format));
+            }
+            std::fs::write(&path, &text).unwrap();
+            let resumed = read_rows(&path, format, false).unwrap().rows;
+            assert_eq!(resumed, rows, "{format:?} cut at {cut}: resume lost or duplicated rows");
+        }
+    }
+}
+
+#[test]
+fn sweep_resumes_a_csv_whose_formation_name_holds_a_newline() {
+    let s = Scratch::new("csv-newline-name");
+    let file = s.write("nl.json", &triangle_with(json!({"name": "line\n"}), 0.1));
+    s.run(&["sweep", &file, "--out", "nl.csv"]).expect_code(0, "first run");
+    let first = std::fs::read_to_string(s.path("nl.csv")).unwrap();
+    let run = s.run(&["sweep", &file, "--out", "nl.csv", "--resume"]);
+    run.expect_code(0, "resume an undamaged output");
+    assert!(run.stderr.contains("1 rows already there"), "{}", run.describe());
+    assert_eq!(std::fs::read_to_string(s.path("nl.csv")).unwrap(), first);
+}
+
+#[test]
+fn sweep_results_never_overwrite_each_other() {
+    let s = Scratch::new("results-distinct");
+    let formations = common::crate_path("formations").display().to_string();
+    let run = s.run(&["sweep", &formations, "ring:n=3..12", "--out", "all.jsonl", "--results", "res"]);
+    run.expect_code(0, "sweep formations/ and rings");
+    let rows = std::fs::read_to_string(s.path("all.jsonl")).unwrap().lines().count();
+    let files = std::fs::read_dir(s.path("res")).unwrap().count();
+    assert_eq!((rows, files), (19, 19), "one result file per row");
+    // Both ring-12 results are there, under distinct names.
+    for name in ["ring-12.result.json", "ring-12-2.result.json"] {
+        let text = std::fs::read_to_string(s.path("res").join(name)).unwrap();
+        let v: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v["name"], json!("ring-12"), "{name}");
+    }
 }

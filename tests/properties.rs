@@ -599,7 +599,9 @@ proptest! {
 fn listed(centers: &[[f64; 2]], order: &[usize], origin: Option<[f64; 2]>) -> Formation {
     let modules: Vec<serde_json::Value> = order
         .iter()
-        .map(|&i| serde_json::json!({"id": format!("m{i}"), "x": centers[i][0], "y": centers[i][1]}))
+        .map(
+            |&i| serde_json::json!({"id": format!("m{i}"), "x": centers[i][0], "y": centers[i][1]}),
+        )
         .collect();
     let mut file = serde_json::json!({"name": "listed", "modules": modules});
     if let Some(o) = origin {

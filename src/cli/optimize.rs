@@ -112,6 +112,13 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     };
     let objective = Objective::new(&formation.positions(), formation.wheel_radius);
     let solution = optimize::optimize(&objective, &options);
+    if let Some(field) = report::non_finite_field(&solution) {
+        return Err(anyhow::anyhow!(
+            "{}: the optimum's `{field}` is not a finite number; no result written",
+            args.formation.display()
+        )
+        .into());
+    }
     let mut result = report::result_formation(&formation, &solution, &options);
     let level = match args.energy_check {
         EnergyCheckMode::None => None,

@@ -155,21 +155,25 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     // Big enough that the threads rarely idle at a batch end (shapes differ in cost), small
     // enough that rows still stream out every second or so.
     let chunk = (threads * 256).max(256);
-    for batch in plan.todo.chunks(chunk) {
-        let outcomes = run::optimize_batch(&pool, batch, &options, args.results.as_deref(), &tick);
+    let names: Vec<&str> = plan.todo.iter().map(|f| f.name.as_str()).collect();
+    let files = run::result_file_names(&names);
+    for (batch, files) in plan.todo.chunks(chunk).zip(files.chunks(chunk)) {
+        let results = args.results.as_deref().map(|dir| (dir, files));
+        let outcomes = run::optimize_batch(&pool, batch, &options, results, &tick);
         let mut text = String::new();
         for o in outcomes {
             if let Some(e) = o.write_error {
                 write_failed = true;
                 summary.fail(row::Failure {
-                    source: o.row.name.clone(),
+                    source: o.name,
                     reason: e,
                 });
             }
-            text.push_str(&o.row.line(format));
-            summary.add(&o.row);
+            let Some(r) = o.row else { continue };
+            text.push_str(&r.line(format));
+            summary.add(&r);
             if args.plot.is_some() {
-                plot_rows.push(o.row);
+                plot_rows.push(r);
             }
         }
         writer

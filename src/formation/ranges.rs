@@ -49,7 +49,11 @@ pub(super) fn length_in_range(
 }
 
 /// The wheel must fit inside its module: R ≤ d/2.
-pub(super) fn check_wheel_fits(file: &str, radius: f64, diameter: f64) -> Result<(), FormationError> {
+pub(super) fn check_wheel_fits(
+    file: &str,
+    radius: f64,
+    diameter: f64,
+) -> Result<(), FormationError> {
     if radius <= 0.5 * diameter {
         Ok(())
     } else {

@@ -4,8 +4,8 @@
 
 use std::collections::HashMap;
 
-use super::ranges;
 use super::file::{FormationFile, ModuleEntry, SCHEMA_VERSION};
+use super::ranges;
 use super::{
     field_err, Formation, FormationError, Module, DEFAULT_MODULE_DIAMETER, DEFAULT_WHEEL_RADIUS,
     DOCK_TOLERANCE, FACES,

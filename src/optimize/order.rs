@@ -70,7 +70,11 @@ mod tests {
         let b = optimize(&Objective::new(&shuffled, 0.028), &options);
         assert_eq!(a.objective.to_bits(), b.objective.to_bits());
         for (k, &i) in perm.iter().enumerate() {
-            assert_eq!(a.headings[i].to_bits(), b.headings[k].to_bits(), "module {i}");
+            assert_eq!(
+                a.headings[i].to_bits(),
+                b.headings[k].to_bits(),
+                "module {i}"
+            );
         }
     }
 }

@@ -112,110 +112,121 @@ impl SweepRow {
     }
 
     fn csv_line(&self) -> String {
-        let mut s = csv_field(&self.name);
         // `{:?}` is the shortest round-trip form, with an exponent for tiny and huge values.
         let headings: Vec<String> = self.headings.iter().map(|h| format!("{h:?}")).collect();
-        let _ = writeln!(
-            s,
-            ",{},{:?},{:?},{:?},{:?},{:?},{:?},{},{},{},{:?}",
-            self.n,
-            self.objective,
-            self.cond,
-            self.sigma_max,
-            self.sigma_min,
-            self.lower_bound,
-            self.gap,
-            self.rank,
+        let fields = [
+            self.name.clone(),
+            self.n.to_string(),
+            format!("{:?}", self.objective),
+            format!("{:?}", self.cond),
+            format!("{:?}", self.sigma_max),
+            format!("{:?}", self.sigma_min),
+            format!("{:?}", self.lower_bound),
+            format!("{:?}", self.gap),
+            self.rank.to_string(),
             headings.join(" "),
-            self.evaluations,
-            round6(self.elapsed_s),
-        );
-        s
+            self.evaluations.to_string(),
+            format!("{:?}", round6(self.elapsed_s)),
+        ];
+        csv_record(&fields)
     }
 
-    /// Parses a line written by [`SweepRow::line`] (without its newline).
+    /// Parses a line written by [`SweepRow::line`] (without its newline; a CSV line is one
+    /// record, whose quoted name may hold line breaks).
     pub fn parse(line: &str, format: Format) -> Result<SweepRow, String> {
         match format {
             Format::Csv => {
-                let f = split_csv(line)?;
-                if f.len() != COLUMNS.len() {
-                    return Err(format!(
-                        "expected {} fields, found {}",
-                        COLUMNS.len(),
-                        f.len()
-                    ));
-                }
-                let num = |i: usize| -> Result<f64, String> {
-                    f[i].parse::<f64>()
-                        .map_err(|_| format!("{}: `{}` is not a number", COLUMNS[i], f[i]))
+                let records = csv_records(line.as_bytes())?;
+                let f = match records.as_slice() {
+                    [one] => &one.fields,
+                    _ => return Err(format!("expected one CSV record, found {}", records.len())),
                 };
-                let int = |i: usize| -> Result<u64, String> {
-                    f[i].parse::<u64>()
-                        .map_err(|_| format!("{}: `{}` is not an integer", COLUMNS[i], f[i]))
-                };
-                let headings = f[9]
-                    .split_whitespace()
-                    .map(|h| h.parse::<f64>().map_err(|_| format!("headings: `{h}`")))
-                    .collect::<Result<Vec<f64>, String>>()?;
-                Ok(SweepRow {
-                    name: f[0].clone(),
-                    n: int(1)? as usize,
-                    objective: num(2)?,
-                    cond: num(3)?,
-                    sigma_max: num(4)?,
-                    sigma_min: num(5)?,
-                    lower_bound: num(6)?,
-                    gap: num(7)?,
-                    rank: int(8)? as usize,
-                    headings,
-                    evaluations: int(10)?,
-                    elapsed_s: num(11)?,
-                })
+                SweepRow::from_csv_fields(f)
             }
-            Format::Jsonl => {
-                let v: Value = serde_json::from_str(line).map_err(|e| e.to_string())?;
-                let num = |k: &str| -> Result<f64, String> {
-                    match v.get(k) {
-                        Some(Value::Null) => Ok(f64::INFINITY),
-                        Some(x) => x.as_f64().ok_or_else(|| format!("{k}: not a number")),
-                        None => Err(format!("missing `{k}`")),
-                    }
-                };
-                let int = |k: &str| -> Result<u64, String> {
-                    v.get(k)
-                        .and_then(Value::as_u64)
-                        .ok_or_else(|| format!("{k}: missing or not an integer"))
-                };
-                let headings = v
-                    .get("headings")
-                    .and_then(Value::as_array)
-                    .ok_or("headings: missing or not an array")?
-                    .iter()
-                    .map(|h| {
-                        h.as_f64()
-                            .ok_or_else(|| "headings: not a number".to_string())
-                    })
-                    .collect::<Result<Vec<f64>, String>>()?;
-                Ok(SweepRow {
-                    name: v
-                        .get("name")
-                        .and_then(Value::as_str)
-                        .ok_or("name: missing or not a string")?
-                        .to_string(),
-                    n: int("n")? as usize,
-                    objective: num("objective")?,
-                    cond: num("cond")?,
-                    sigma_max: num("sigma_max")?,
-                    sigma_min: num("sigma_min")?,
-                    lower_bound: num("lower_bound")?,
-                    gap: num("gap")?,
-                    rank: int("rank")? as usize,
-                    headings,
-                    evaluations: int("evaluations")?,
-                    elapsed_s: num("elapsed_s")?,
-                })
-            }
+            Format::Jsonl => SweepRow::from_jsonl(line),
         }
+    }
+
+    /// The row of one CSV record's fields, in [`COLUMNS`] order.
+    pub fn from_csv_fields(f: &[String]) -> Result<SweepRow, String> {
+        if f.len() != COLUMNS.len() {
+            return Err(format!(
+                "expected {} fields, found {}",
+                COLUMNS.len(),
+                f.len()
+            ));
+        }
+        let num = |i: usize| -> Result<f64, String> {
+            f[i].parse::<f64>()
+                .map_err(|_| format!("{}: `{}` is not a number", COLUMNS[i], f[i]))
+        };
+        let int = |i: usize| -> Result<u64, String> {
+            f[i].parse::<u64>()
+                .map_err(|_| format!("{}: `{}` is not an integer", COLUMNS[i], f[i]))
+        };
+        let headings = f[9]
+            .split_whitespace()
+            .map(|h| h.parse::<f64>().map_err(|_| format!("headings: `{h}`")))
+            .collect::<Result<Vec<f64>, String>>()?;
+        Ok(SweepRow {
+            name: f[0].clone(),
+            n: int(1)? as usize,
+            objective: num(2)?,
+            cond: num(3)?,
+            sigma_max: num(4)?,
+            sigma_min: num(5)?,
+            lower_bound: num(6)?,
+            gap: num(7)?,
+            rank: int(8)? as usize,
+            headings,
+            evaluations: int(10)?,
+            elapsed_s: num(11)?,
+        })
+    }
+
+    /// The row of one JSON Lines line.
+    fn from_jsonl(line: &str) -> Result<SweepRow, String> {
+        let v: Value = serde_json::from_str(line).map_err(|e| e.to_string())?;
+        let num = |k: &str| -> Result<f64, String> {
+            match v.get(k) {
+                Some(Value::Null) => Ok(f64::INFINITY),
+                Some(x) => x.as_f64().ok_or_else(|| format!("{k}: not a number")),
+                None => Err(format!("missing `{k}`")),
+            }
+        };
+        let int = |k: &str| -> Result<u64, String> {
+            v.get(k)
+                .and_then(Value::as_u64)
+                .ok_or_else(|| format!("{k}: missing or not an integer"))
+        };
+        let headings = v
+            .get("headings")
+            .and_then(Value::as_array)
+            .ok_or("headings: missing or not an array")?
+            .iter()
+            .map(|h| {
+                h.as_f64()
+                    .ok_or_else(|| "headings: not a number".to_string())
+            })
+            .collect::<Result<Vec<f64>, String>>()?;
+        Ok(SweepRow {
+            name: v
+                .get("name")
+                .and_then(Value::as_str)
+                .ok_or("name: missing or not a string")?
+                .to_string(),
+            n: int("n")? as usize,
+            objective: num("objective")?,
+            cond: num("cond")?,
+            sigma_max: num("sigma_max")?,
+            sigma_min: num("sigma_min")?,
+            lower_bound: num("lower_bound")?,
+            gap: num("gap")?,
+            rank: int("rank")? as usize,
+            headings,
+            evaluations: int("evaluations")?,
+            elapsed_s: num("elapsed_s")?,
+        })
     }
 }
 
@@ -223,50 +234,51 @@ fn round6(x: f64) -> f64 {
     (x * 1e6).round() / 1e6
 }
 
-/// A CSV field, quoted when it holds a comma, quote, or line break.
-pub fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
+/// One CSV record (RFC 4180 via the `csv` crate: a field is quoted when it holds a comma, a
+/// quote or a line break, quotes doubled), terminated by a line feed.
+pub fn csv_record(fields: &[String]) -> String {
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    // Writing to memory cannot fail; an error would only leave the record empty.
+    let _ = w.write_record(fields);
+    let bytes = w.into_inner().unwrap_or_default();
+    String::from_utf8(bytes).unwrap_or_default()
 }
 
-/// Splits one CSV line into fields (RFC 4180 quoting).
-pub fn split_csv(line: &str) -> Result<Vec<String>, String> {
+/// One CSV record as read back: its fields, 1-based line of its start, and the byte offset just
+/// past it (past its terminator when it has one).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvRecord {
+    /// The fields, unquoted.
+    pub fields: Vec<String>,
+    /// Line where the record starts (1-based).
+    pub line: u64,
+    /// Byte offset of the end of the record in the input.
+    pub end: usize,
+}
+
+/// Every record of `bytes` (no header handling), with the `csv` crate's RFC 4180 reader; a record
+/// may span lines inside quotes. Errors on text that is not UTF-8.
+pub fn csv_records(bytes: &[u8]) -> Result<Vec<CsvRecord>, String> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(bytes);
     let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut chars = line.chars().peekable();
-    let mut quoted = false;
-    let mut at_start = true;
-    while let Some(c) = chars.next() {
-        if quoted {
-            if c == '"' {
-                if chars.peek() == Some(&'"') {
-                    chars.next();
-                    cur.push('"');
-                } else {
-                    quoted = false;
-                }
-            } else {
-                cur.push(c);
-            }
-        } else if c == '"' && at_start {
-            quoted = true;
-            at_start = false;
-        } else if c == ',' {
-            out.push(std::mem::take(&mut cur));
-            at_start = true;
-        } else {
-            cur.push(c);
-            at_start = false;
+    let mut record = csv::StringRecord::new();
+    loop {
+        let line = reader.position().line();
+        match reader.read_record(&mut record) {
+            Ok(true) => out.push(CsvRecord {
+                fields: record.iter().map(str::to_string).collect(),
+                line,
+                end: reader.position().byte() as usize,
+            }),
+            Ok(false) => return Ok(out),
+            Err(e) => return Err(format!("line {line}: {e}")),
         }
     }
-    if quoted {
-        return Err("unterminated quoted field".into());
-    }
-    out.push(cur);
-    Ok(out)
 }
 
 /// A formation that could not be read or optimized.

@@ -197,8 +197,10 @@ pub struct Existing {
     pub partial_bytes: usize,
 }
 
-/// Reads the rows of an existing output; with `truncate`, first cuts a trailing partial line off
-/// the file (a run killed mid-write), so appending continues on a line boundary.
+/// Reads the rows of an existing output; with `truncate`, first cuts a trailing partial record off
+/// the file (a run killed mid-write), so appending continues on a record boundary. A record is
+/// partial when the file ends inside it: JSON Lines without its line feed, CSV without its line
+/// feed or inside a quoted name (fewer fields than [`row::COLUMNS`]).
 pub fn read_rows(path: &Path, format: Format, truncate: bool) -> Result<Existing, SweepError> {
     let mut file = std::fs::OpenOptions::new()
         .read(true)
@@ -208,41 +210,78 @@ pub fn read_rows(path: &Path, format: Format, truncate: bool) -> Result<Existing
     let mut bytes = Vec::new();
     file.read_to_end(&mut bytes)
         .map_err(io("cannot read", path))?;
-    let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let not_a_row = |line: u64, message: String| SweepError::NotARow {
+        path: path.to_path_buf(),
+        line: line as usize,
+        message,
+    };
+    // A cut may split a multi-byte character at the very end: that tail is partial, not an error.
+    let valid = match std::str::from_utf8(&bytes) {
+        Ok(_) => bytes.len(),
+        Err(e) if e.error_len().is_none() => e.valid_up_to(),
+        Err(_) => return Err(not_a_row(0, "the file is not UTF-8 text".into())),
+    };
+    let (records, keep) = match format {
+        Format::Csv => complete_csv(&bytes[..valid]).map_err(|m| not_a_row(0, m))?,
+        Format::Jsonl => complete_lines(&bytes[..valid]),
+    };
     if truncate && keep < bytes.len() {
         file.set_len(keep as u64)
             .map_err(io("cannot truncate", path))?;
         file.seek(std::io::SeekFrom::End(0))
             .map_err(io("cannot seek in", path))?;
     }
-    let text = std::str::from_utf8(&bytes[..keep]).map_err(|_| SweepError::NotARow {
-        path: path.to_path_buf(),
-        line: 0,
-        message: "the file is not UTF-8 text".into(),
-    })?;
     let mut out = Existing {
         partial_bytes: bytes.len() - keep,
         ..Existing::default()
     };
-    for (i, line) in text.lines().enumerate() {
-        if line.is_empty() {
-            continue;
-        }
-        if i == 0 && format == Format::Csv && line == csv_header().trim_end() {
+    let header: Vec<String> = row::COLUMNS.iter().map(|c| c.to_string()).collect();
+    for (k, r) in records.into_iter().enumerate() {
+        if k == 0 && format == Format::Csv && r.fields == header {
             out.header = true;
             continue;
         }
-        let r = SweepRow::parse(line, format).map_err(|message| SweepError::NotARow {
-            path: path.to_path_buf(),
-            line: i + 1,
-            message,
-        })?;
-        out.rows.push(r);
+        let parsed = match format {
+            Format::Csv => SweepRow::from_csv_fields(&r.fields),
+            Format::Jsonl => SweepRow::parse(&r.fields[0], format),
+        };
+        out.rows.push(parsed.map_err(|m| not_a_row(r.line, m))?);
     }
     if format == Format::Csv && !out.header && !out.rows.is_empty() {
         return Err(SweepError::NoHeader(path.to_path_buf()));
     }
     Ok(out)
+}
+
+/// The complete CSV records of `bytes` and the byte length they span (see [`read_rows`]).
+fn complete_csv(bytes: &[u8]) -> Result<(Vec<row::CsvRecord>, usize), String> {
+    let mut records = row::csv_records(bytes)?;
+    let complete = |r: &row::CsvRecord| {
+        r.end > 0 && bytes[r.end - 1] == b'\n' && r.fields.len() >= row::COLUMNS.len()
+    };
+    if records.last().is_some_and(|r| !complete(r)) {
+        records.pop();
+    }
+    let keep = records.last().map_or(0, |r| r.end);
+    Ok((records, keep))
+}
+
+/// The complete (line-feed terminated, non-empty) lines of `bytes` as one-field records, and the
+/// byte length up to the last line feed.
+fn complete_lines(bytes: &[u8]) -> (Vec<row::CsvRecord>, usize) {
+    let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let text = String::from_utf8_lossy(&bytes[..keep]);
+    let records = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.is_empty())
+        .map(|(i, l)| row::CsvRecord {
+            fields: vec![l.to_string()],
+            line: i as u64 + 1,
+            end: 0,
+        })
+        .collect();
+    (records, keep)
 }
 
 /// File name of a formation's result in `--results DIR`: `NAME.result.json`, unsafe characters as `_`.
@@ -260,23 +299,49 @@ pub fn result_file_name(name: &str) -> String {
     format!("{s}.result.json")
 }
 
-/// One optimized formation: its row and, if its result file could not be written, why.
+/// File names for the results of `names` (in input order) in one `--results DIR`: each is
+/// [`result_file_name`]; when that is already taken by an earlier formation (compared ignoring
+/// case, for case-insensitive file systems), the later one becomes `NAME-2.result.json`,
+/// `NAME-3.result.json`, ..., the first suffix not taken. No result file overwrites another.
+pub fn result_file_names(names: &[&str]) -> Vec<String> {
+    let mut taken: HashSet<String> = HashSet::with_capacity(names.len());
+    names
+        .iter()
+        .map(|name| {
+            let first = result_file_name(name);
+            let stem = first.trim_end_matches(".result.json").to_string();
+            let mut candidate = first;
+            let mut k = 2;
+            while !taken.insert(candidate.to_lowercase()) {
+                candidate = format!("{stem}-{k}.result.json");
+                k += 1;
+            }
+            candidate
+        })
+        .collect()
+}
+
+/// One optimized formation: its row and, if the row or its result file could not be written, why.
 #[derive(Debug, Clone)]
 pub struct Outcome {
-    /// The output row.
-    pub row: SweepRow,
-    /// Set when writing the result file failed.
+    /// Formation name.
+    pub name: String,
+    /// The output row; None when a figure of the solution is not finite (never written as
+    /// `null` or `inf`; `write_error` says which).
+    pub row: Option<SweepRow>,
+    /// Set when the row was refused or writing the result file failed.
     pub write_error: Option<String>,
 }
 
 /// Optimizes `batch` in parallel on `pool` (one thread per formation, deterministic per seed);
-/// writes result files into `results` when given; calls `tick` after each formation. Outcomes
-/// are in batch order.
+/// when `results` is given, writes formation k's result file into its directory under the k-th
+/// file name (from [`result_file_names`]); calls `tick` after each formation. Outcomes are in
+/// batch order.
 pub fn optimize_batch(
     pool: &rayon::ThreadPool,
     batch: &[&Formation],
     options: &OptimizeSettings,
-    results: Option<&Path>,
+    results: Option<(&Path, &[String])>,
     tick: &(dyn Fn() + Sync),
 ) -> Vec<Outcome> {
     let options = OptimizeSettings {
@@ -286,13 +351,22 @@ pub fn optimize_batch(
     pool.install(|| {
         batch
             .par_iter()
-            .map(|f| {
+            .enumerate()
+            .map(|(k, f)| {
                 let objective = Objective::new(&f.positions(), f.wheel_radius);
                 let solution = optimize::optimize(&objective, &options);
+                if let Some(field) = report::non_finite_field(&solution) {
+                    tick();
+                    return Outcome {
+                        name: f.name.clone(),
+                        row: None,
+                        write_error: Some(format!("the optimum's `{field}` is not finite")),
+                    };
+                }
                 let mut write_error = None;
-                if let Some(dir) = results {
+                if let Some((dir, names)) = results {
                     let result = report::result_formation(f, &solution, &options);
-                    let p = dir.join(result_file_name(&f.name));
+                    let p = dir.join(&names[k]);
                     if let Err(e) = crate::io::write_atomic(&p, result.to_json_string().as_bytes())
                     {
                         write_error = Some(format!("cannot write {}: {e}", p.display()));
@@ -300,7 +374,8 @@ pub fn optimize_batch(
                 }
                 tick();
                 Outcome {
-                    row: SweepRow::new(&f.name, &solution),
+                    name: f.name.clone(),
+                    row: Some(SweepRow::new(&f.name, &solution)),
                     write_error,
                 }
             })
