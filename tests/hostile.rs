@@ -299,3 +299,89 @@ fn sweep_results_never_overwrite_each_other() {
         assert_eq!(v["name"], json!("ring-12"), "{name}");
     }
 }
+
+/// Parses `xml` with a strict XML 1.0 parser and returns the testcase elements' attributes.
+fn junit_cases(xml: &str) -> Vec<(String, String, bool)> {
+    let doc = roxmltree::Document::parse(xml).unwrap_or_else(|e| panic!("not well-formed XML ({e}):\n{xml}"));
+    doc.descendants()
+        .filter(|n| n.has_tag_name("testcase"))
+        .map(|n| {
+            let near = n
+                .descendants()
+                .find(|p| p.has_tag_name("property") && p.attribute("name") == Some("near_singular"))
+                .and_then(|p| p.attribute("value"))
+                .expect("near_singular property");
+            (
+                n.attribute("name").expect("name").to_string(),
+                n.attribute("file").expect("file").to_string(),
+                near == "true",
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn junit_is_well_formed_for_any_name() {
+    let s = Scratch::new("junit-any-name");
+    let names = ["\u{fffe}", "nul\u{0}byte", "ctl\u{1}\u{1f}", "<&>\"'", "tab\tnew\nline", "ünï 形"];
+    let mut files = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let text = json!({"name": name, "modules": [
+            {"x": 0.0, "y": 0.0, "heading": 0.5},
+            {"x": 0.1, "y": 0.0, "heading": 2.6},
+            {"x": 0.05, "y": 0.08660254037844387, "heading": 1.6}
+        ]})
+        .to_string();
+        files.push(s.write(&format!("n{k}.json"), &text));
+    }
+    let mut args = vec!["check", "--format", "junit"];
+    args.extend(files.iter().map(String::as_str));
+    let run = s.run(&args);
+    run.expect_code(0, "check --format junit");
+    let cases = junit_cases(&run.stdout);
+    assert_eq!(cases.len(), names.len());
+    for ((name, file, _), want) in cases.iter().zip(names) {
+        assert!(file.ends_with(".json"), "{file}");
+        // Allowed characters survive exactly; forbidden ones become U+FFFD.
+        let expect: String = want
+            .chars()
+            .map(|c| match c {
+                '\t' | '\n' | '\r' => c,
+                '\u{0}'..='\u{1f}' | '\u{fffe}' | '\u{ffff}' => '\u{fffd}',
+                c => c,
+            })
+            .collect();
+        assert_eq!(name, &expect);
+    }
+}
+
+#[test]
+fn near_singular_headings_are_flagged_in_text_json_and_junit() {
+    let s = Scratch::new("near-singular-check");
+    let headings = s.write("headings.json", "[2.618, 0.524, 4.712]");
+    let tri = formation_arg("triangle.json");
+    let base = ["check", tri.as_str(), "--headings", headings.as_str()];
+    let text = s.run(&base);
+    text.expect_code(0, "rank is still the failure rule");
+    assert!(
+        text.stdout.contains("warning: near-singular M: cond 31091.8315")
+            && text.stdout.contains("the optimum's cond is 12.2474"),
+        "{}",
+        text.describe()
+    );
+    let json_run = s.run(&[&base[..], &["--format", "json"]].concat());
+    json_run.expect_code(0, "json");
+    let v = json_run.json("json");
+    assert_eq!(v[0]["near_singular"], json!(true));
+    assert!(v[0]["warning"].as_str().unwrap().contains("12.2474"));
+    let junit = s.run(&[&base[..], &["--format", "junit"]].concat());
+    junit.expect_code(0, "junit");
+    assert!(junit_cases(&junit.stdout)[0].2, "near_singular property");
+    assert!(junit.stdout.contains("<system-err>warning: near-singular"));
+    // The optimum itself is not flagged.
+    let opt = s.run(&["optimize", &tri, "--out", "tri.result.json", "--energy-check", "none"]);
+    opt.expect_code(0, "optimize");
+    let ok = s.run(&["check", &s.arg("tri.result.json"), "--format", "json"]);
+    ok.expect_code(0, "check the optimum");
+    assert_eq!(ok.json("optimum")[0]["near_singular"], json!(false));
+}
