@@ -238,23 +238,38 @@ fn sweep_rows_with_hostile_names_survive_a_cut_anywhere() {
     let s = Scratch::new("csv-cut-anywhere");
     let rows = hostile_rows();
     for format in [Format::Csv, Format::Jsonl] {
-        let mut full = if format == Format::Csv { csv_header() } else { String::new() };
+        let mut full = if format == Format::Csv {
+            csv_header()
+        } else {
+            String::new()
+        };
         for r in &rows {
             full.push_str(&r.line(format));
         }
         let path = s.path("rows.out");
         std::fs::write(&path, &full).unwrap();
-        assert_eq!(read_rows(&path, format, false).unwrap().rows, rows, "{format:?} round trip");
+        assert_eq!(
+            read_rows(&path, format, false).unwrap().rows,
+            rows,
+            "{format:?} round trip"
+        );
         // Every cut for the truncation; the resume step on every third (file writes dominate).
         for cut in 0..=full.len() {
             std::fs::write(&path, &full.as_bytes()[..cut]).unwrap();
             let got = read_rows(&path, format, true)
                 .unwrap_or_else(|e| panic!("{format:?} cut at byte {cut}: {e}"))
                 .rows;
-            assert_eq!(got[..], rows[..got.len()], "{format:?} cut at {cut}: not a prefix");
+            assert_eq!(
+                got[..],
+                rows[..got.len()],
+                "{format:?} cut at {cut}: not a prefix"
+            );
             // Resume: append what is missing; the file then holds every row exactly once.
             let mut text = std::fs::read_to_string(&path).unwrap();
-            assert!(full.starts_with(&text), "{format:?} cut at {cut}: truncated off a boundary");
+            assert!(
+                full.starts_with(&text),
+                "{format:?} cut at {cut}: truncated off a boundary"
+            );
             if cut % 3 != 0 {
                 continue;
             }
@@ -266,7 +281,10 @@ fn sweep_rows_with_hostile_names_survive_a_cut_anywhere() {
             }
             std::fs::write(&path, &text).unwrap();
             let resumed = read_rows(&path, format, false).unwrap().rows;
-            assert_eq!(resumed, rows, "{format:?} cut at {cut}: resume lost or duplicated rows");
+            assert_eq!(
+                resumed, rows,
+                "{format:?} cut at {cut}: resume lost or duplicated rows"
+            );
         }
     }
 }
@@ -275,11 +293,16 @@ fn sweep_rows_with_hostile_names_survive_a_cut_anywhere() {
 fn sweep_resumes_a_csv_whose_formation_name_holds_a_newline() {
     let s = Scratch::new("csv-newline-name");
     let file = s.write("nl.json", &triangle_with(json!({"name": "line\n"}), 0.1));
-    s.run(&["sweep", &file, "--out", "nl.csv"]).expect_code(0, "first run");
+    s.run(&["sweep", &file, "--out", "nl.csv"])
+        .expect_code(0, "first run");
     let first = std::fs::read_to_string(s.path("nl.csv")).unwrap();
     let run = s.run(&["sweep", &file, "--out", "nl.csv", "--resume"]);
     run.expect_code(0, "resume an undamaged output");
-    assert!(run.stderr.contains("1 rows already there"), "{}", run.describe());
+    assert!(
+        run.stderr.contains("1 rows already there"),
+        "{}",
+        run.describe()
+    );
     assert_eq!(std::fs::read_to_string(s.path("nl.csv")).unwrap(), first);
 }
 
@@ -287,9 +310,20 @@ fn sweep_resumes_a_csv_whose_formation_name_holds_a_newline() {
 fn sweep_results_never_overwrite_each_other() {
     let s = Scratch::new("results-distinct");
     let formations = common::crate_path("formations").display().to_string();
-    let run = s.run(&["sweep", &formations, "ring:n=3..12", "--out", "all.jsonl", "--results", "res"]);
+    let run = s.run(&[
+        "sweep",
+        &formations,
+        "ring:n=3..12",
+        "--out",
+        "all.jsonl",
+        "--results",
+        "res",
+    ]);
     run.expect_code(0, "sweep formations/ and rings");
-    let rows = std::fs::read_to_string(s.path("all.jsonl")).unwrap().lines().count();
+    let rows = std::fs::read_to_string(s.path("all.jsonl"))
+        .unwrap()
+        .lines()
+        .count();
     let files = std::fs::read_dir(s.path("res")).unwrap().count();
     assert_eq!((rows, files), (19, 19), "one result file per row");
     // Both ring-12 results are there, under distinct names.
@@ -302,13 +336,16 @@ fn sweep_results_never_overwrite_each_other() {
 
 /// Parses `xml` with a strict XML 1.0 parser and returns the testcase elements' attributes.
 fn junit_cases(xml: &str) -> Vec<(String, String, bool)> {
-    let doc = roxmltree::Document::parse(xml).unwrap_or_else(|e| panic!("not well-formed XML ({e}):\n{xml}"));
+    let doc = roxmltree::Document::parse(xml)
+        .unwrap_or_else(|e| panic!("not well-formed XML ({e}):\n{xml}"));
     doc.descendants()
         .filter(|n| n.has_tag_name("testcase"))
         .map(|n| {
             let near = n
                 .descendants()
-                .find(|p| p.has_tag_name("property") && p.attribute("name") == Some("near_singular"))
+                .find(|p| {
+                    p.has_tag_name("property") && p.attribute("name") == Some("near_singular")
+                })
                 .and_then(|p| p.attribute("value"))
                 .expect("near_singular property");
             (
@@ -323,7 +360,14 @@ fn junit_cases(xml: &str) -> Vec<(String, String, bool)> {
 #[test]
 fn junit_is_well_formed_for_any_name() {
     let s = Scratch::new("junit-any-name");
-    let names = ["\u{fffe}", "nul\u{0}byte", "ctl\u{1}\u{1f}", "<&>\"'", "tab\tnew\nline", "ünï 形"];
+    let names = [
+        "\u{fffe}",
+        "nul\u{0}byte",
+        "ctl\u{1}\u{1f}",
+        "<&>\"'",
+        "tab\tnew\nline",
+        "ünï 形",
+    ];
     let mut files = Vec::new();
     for (k, name) in names.iter().enumerate() {
         let text = json!({"name": name, "modules": [
@@ -364,7 +408,8 @@ fn near_singular_headings_are_flagged_in_text_json_and_junit() {
     let text = s.run(&base);
     text.expect_code(0, "rank is still the failure rule");
     assert!(
-        text.stdout.contains("warning: near-singular M: cond 31091.8315")
+        text.stdout
+            .contains("warning: near-singular M: cond 31091.8315")
             && text.stdout.contains("the optimum's cond is 12.2474"),
         "{}",
         text.describe()
@@ -379,9 +424,74 @@ fn near_singular_headings_are_flagged_in_text_json_and_junit() {
     assert!(junit_cases(&junit.stdout)[0].2, "near_singular property");
     assert!(junit.stdout.contains("<system-err>warning: near-singular"));
     // The optimum itself is not flagged.
-    let opt = s.run(&["optimize", &tri, "--out", "tri.result.json", "--energy-check", "none"]);
+    let opt = s.run(&[
+        "optimize",
+        &tri,
+        "--out",
+        "tri.result.json",
+        "--energy-check",
+        "none",
+    ]);
     opt.expect_code(0, "optimize");
     let ok = s.run(&["check", &s.arg("tri.result.json"), "--format", "json"]);
     ok.expect_code(0, "check the optimum");
     assert_eq!(ok.json("optimum")[0]["near_singular"], json!(false));
+}
+
+/// A deterministic pseudo-random stream in [0, 1) (SplitMix64), so the test needs no RNG crate.
+fn unit_stream(mut state: u64) -> impl FnMut() -> f64 {
+    move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn grid_hash_validation_matches_the_all_pairs_reference() {
+    use omniform::formation::{infer_docks, infer_docks_brute_force, Module};
+    let d = 0.1;
+    for seed in 0..200u64 {
+        let mut u = unit_stream(seed);
+        let n = 3 + (u() * 60.0) as usize;
+        let side = 2.0 + u() * 8.0;
+        // Lattice points jittered by up to ±1.5 % of d: docks at the tolerance edge, some overlaps.
+        let jitter = if seed % 4 == 0 { 0.03 } else { 0.015 };
+        let modules: Vec<Module> = (0..n)
+            .map(|k| Module {
+                id: format!("m{k}"),
+                x: d * ((u() * side).floor() + jitter * (u() - 0.5)) - 0.3,
+                y: d * ((u() * side).floor() + jitter * (u() - 0.5)) - 0.3,
+                heading: None,
+            })
+            .collect();
+        let dist =
+            |i: usize, j: usize| (modules[i].x - modules[j].x).hypot(modules[i].y - modules[j].y);
+        assert_eq!(
+            infer_docks(&modules, d),
+            infer_docks_brute_force(&modules, d),
+            "seed {seed}"
+        );
+        // The overlap error names the first overlapping pair (i, j) in lexicographic order.
+        let first = (0..n)
+            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+            .find(|&(i, j)| dist(i, j) < d - 0.01 * d);
+        let file = json!({"docks": [], "modules": modules.iter().map(|m| json!({"id": m.id, "x": m.x, "y": m.y})).collect::<Vec<_>>()});
+        let got = omniform::Formation::from_json_str(&file.to_string(), "r.json", "r");
+        match (first, got) {
+            (Some((i, j)), Err(e)) => {
+                let msg = e.to_string();
+                assert!(
+                    msg.contains(&format!("`modules[{j}]`"))
+                        && msg.contains(&format!("overlaps \"m{i}\"")),
+                    "seed {seed}: {msg}, want pair ({i}, {j})"
+                );
+            }
+            (None, Err(e)) => assert!(!e.to_string().contains("overlaps"), "seed {seed}: {e}"),
+            (Some(p), Ok(_)) => panic!("seed {seed}: overlap {p:?} not reported"),
+            (None, Ok(_)) => {}
+        }
+    }
 }

@@ -7,6 +7,7 @@
 
 pub mod families;
 pub mod file;
+mod grid;
 pub mod ranges;
 mod validate;
 
@@ -15,7 +16,7 @@ use std::path::Path;
 use serde_json::{Map, Value};
 
 pub use file::{parse_file, Attach, FormationFile, ModuleEntry, SCHEMA_VERSION};
-pub use validate::{face_position, infer_docks};
+pub use validate::{face_position, infer_docks, infer_docks_brute_force};
 
 /// A module's top linear speed v_max, m/s (paper Table I); ω_max = v_max / R.
 pub use crate::params::MAX_LINEAR_SPEED;

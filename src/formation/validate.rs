@@ -2,9 +2,10 @@
 //! earlier module), overlaps, docks (declared or inferred from contact) and connectivity. Every
 //! error names the file and the field.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use super::file::{FormationFile, ModuleEntry, SCHEMA_VERSION};
+use super::grid::Grid;
 use super::ranges;
 use super::{
     field_err, Formation, FormationError, Module, DEFAULT_MODULE_DIAMETER, DEFAULT_WHEEL_RADIUS,
@@ -220,22 +221,23 @@ fn module_center(
     }
 }
 
-/// Overlap: any two centers closer than d − tol.
+/// Overlap: any two centers closer than d − tol; the error names the first such pair (i, j) in
+/// lexicographic order. Neighbours come from a grid hash ([`super::grid`]).
 fn check_overlaps(modules: &[Module], diameter: f64, file: &str) -> Result<(), FormationError> {
     let tol = DOCK_TOLERANCE * diameter;
+    let grid = Grid::new(modules, diameter);
+    let overlaps = |i: usize, j: usize| distance(&modules[i], &modules[j]) < diameter - tol;
     for i in 0..modules.len() {
-        for j in i + 1..modules.len() {
+        if let Some(&j) = grid.partners(i, overlaps).first() {
             let dist = distance(&modules[i], &modules[j]);
-            if dist < diameter - tol {
-                return Err(field_err(
-                    file,
-                    format!("modules[{j}]"),
-                    format!(
-                        "\"{}\" overlaps \"{}\": centers {:.4} m apart, less than the module diameter {:.4} m",
-                        modules[j].id, modules[i].id, dist, diameter
-                    ),
-                ));
-            }
+            return Err(field_err(
+                file,
+                format!("modules[{j}]"),
+                format!(
+                    "\"{}\" overlaps \"{}\": centers {:.4} m apart, less than the module diameter {:.4} m",
+                    modules[j].id, modules[i].id, dist, diameter
+                ),
+            ));
         }
     }
     Ok(())
@@ -252,6 +254,7 @@ fn declared_docks(
     let (modules, index) = (&placed.modules, &placed.index);
     let tol = DOCK_TOLERANCE * diameter;
     let mut docks: Vec<(usize, usize)> = Vec::new();
+    let mut seen: HashSet<(usize, usize)> = HashSet::with_capacity(list.len());
     for (k, [a, b]) in list.iter().enumerate() {
         let lookup = |name: &String, side: usize| {
             index.get(name).copied().ok_or_else(|| {
@@ -282,7 +285,7 @@ fn declared_docks(
             ));
         }
         let pair = (i.min(j), i.max(j));
-        if docks.contains(&pair) {
+        if !seen.insert(pair) {
             return Err(field_err(
                 file,
                 format!("docks[{k}]"),
@@ -292,7 +295,7 @@ fn declared_docks(
         docks.push(pair);
     }
     for &p in &placed.attach_docks {
-        if !docks.contains(&p) {
+        if seen.insert(p) {
             docks.push(p);
         }
     }
@@ -321,8 +324,21 @@ pub fn face_position(x: f64, y: f64, face: i64, diameter: f64) -> (f64, f64) {
     (x + diameter * a.cos(), y + diameter * a.sin())
 }
 
-/// Docks inferred from contact: pairs whose centers are d apart within the dock tolerance.
+/// Docks inferred from contact: pairs (i < j, in lexicographic order) whose centers are d apart
+/// within the dock tolerance. Neighbours come from a grid hash, O(n) expected.
 pub fn infer_docks(modules: &[Module], diameter: f64) -> Vec<(usize, usize)> {
+    let tol = DOCK_TOLERANCE * diameter;
+    let grid = Grid::new(modules, diameter);
+    let touch = |i: usize, j: usize| (distance(&modules[i], &modules[j]) - diameter).abs() <= tol;
+    let mut docks = Vec::new();
+    for i in 0..modules.len() {
+        docks.extend(grid.partners(i, touch).into_iter().map(|j| (i, j)));
+    }
+    docks
+}
+
+/// The all-pairs O(n²) dock inference [`infer_docks`] replaces, kept as its reference in tests.
+pub fn infer_docks_brute_force(modules: &[Module], diameter: f64) -> Vec<(usize, usize)> {
     let tol = DOCK_TOLERANCE * diameter;
     let mut docks = Vec::new();
     for i in 0..modules.len() {
