@@ -39,7 +39,9 @@ impl PySweep {
         let todo: Vec<&Formation> = self.formations[self.next..end].iter().collect();
         let (pool, options) = (&self.pool, &self.options);
         let outcomes = py.detach(|| run::optimize_batch(pool, &todo, options, None, &|| {}));
-        self.pending.extend(outcomes.into_iter().map(|o| o.row));
+        // A solution with a non-finite figure has no row (the CLI reports it as a failure).
+        self.pending
+            .extend(outcomes.into_iter().filter_map(|o| o.row));
         self.next = end;
     }
 }
