@@ -41,7 +41,7 @@ pub(super) fn length_in_range(
             file,
             field,
             format!(
-                "must be between {:e} m and {:e} m, got {v:e}",
+                "must be a positive number of metres, between {:e} m and {:e} m, got {v:e}",
                 range.0, range.1
             ),
         ))
