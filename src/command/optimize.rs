@@ -104,6 +104,12 @@ pub fn run(req: &OptimizeRequest) -> Result<OptimizeReport, CommandError> {
     };
     let objective = Objective::new(&formation.positions(), formation.wheel_radius);
     let solution = optimize::optimize(&objective, &settings);
+    if let Some(field) = report::non_finite_field(&solution) {
+        return Err(super::bad(format!(
+            "{}: the optimum's `{field}` is not a finite number; no result written",
+            req.formation.display()
+        )));
+    }
     let mut result = report::result_formation(&formation, &solution, &settings);
     let check = req
         .energy_check
@@ -115,7 +121,7 @@ pub fn run(req: &OptimizeRequest) -> Result<OptimizeReport, CommandError> {
                 level,
                 plot.is_some(),
             )
-            .ctx(|| "energy check".to_string())
+            .ctx(|| format!("{}: energy check", req.formation.display()))
         })
         .transpose()?;
     if let Some(c) = &check {

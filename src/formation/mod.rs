@@ -7,6 +7,8 @@
 
 pub mod families;
 pub mod file;
+mod grid;
+pub mod ranges;
 mod validate;
 
 use std::path::Path;
@@ -14,7 +16,7 @@ use std::path::Path;
 use serde_json::{Map, Value};
 
 pub use file::{parse_file, Attach, FormationFile, ModuleEntry, SCHEMA_VERSION};
-pub use validate::{face_position, infer_docks};
+pub use validate::{face_position, infer_docks, infer_docks_brute_force};
 
 /// A module's top linear speed v_max, m/s (paper Table I); ω_max = v_max / R.
 pub use crate::params::MAX_LINEAR_SPEED;
@@ -112,6 +114,19 @@ pub(crate) fn field_err(
     }
 }
 
+/// Centroid of the module centers, metres. Each coordinate is summed in ascending order, so the
+/// centroid is the same to the last bit whatever order the file lists the modules in.
+pub(crate) fn centroid(modules: &[Module]) -> [f64; 2] {
+    let n = modules.len() as f64;
+    let sorted_sum = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.iter().sum::<f64>()
+    };
+    let sx = sorted_sum(modules.iter().map(|m| m.x).collect());
+    let sy = sorted_sum(modules.iter().map(|m| m.y).collect());
+    [sx / n, sy / n]
+}
+
 impl Formation {
     /// Reads and validates a formation file; `-` reads standard input.
     pub fn from_path(path: &Path) -> Result<Formation, FormationError> {
@@ -194,14 +209,7 @@ impl Formation {
 
     /// Structure origin in file coordinates (metres): the given `origin` or the centroid.
     pub fn origin_point(&self) -> [f64; 2] {
-        self.origin.unwrap_or_else(|| {
-            let n = self.modules.len() as f64;
-            let (sx, sy) = self
-                .modules
-                .iter()
-                .fold((0.0, 0.0), |(a, b), m| (a + m.x, b + m.y));
-            [sx / n, sy / n]
-        })
+        self.origin.unwrap_or_else(|| centroid(&self.modules))
     }
 
     /// Module centers r_i in the structure frame, metres.
