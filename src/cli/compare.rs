@@ -17,6 +17,8 @@ Configurations: `optimized` (the file's headings when it is a result of `optimiz
 now with the default settings), the files given with --headings, and unless --no-alternatives:
 tangential, parallel+rotated (all 0 with every third wheel at 90°), alternating 0/90°, random
 (seeded). Rank-deficient configurations are listed as skipped: they cannot follow a 3-DoF path.
+A configuration whose headings equal the optimized ones (modulo π, within 1e-9 rad) is marked
+\"= optimized\" in the table, listed in the JSON's same_as_optimized and drawn dashed in --plot.
 
 Columns: cond(M); σmax² (1/m², the worst-case Σω² per unit twist); energy on the task (rad²/s);
 RMS position and heading error; saturated share; worst_tr = max over directions of Σω² at unit

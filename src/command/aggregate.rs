@@ -161,7 +161,7 @@ impl Serialize for AggregateRun {
 }
 
 impl AggregateRun {
-    /// Stages `out`/report.json, timeline.json, paths.png/.svg, assembled.png, the animation
+    /// Stages `out`/report.json, timeline.json, paths.png/.svg, states.png, assembled.png, the animation
     /// (unless turned off) and the report on stdout.
     pub fn stage(&self, req: &AggregateRequest) -> Result<OutputSet, CommandError> {
         let json = super::pretty(self);
@@ -192,6 +192,8 @@ impl AggregateRun {
         for name in ["paths.png", "paths.svg"] {
             set.figure(&dir.join(name), |p: &Path| grid.save(p))?;
         }
+        let states = plot::states_grid(outcome);
+        set.figure(&dir.join("states.png"), |p: &Path| states.save(p))?;
         if let Some(st) = outcome.report.span(Stage::Reorient) {
             set.figure(&dir.join("assembled.png"), |p: &Path| {
                 plot::snapshot(outcome, st.end, p)

@@ -51,6 +51,8 @@ pub struct CompareVerdict {
     pub cheaper_on_task: Vec<String>,
     /// Configurations with a lower worst-case translation energy than the optimized headings.
     pub beaten: Vec<String>,
+    /// Configurations whose headings are the optimized ones (modulo π) under another name.
+    pub same_as_optimized: Vec<String>,
     /// The energy floor n/(2R²), 1/m².
     pub floor: f64,
     /// Whether the optimized worst case lies on the floor (then nothing can beat it).
@@ -127,10 +129,15 @@ pub fn judge(
             cheaper_on_task.join(", ")
         ));
     }
+    let same_as_optimized = compare::duplicates_of(rows, "optimized")
+        .into_iter()
+        .map(String::from)
+        .collect();
     CompareVerdict {
         least_energy,
         cheaper_on_task,
         beaten,
+        same_as_optimized,
         floor,
         on_floor,
         bound_failed,
@@ -238,6 +245,7 @@ impl CompareReport {
             "least_energy": v.least_energy,
             "cheaper_than_optimized_on_task": v.cheaper_on_task,
             "beats_optimized_worst_case_translation": v.beaten,
+            "same_as_optimized": v.same_as_optimized,
             "optimized_on_energy_floor": v.on_floor,
             "energy_floor": v.floor,
             "verdict": v.text,
@@ -287,7 +295,13 @@ impl CompareReport {
     /// The human table, the skipped configurations and the verdict.
     pub fn table(&self) -> String {
         let beaten: Vec<&str> = self.verdict.beaten.iter().map(String::as_str).collect();
-        let mut human = table(&self.rows, &beaten);
+        let same: Vec<&str> = self
+            .verdict
+            .same_as_optimized
+            .iter()
+            .map(String::as_str)
+            .collect();
+        let mut human = table(&self.rows, &beaten, &same);
         for s in &self.skipped {
             human.push_str(&format!(
                 "{:<22} skipped: {}\n",
@@ -330,8 +344,9 @@ impl Serialize for CompareReport {
     }
 }
 
-/// The human table; rows named in `beaten` get a marker.
-fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
+/// The human table; rows named in `beaten` get a marker, and so do rows in `same` (the optimized
+/// headings under another name: their figures repeat the optimized row's).
+fn table(rows: &[ConfigurationRow], beaten: &[&str], same: &[&str]) -> String {
     let dynamic = rows.iter().any(|r| r.report.extras.is_some());
     let mut s = format!(
         "{:<22} {:>8} {:>10} {:>11} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10}",
@@ -354,16 +369,21 @@ fn table(rows: &[ConfigurationRow], beaten: &[&str]) -> String {
     }
     s.push('\n');
     for r in rows {
-        s.push_str(&table_row(
-            r,
-            beaten.contains(&r.configuration.name.as_str()),
-        ));
+        let name = r.configuration.name.as_str();
+        let marker = if beaten.contains(&name) {
+            " ← lower worst case than optimized"
+        } else if same.contains(&name) {
+            " = optimized (same headings)"
+        } else {
+            ""
+        };
+        s.push_str(&table_row(r, marker));
     }
     s
 }
 
-/// One row of the human table.
-fn table_row(r: &ConfigurationRow, beaten: bool) -> String {
+/// One row of the human table, ending in `marker`.
+fn table_row(r: &ConfigurationRow, marker: &str) -> String {
     let rep = &r.report;
     let mut s = format!(
         "{:<22} {:>8.4} {:>10.1} {:>11.3} {:>9.3} {:>9.3} {:>9.1} {:>10.1} {:>10.1} {:>10.3}",
@@ -387,9 +407,7 @@ fn table_row(r: &ConfigurationRow, beaten: bool) -> String {
             x.max_slip_speed * 1e3
         ));
     }
-    if beaten {
-        s.push_str(" ← lower worst case than optimized");
-    }
+    s.push_str(marker);
     s.push('\n');
     s
 }

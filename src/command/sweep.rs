@@ -245,13 +245,14 @@ impl SweepRows {
         &self.failures
     }
 
-    /// The next (at most `count`) rows, computed in parallel; empty when done.
+    /// The rows of the next `count` formations, computed in parallel (a formation whose optimum
+    /// has a non-finite figure has none, as `run` counts it a failure); empty when done.
     pub fn next_batch(&mut self, count: usize) -> Vec<SweepRow> {
         let end = (self.next + count.max(1)).min(self.formations.len());
         let todo: Vec<&Formation> = self.formations[self.next..end].iter().collect();
         let outcomes = sweep_run::optimize_batch(&self.pool, &todo, &self.options, None, &|| {});
         self.next = end;
-        outcomes.into_iter().map(|o| o.row).collect()
+        outcomes.into_iter().filter_map(|o| o.row).collect()
     }
 }
 
@@ -341,20 +342,25 @@ fn optimize_all(
     let options = req.optimize_settings();
     progress.start(plan.todo.len());
     let tick = || progress.tick();
-    for batch in plan.todo.chunks(chunk) {
-        let results = req.results.as_deref();
+    let names: Vec<&str> = plan.todo.iter().map(|f| f.name.as_str()).collect();
+    let files = sweep_run::result_file_names(&names);
+    for (batch, files) in plan.todo.chunks(chunk).zip(files.chunks(chunk)) {
+        let results = req.results.as_deref().map(|dir| (dir, files));
         let outcomes = sweep_run::optimize_batch(pool, batch, &options, results, &tick);
         let mut text = String::new();
         for o in outcomes {
             if let Some(e) = o.write_error {
                 report.write_failed = true;
-                let source = o.row.name.clone();
-                report.summary.fail(row::Failure { source, reason: e });
+                report.summary.fail(row::Failure {
+                    source: o.name,
+                    reason: e,
+                });
             }
-            text.push_str(&o.row.line(format));
-            report.summary.add(&o.row);
+            let Some(r) = o.row else { continue };
+            text.push_str(&r.line(format));
+            report.summary.add(&r);
             if report.plot.is_some() {
-                report.rows.push(o.row);
+                report.rows.push(r);
             }
         }
         writer

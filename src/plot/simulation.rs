@@ -2,7 +2,7 @@
 
 use plotters::style::RGBColor;
 
-use super::series::{colour, module_outline, Grid, Panel, Series};
+use super::series::{colour, module_outline, Grid, MarkerShape, Markers, Panel, Series};
 use crate::kinematics::structure_to_world;
 use crate::sim::compare::ConfigurationRow;
 use crate::sim::energy_check::EnergyCheck;
@@ -233,14 +233,47 @@ fn wheel_panel(trace: &SimTrace, max_wheel_speed: f64) -> Panel {
     wheels
 }
 
+/// Relative spread (max − min) / max of the energy rate over directions at or below which a curve
+/// is called isotropic and drawn flat: round-off in an isotropic translational block is ~1e-15
+/// relative, and 1 ppm of the level is far below one pixel.
+pub const ISOTROPY_TOLERANCE: f64 = 1e-6;
+
+/// The level of `curve` (its largest y) when the spread of its y values is at most
+/// [`ISOTROPY_TOLERANCE`] of it; `None` for an anisotropic or empty curve.
+pub fn isotropic_level(curve: &[(f64, f64)]) -> Option<f64> {
+    let (lo, hi) = curve
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+    (hi.is_finite() && lo.is_finite() && hi - lo <= ISOTROPY_TOLERANCE * hi.abs()).then_some(hi)
+}
+
+/// How row `k` of an energy figure is drawn: the reference (k = 0) wide and solid under the
+/// others; the others thinner with markers (staggered so coinciding curves stay visible),
+/// dashed when their headings are the reference's.
+fn styled(series: Series, k: usize, same: bool) -> Series {
+    if k == 0 {
+        return Series { width: 4, ..series };
+    }
+    let every = (series.points.len() / 12).max(1);
+    Series {
+        dashed: same,
+        markers: Some(Markers {
+            shape: MarkerShape::nth(k - 1),
+            every,
+            phase: (k * every) / 5,
+        }),
+        ..series
+    }
+}
+
 /// Two panels for heading configurations: cumulative energy on the task (rows with a trace) and
 /// the translation energy rate at unit speed against direction (the worst case is what the
-/// optimum bounds).
-fn energy_grid<'a>(
-    title: String,
-    rows: impl IntoIterator<Item = (&'a ConfigurationRow, RGBColor)>,
-    dt: f64,
-) -> Grid {
+/// optimum bounds). The first row is the reference: rows with its headings are labelled
+/// "= reference" and drawn dashed; when every direction curve is isotropic the panel shows one
+/// flat level on [0, 1.25 × level] and says so instead of magnifying round-off.
+fn energy_grid(title: String, rows: &[(&ConfigurationRow, RGBColor)], dt: f64) -> Grid {
     let mut energy = Panel {
         title: "cumulative energy on the task".into(),
         x_label: "t (s)".into(),
@@ -253,20 +286,36 @@ fn energy_grid<'a>(
         y_label: "Σω² per (m/s)²".into(),
         ..Panel::default()
     };
-    for (row, c) in rows {
-        let name = &row.configuration.name;
-        if let Some(trace) = &row.trace {
-            energy.series.push(Series::solid(
-                format!("{name} (E = {:.1})", row.report.energy),
-                cumulative_energy(trace, dt),
-                c,
-            ));
+    let reference = rows.first().map(|(r, _)| &r.configuration);
+    let mut levels = Vec::new();
+    for (k, &(row, c)) in rows.iter().enumerate() {
+        let same = k > 0
+            && reference.is_some_and(|r| {
+                crate::sim::compare::same_headings(&r.headings, &row.configuration.headings)
+            });
+        let mut name = row.configuration.name.clone();
+        if let (true, Some(r)) = (same, reference) {
+            name.push_str(&format!(" (= {})", r.name));
         }
-        sweep.series.push(Series::solid(
-            name.clone(),
-            direction_curve(&row.structure),
-            c,
-        ));
+        if let Some(trace) = &row.trace {
+            let label = format!("{name} (E = {:.1})", row.report.energy);
+            let s = Series::solid(label, cumulative_energy(trace, dt), c);
+            energy.series.push(styled(s, k, same));
+        }
+        let curve = direction_curve(&row.structure);
+        let level = isotropic_level(&curve);
+        levels.push(level);
+        if level.is_some() {
+            name.push_str(" (isotropic)");
+        }
+        sweep
+            .series
+            .push(styled(Series::solid(name, curve, c), k, same));
+    }
+    let flat: Option<Vec<f64>> = levels.into_iter().collect();
+    if let Some(top) = flat.and_then(|l| l.into_iter().reduce(f64::max)) {
+        sweep.title = format!("isotropic: Σω² = {top:.1} per (m/s)² in every direction");
+        sweep.y_range = Some((0.0, 1.25 * top));
     }
     Grid {
         title,
@@ -276,26 +325,36 @@ fn energy_grid<'a>(
     }
 }
 
-/// The `compare` figure: [`energy_grid`] of every configuration.
+/// The `compare` figure: [`energy_grid`] of every configuration, the one named "optimized" (if
+/// any) as the reference.
 pub fn comparison_grid(title: &str, rows: &[ConfigurationRow], dt: f64) -> Grid {
-    energy_grid(
-        title.to_string(),
-        rows.iter().enumerate().map(|(k, r)| (r, colour(k))),
-        dt,
-    )
+    let mut coloured: Vec<(&ConfigurationRow, RGBColor)> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| (r, colour(k)))
+        .collect();
+    if let Some(k) = coloured
+        .iter()
+        .position(|(r, _)| r.configuration.name == "optimized")
+    {
+        let opt = coloured.remove(k);
+        coloured.insert(0, opt);
+    }
+    energy_grid(title.to_string(), &coloured, dt)
 }
 
 /// The energy-check figure of `optimize`: [`energy_grid`] of the optimal headings and the baseline.
 pub fn energy_check_grid(name: &str, check: &EnergyCheck) -> Grid {
-    let rows = std::iter::once((&check.optimal, colour(3)))
-        .chain(check.baseline.as_ref().map(|b| (b, colour(0))));
+    let rows: Vec<_> = std::iter::once((&check.optimal, colour(3)))
+        .chain(check.baseline.as_ref().map(|b| (b, colour(0))))
+        .collect();
     energy_grid(
         format!(
             "{name}: energy check ({}, {})",
             check.level.name(),
             check.trajectory.name()
         ),
-        rows,
+        &rows,
         check.settings.dt,
     )
 }
@@ -311,4 +370,89 @@ fn direction_curve(structure: &Structure) -> Vec<(f64, f64)> {
             )
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::compare::{run_configuration, tangential, Configuration};
+    use crate::sim::SimSettings;
+    use crate::trajectory::Trajectory;
+
+    /// The six-module ring of radius d = 0.1 m.
+    fn ring() -> Vec<[f64; 2]> {
+        (0..6)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::FRAC_PI_3;
+                [0.1 * a.cos(), 0.1 * a.sin()]
+            })
+            .collect()
+    }
+
+    /// A 2 s run of `headings` on the six-module ring (radius d) as a comparison row.
+    fn row(name: &str, headings: Vec<f64>) -> ConfigurationRow {
+        let pos = ring();
+        let structure = Structure::new(&pos, &headings, 0.028).unwrap();
+        let settings = SimSettings {
+            duration: 2.0,
+            ..SimSettings::default()
+        };
+        let tr = Trajectory::parse("figure8").unwrap();
+        let configuration = Configuration {
+            name: name.into(),
+            headings,
+        };
+        run_configuration(configuration, structure, &tr, &settings).unwrap()
+    }
+
+    fn ring_tangential() -> Vec<f64> {
+        tangential(&ring())
+    }
+
+    #[test]
+    fn an_isotropic_direction_panel_is_flat_on_a_sensible_range_and_says_so() {
+        let t = ring_tangential();
+        let shifted: Vec<f64> = t.iter().map(|h| h + std::f64::consts::PI).collect();
+        let rows = [row("optimized", t), row("tangential", shifted)];
+        let grid = comparison_grid("ring", &rows, 0.01);
+        let sweep = &grid.panels[1];
+        let level = 6.0 / (2.0 * 0.028 * 0.028);
+        let (lo, hi) = sweep.y_range.expect("a fixed range for a flat panel");
+        assert_eq!(lo, 0.0);
+        assert!((hi / (1.25 * level) - 1.0).abs() < 1e-9, "{hi}");
+        assert!(sweep.title.contains("isotropic"), "{}", sweep.title);
+        // The second configuration is the first one modulo π: labelled and drawn dashed.
+        let second = &sweep.series[1];
+        assert!(second.label.contains("(= optimized)"), "{}", second.label);
+        assert!(second.dashed && second.markers.is_some());
+        assert!(!sweep.series[0].dashed && sweep.series[0].width > second.width);
+        assert!(grid.svg().unwrap().contains("isotropic"));
+    }
+
+    #[test]
+    fn an_anisotropic_panel_keeps_its_data_range_and_distinct_rows_are_not_marked_equal() {
+        let alt = vec![0.0, 1.5, 0.0, 1.5, 0.0, 0.3];
+        let rows = [row("other", alt), row("optimized", ring_tangential())];
+        let grid = comparison_grid("ring", &rows, 0.01);
+        let sweep = &grid.panels[1];
+        assert_eq!(sweep.y_range, None);
+        assert!(!sweep.title.contains("isotropic"));
+        // The optimized row is drawn first (the reference), whatever the row order.
+        assert!(sweep.series[0].label.starts_with("optimized"));
+        assert!(!sweep.series[1].label.contains("(="));
+        assert!(!sweep.series[1].dashed);
+    }
+
+    #[test]
+    fn isotropy_uses_the_documented_relative_tolerance() {
+        let flat: Vec<(f64, f64)> = (0..10)
+            .map(|k| (k as f64, 3826.5 + 1e-9 * k as f64))
+            .collect();
+        assert!(isotropic_level(&flat).is_some());
+        let wavy: Vec<(f64, f64)> = (0..10)
+            .map(|k| (k as f64, 3826.5 + 0.01 * k as f64))
+            .collect();
+        assert_eq!(isotropic_level(&wavy), None);
+        assert_eq!(isotropic_level(&[]), None);
+    }
 }
