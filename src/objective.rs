@@ -1,5 +1,9 @@
-//! The heading objective f(θ) = cond(M) + σ_max(M)², its rank rule and lower bound
+//! The heading objective f(θ) = cond(M) + W·σ_max(M)², its rank rule and lower bound
 //! (docs/design.md#the-objective).
+//!
+//! W is the σ-weight (m², default 1: the paper's f). cond is dimensionless while σ_max² is in 1/m²,
+//! so the paper's f depends on the length unit; W makes the mix explicit. Every value, bound and
+//! polish of the crate follows the W of its [`Objective`].
 //!
 //! Two evaluations agree to 1e-10 relative wherever the fast one is used:
 //! - **fast path**: the 3×3 Gram matrix G = MᵀM = (1/R²) Σ m̂_i m̂_iᵀ accumulated in one pass, its
@@ -17,6 +21,17 @@ use crate::linalg::{sym3_add_outer, sym3_eigenvalues, Sym3};
 /// Above this condition number the fast Gram path hands over to the SVD (relative error ≲ 1e-11).
 pub const FAST_PATH_MAX_COND: f64 = 100.0;
 
+/// The paper's σ-weight W = 1 m² (f = cond + σ_max² in SI units).
+pub const DEFAULT_SIGMA_WEIGHT: f64 = 1.0;
+
+/// Invalid objective settings.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ObjectiveError {
+    /// The σ-weight must be finite and positive.
+    #[error("sigma weight must be a finite number > 0 (m²), got {0}")]
+    SigmaWeight(f64),
+}
+
 /// Finite stand-in for f = ∞ handed to solvers (argmin's Nelder-Mead cannot handle ∞ or NaN).
 pub const RANK_PENALTY: f64 = 1.0e12;
 
@@ -32,7 +47,7 @@ pub enum Method {
 /// f(θ) and its parts at one heading vector.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Evaluation {
-    /// f = cond + σ_max² (σ_max² in 1/m², cond dimensionless); ∞ when rank M < 3.
+    /// f = cond + W·σ_max² (σ_max² in 1/m², W in m², cond dimensionless); ∞ when rank M < 3.
     pub objective: f64,
     /// cond(M) = σ_max/σ_min; ∞ when rank M < 3.
     pub cond: f64,
@@ -47,7 +62,13 @@ pub struct Evaluation {
 }
 
 impl Evaluation {
-    fn from_sigmas(sigma_max: f64, sigma_min: f64, rank: usize, method: Method) -> Evaluation {
+    fn from_sigmas(
+        sigma_max: f64,
+        sigma_min: f64,
+        rank: usize,
+        method: Method,
+        sigma_weight: f64,
+    ) -> Evaluation {
         let cond = if rank < 3 {
             f64::INFINITY
         } else {
@@ -56,7 +77,8 @@ impl Evaluation {
         let objective = if rank < 3 {
             f64::INFINITY
         } else {
-            cond + sigma_max * sigma_max
+            // W·(σ²) rounds exactly like σ² when W = 1.
+            cond + sigma_weight * (sigma_max * sigma_max)
         };
         Evaluation {
             objective,
@@ -76,6 +98,7 @@ pub struct Objective {
     y: Vec<f64>,
     wheel_radius: f64,
     inv_wheel_radius: f64,
+    sigma_weight: f64,
     lower_bound: f64,
 }
 
@@ -90,8 +113,24 @@ impl Objective {
             y,
             wheel_radius,
             inv_wheel_radius: 1.0 / wheel_radius,
+            sigma_weight: DEFAULT_SIGMA_WEIGHT,
             lower_bound,
         }
+    }
+
+    /// The same objective with σ-weight W (m², finite and > 0): f = cond + W·σ_max².
+    pub fn with_sigma_weight(mut self, sigma_weight: f64) -> Result<Objective, ObjectiveError> {
+        if !(sigma_weight.is_finite() && sigma_weight > 0.0) {
+            return Err(ObjectiveError::SigmaWeight(sigma_weight));
+        }
+        self.sigma_weight = sigma_weight;
+        self.lower_bound = weighted_lower_bound(&self.positions(), self.wheel_radius, sigma_weight);
+        Ok(self)
+    }
+
+    /// The σ-weight W (m²) of f = cond + W·σ_max² (1 for the paper's f).
+    pub fn sigma_weight(&self) -> f64 {
+        self.sigma_weight
     }
 
     /// Number of modules n.
@@ -114,7 +153,7 @@ impl Objective {
         self.x.iter().zip(&self.y).map(|(&x, &y)| [x, y]).collect()
     }
 
-    /// The certified lower bound LB = max(1, √(n / (2 Σ|r_i|²))) + n / (2R²) (docs/design.md#the-lower-bound).
+    /// The certified lower bound LB = max(1, √(n / (2 Σ|r_i|²))) + W·n / (2R²) (docs/design.md#the-lower-bound).
     pub fn lower_bound(&self) -> f64 {
         self.lower_bound
     }
@@ -147,7 +186,13 @@ impl Objective {
         let [e1, _, e3] = sym3_eigenvalues(self.scaled_gram(theta));
         if e3 * (FAST_PATH_MAX_COND * FAST_PATH_MAX_COND) > e1 && e3.is_finite() {
             let inv_r = self.inv_wheel_radius;
-            Evaluation::from_sigmas(e1.sqrt() * inv_r, e3.sqrt() * inv_r, 3, Method::Gram)
+            Evaluation::from_sigmas(
+                e1.sqrt() * inv_r,
+                e3.sqrt() * inv_r,
+                3,
+                Method::Gram,
+                self.sigma_weight,
+            )
         } else {
             self.evaluate_svd(theta)
         }
@@ -159,7 +204,7 @@ impl Objective {
         let n = self.x.len();
         let tol = (n.max(3) as f64) * f64::EPSILON * s[0];
         let rank = s.iter().filter(|&&v| v > tol).count();
-        Evaluation::from_sigmas(s[0], s[2], rank, Method::Svd)
+        Evaluation::from_sigmas(s[0], s[2], rank, Method::Svd, self.sigma_weight)
     }
 
     /// The three singular values of M (1/m), descending, from faer; NaN if the SVD fails.
@@ -190,8 +235,8 @@ impl Objective {
 
     /// ∇f(θ) (per radian) from the SVD of M, where the singular values are distinct; None otherwise.
     ///
-    /// ∂σ_k/∂θ_i = u_k[i]·(∂m_i/∂θ_i · v_k) and f = σ₁/σ₃ + σ₁², so
-    /// ∂f = ∂σ₁ (1/σ₃ + 2σ₁) − ∂σ₃ σ₁/σ₃².
+    /// ∂σ_k/∂θ_i = u_k[i]·(∂m_i/∂θ_i · v_k) and f = σ₁/σ₃ + W·σ₁², so
+    /// ∂f = ∂σ₁ (1/σ₃ + 2W·σ₁) − ∂σ₃ σ₁/σ₃².
     pub fn gradient(&self, theta: &[f64]) -> Option<Vec<f64>> {
         let pos = self.positions();
         let m: Mat<f64> = kinematics::matrix(&pos, theta, self.wheel_radius);
@@ -209,7 +254,7 @@ impl Objective {
                     u[(i, k)] * (dm[0] * v[(0, k)] + dm[1] * v[(1, k)] + dm[2] * v[(2, k)])
                 };
                 let (d1, d3) = (ds(0), ds(2));
-                d1 * (1.0 / s3 + 2.0 * s1) - d3 * s1 / (s3 * s3)
+                d1 * (1.0 / s3 + 2.0 * self.sigma_weight * s1) - d3 * s1 / (s3 * s3)
             })
             .collect();
         Some(grad)
@@ -300,6 +345,12 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 
 /// LB = max(1, √(n / (2 Σ|r_i|²))) + n / (2R²) for positions in metres (structure frame), R in metres.
 pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
+    weighted_lower_bound(positions, wheel_radius, DEFAULT_SIGMA_WEIGHT)
+}
+
+/// LB = max(1, √(n / (2 Σ|r_i|²))) + W·n / (2R²) (positions and R in metres, W in m²): σ_max² ≥ n/(2R²)
+/// and cond ≥ √(n / (2Σ|r_i|²)) hold for every heading vector, whatever W ≥ 0.
+pub fn weighted_lower_bound(positions: &[[f64; 2]], wheel_radius: f64, sigma_weight: f64) -> f64 {
     let n = positions.len() as f64;
     let s: f64 = positions.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum();
     let cond_floor = if s > 0.0 {
@@ -307,7 +358,8 @@ pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
     } else {
         f64::INFINITY
     };
-    cond_floor + n / (2.0 * wheel_radius * wheel_radius)
+    // W·(n/(2R²)) rounds exactly like n/(2R²) when W = 1.
+    cond_floor + sigma_weight * (n / (2.0 * wheel_radius * wheel_radius))
 }
 
 #[cfg(test)]

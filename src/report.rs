@@ -181,7 +181,7 @@ pub fn energy_check_json(check: &EnergyCheck) -> Map<String, Value> {
 /// The `optimization` object of a result file (angles in radians, `headings_deg` in degrees).
 pub fn optimization_report(solution: &Solution, options: &OptimizeSettings) -> Map<String, Value> {
     let e = &solution.evaluation;
-    object(json!({
+    let mut m = object(json!({
         "objective": solution.objective,
         "cond": e.cond,
         "sigma_max": e.sigma_max,
@@ -199,7 +199,27 @@ pub fn optimization_report(solution: &Solution, options: &OptimizeSettings) -> M
         "polish_iterations": solution.polish_iterations,
         "elapsed_s": solution.elapsed_s,
         "headings_deg": solution.headings.iter().map(|t| t.to_degrees()).collect::<Vec<f64>>(),
-    }))
+    }));
+    // Recorded only off the paper's default, so default results stay as they were.
+    if solution.sigma_weight != crate::objective::DEFAULT_SIGMA_WEIGHT {
+        m.insert("sigma_weight".into(), json!(solution.sigma_weight));
+    }
+    if let Some(c) = &solution.certificate {
+        m.insert("certificate".into(), certificate_json(c));
+    }
+    m
+}
+
+/// The `certificate` object of a result file (present only with `optimize --certify`).
+pub fn certificate_json(c: &crate::optimize::certify::Certificate) -> Value {
+    json!({
+        "status": c.status.name(),
+        "lower_bound": c.lower_bound,
+        "gap": c.gap,
+        "tolerance": c.tolerance,
+        "nodes": c.nodes,
+        "elapsed_s": c.elapsed_s,
+    })
 }
 
 /// The result formation: `formation` with the optimal headings and the `optimization` report.
@@ -228,6 +248,8 @@ pub struct CheckRow {
     pub bound_holds: Option<bool>,
     /// None when the check passes, else why it fails.
     pub failure: Option<String>,
+    /// The recorded `optimization.certificate` of a result file, when it has one.
+    pub certificate: Option<Value>,
 }
 
 /// Checks that M is full rank (and cond ≤ `max_cond` when given) at the given headings (radians).
@@ -259,6 +281,11 @@ pub fn check(
     } else {
         None
     };
+    let certificate = formation
+        .optimization
+        .as_ref()
+        .and_then(|m| m.get("certificate"))
+        .cloned();
     CheckRow {
         file: file.to_string(),
         name: formation.name.clone(),
@@ -266,13 +293,41 @@ pub fn check(
         evaluation,
         bound_holds,
         failure,
+        certificate,
     }
+}
+
+/// ", certificate proven (lower bound …, gap …)" for a check line, or "" without a certificate.
+pub fn check_certificate_text(row: &CheckRow) -> String {
+    let Some(c) = &row.certificate else {
+        return String::new();
+    };
+    let num = |k: &str| c.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+    format!(
+        ", certificate {} (lower bound {:.9}, gap {:.3e})",
+        c.get("status").and_then(Value::as_str).unwrap_or("?"),
+        num("lower_bound"),
+        num("gap")
+    )
+}
+
+/// The summary line of a certificate: status, certified bound, gap, boxes and time.
+pub fn certificate_line(c: &crate::optimize::certify::Certificate) -> String {
+    format!(
+        "certificate: {} (certified lower bound {:.9}, gap {:.3e}, tolerance {:e}; {} boxes in {:.3} s).",
+        c.status.name(),
+        c.lower_bound,
+        c.gap,
+        c.tolerance,
+        c.nodes,
+        c.elapsed_s
+    )
 }
 
 /// JSON value of a check row.
 pub fn check_row_json(row: &CheckRow) -> Value {
     let e = &row.evaluation;
-    json!({
+    let mut v = json!({
         "file": row.file,
         "name": row.name,
         "n": row.n,
@@ -284,7 +339,11 @@ pub fn check_row_json(row: &CheckRow) -> Value {
         "bound_holds": row.bound_holds,
         "verdict": if row.failure.is_none() { "pass" } else { "fail" },
         "reason": row.failure,
-    })
+    });
+    if let (Some(c), Some(m)) = (&row.certificate, v.as_object_mut()) {
+        m.insert("certificate".into(), c.clone());
+    }
+    v
 }
 
 fn finite_or_null(v: f64) -> Value {

@@ -99,7 +99,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
                 let e = &r.evaluation;
                 s +=
                     &format!(
-                    "{}: {} (n = {}, rank {}, cond {:.4}, σmin {:.4} 1/m, σmax {:.4} 1/m{}){}\n",
+                    "{}: {} (n = {}, rank {}, cond {:.4}, σmin {:.4} 1/m, σmax {:.4} 1/m{}{}){}\n",
                     r.file,
                     if r.failure.is_none() { "PASS" } else { "FAIL" },
                     r.n,
@@ -108,6 +108,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
                     e.sigma_min,
                     e.sigma_max,
                     r.bound_holds.map(|b| format!(", bound_holds {b}")).unwrap_or_default(),
+                    report::check_certificate_text(r),
                     r.failure.as_ref().map(|w| format!(": {w}")).unwrap_or_default()
                 );
             }

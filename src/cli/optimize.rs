@@ -6,7 +6,7 @@ use anyhow::Context;
 use clap::ValueEnum;
 
 use super::{read_formation, write_output, Failure};
-use omniform::optimize::{self, OptimizeSettings, SolverChoice, DEFAULT_SEED};
+use omniform::optimize::{self, certify, OptimizeSettings, SolverChoice, DEFAULT_SEED};
 use omniform::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
 use omniform::{plot, report, Objective};
 
@@ -78,6 +78,18 @@ pub struct Args {
     /// Node name used in the ROS 2 parameter file.
     #[arg(long, default_value = "omniform_structure")]
     ros_node: String,
+    /// σ-weight W (m²) of f = cond + W·σmax² (1: the paper's f; recorded in the result when ≠ 1).
+    #[arg(long, default_value_t = omniform::objective::DEFAULT_SIGMA_WEIGHT)]
+    sigma_weight: f64,
+    /// Prove global optimality by branch and bound; the result gains a `certificate`.
+    #[arg(long)]
+    certify: bool,
+    /// Relative tolerance T of --certify: proven when the certified bound ≥ f·(1 − T).
+    #[arg(long, default_value_t = certify::DEFAULT_TOLERANCE, requires = "certify")]
+    certify_tol: f64,
+    /// Most boxes --certify splits before it stops with status "open".
+    #[arg(long, default_value_t = certify::DEFAULT_NODE_LIMIT, requires = "certify")]
+    certify_limit: u64,
     /// Energy check of the structure controller recorded in the result (dynamic: on the rapier2d model).
     #[arg(long, value_enum, default_value_t = EnergyCheckMode::Quick)]
     energy_check: EnergyCheckMode,
@@ -110,8 +122,15 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         threads,
         polish: true,
     };
-    let objective = Objective::new(&formation.positions(), formation.wheel_radius);
-    let solution = optimize::optimize(&objective, &options);
+    let objective = Objective::new(&formation.positions(), formation.wheel_radius)
+        .with_sigma_weight(args.sigma_weight)
+        .context("--sigma-weight")?;
+    let mut solution = optimize::optimize(&objective, &options);
+    if args.certify {
+        let settings = certify::CertifySettings::new(args.certify_tol, args.certify_limit)
+            .context("--certify-tol")?;
+        optimize::certify_solution(&objective, &mut solution, &settings);
+    }
     let mut result = report::result_formation(&formation, &solution, &options);
     let level = match args.energy_check {
         EnergyCheckMode::None => None,
@@ -185,6 +204,9 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         options.starts,
         solution.origin.name(),
     );
+    if let Some(c) = &solution.certificate {
+        eprintln!("{}", report::certificate_line(c));
+    }
     let Some(c) = &check else {
         return Ok(());
     };

@@ -17,6 +17,10 @@
 //! four real variables; [`dual_candidate`] maximizes it by Newton's method and reads the primal
 //! point off as w_i = −conj(g_i)/|g_i|. When that point is feasible it is the global optimum on the
 //! floor (zero duality gap).
+//!
+//! The floor problem does not depend on the σ-weight W of f = cond + W·σ_max²: σ_max² is the same
+//! n/(2R²) at every floor point, so the best floor point for one W is the best for all; callers
+//! compare its f with other candidates through the weighted [`crate::objective::Objective`].
 
 // Small dense linear algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]

@@ -11,6 +11,7 @@
 //! Determinism: every start draws from its own RNG seeded by (seed, start index), results are
 //! reduced in start order, so the outcome is bit-identical for any thread count.
 
+pub mod certify;
 pub mod floor;
 pub mod kink;
 pub mod problem;
@@ -115,6 +116,8 @@ pub enum Origin {
     Dual,
     /// Tangential headings θ_i = atan2(r_iy, r_ix) + π/2.
     Tangential,
+    /// A box centre of the certificate's branch and bound (then kink-polished).
+    BranchAndBound,
 }
 
 impl Origin {
@@ -127,6 +130,7 @@ impl Origin {
             Origin::KinkStart => "kink-start",
             Origin::Dual => "dual",
             Origin::Tangential => "tangential",
+            Origin::BranchAndBound => "branch-and-bound",
         }
     }
 }
@@ -142,6 +146,8 @@ pub struct Solution {
     pub objective: f64,
     /// The certified lower bound f ≥ LB (docs/design.md#the-lower-bound).
     pub lower_bound: f64,
+    /// The σ-weight W (m²) of f = cond + W·σ_max² the headings were optimized for.
+    pub sigma_weight: f64,
     /// objective − lower_bound (0 certifies global optimality).
     pub gap: f64,
     /// Whether the floor's Lagrangian dual certifies the result optimal among floor points.
@@ -154,6 +160,8 @@ pub struct Solution {
     pub polish_iterations: u64,
     /// Wall-clock time of the optimization, seconds.
     pub elapsed_s: f64,
+    /// The branch-and-bound certificate, when one was asked for ([`certify_solution`]).
+    pub certificate: Option<certify::Certificate>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -275,13 +283,52 @@ pub fn optimize(objective: &Objective, options: &OptimizeSettings) -> Solution {
         evaluation,
         objective: objective_value,
         lower_bound,
+        sigma_weight: objective.sigma_weight(),
         gap: objective_value - lower_bound,
         dual_certified,
         origin,
         evaluations,
         polish_iterations,
         elapsed_s: start.elapsed().as_secs_f64(),
+        certificate: None,
     }
+}
+
+/// Runs the certificate's branch and bound on `solution` (found for `objective`) and records it.
+///
+/// When a box centre beats the solution, it is kink-polished and replaces the headings
+/// (`found_by` "branch-and-bound"); the certificate then refers to the new objective.
+pub fn certify_solution(
+    objective: &Objective,
+    solution: &mut Solution,
+    settings: &certify::CertifySettings,
+) {
+    let out = certify::certify(objective, solution.objective, settings);
+    let mut cert = out.certificate;
+    if let Some((theta, value)) = out.better {
+        let (mut theta, _, _) = refine(objective, &theta, value);
+        for t in theta.iter_mut() {
+            *t = canonical(*t);
+        }
+        let evaluation = objective.evaluate_svd(&theta);
+        let value = evaluation.objective.max(solution.lower_bound);
+        if value < solution.objective {
+            solution.headings = theta;
+            solution.evaluation = evaluation;
+            solution.objective = value;
+            solution.gap = value - solution.lower_bound;
+            solution.origin = Origin::BranchAndBound;
+            solution.dual_certified = false;
+            cert.lower_bound = cert.lower_bound.min(value);
+            cert.gap = value - cert.lower_bound;
+            cert.status = if cert.lower_bound >= value * (1.0 - cert.tolerance) {
+                certify::CertificateStatus::Proven
+            } else {
+                certify::CertificateStatus::Open
+            };
+        }
+    }
+    solution.certificate = Some(cert);
 }
 
 /// Maps `f` over `items` on `pool` (or on the caller's thread), results in item order.

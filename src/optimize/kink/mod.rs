@@ -5,7 +5,7 @@
 //! {(θ, μ̂) : Ĝ(θ) − μ̂I has rank 1} (codimension 3 in (θ, μ̂)), and on it λ̂₃ = tr Ĝ − 2μ̂, so
 //!
 //! ```text
-//! f = μ̂/R² + √(μ̂ / (tr Ĝ − 2μ̂))
+//! f = W·μ̂/R² + √(μ̂ / (tr Ĝ − 2μ̂))      (W the σ-weight, 1 for the paper's f)
 //! ```
 //!
 //! is smooth. Rank 1 is written as the vanishing 2×2 Schur complement of B = Ĝ − μ̂I on a pivot
@@ -53,7 +53,8 @@ pub fn polish(objective: &Objective, theta: &[f64]) -> Option<(Vec<f64>, f64)> {
     let mut kink = Kink {
         x: &x,
         y: &y,
-        inv_r2: 1.0 / (r * r),
+        // W/R²: the weight of μ̂ in f (1/R² for the paper's f, identical rounding).
+        inv_r2: objective.sigma_weight() / (r * r),
         forms: Kink::forms_for(0),
     };
     let g = kink.gram(theta);

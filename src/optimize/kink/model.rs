@@ -8,10 +8,11 @@
 use crate::kinematics::{unit_row, unit_row_derivative};
 use crate::linalg::{sym3_add_outer, Sym3, SYM3_INDEX as IDX};
 
-/// The kink model for modules at (x_i, y_i) (metres, structure frame) with 1/R² (1/m²).
+/// The kink model for modules at (x_i, y_i) (metres, structure frame) with W/R² (W the σ-weight in m², R in m).
 pub(super) struct Kink<'a> {
     pub(super) x: &'a [f64],
     pub(super) y: &'a [f64],
+    /// W/R², the coefficient of μ̂ in f (1/m² · m² = dimensionless per unit of μ̂).
     pub(super) inv_r2: f64,
     /// The linear forms (e_kl, e_jj, e_kj, e_lj) of the three constraints
     /// c = (e_kl·h)(e_jj·h) − (e_kj·h)(e_lj·h), for the pivot j.

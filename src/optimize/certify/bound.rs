@@ -1,0 +1,209 @@
+//! Rigorous bounds on a box of headings: sums over modules of m̂_i(θ_i)ᵀ Λ m̂_i(θ_i) for a fixed
+//! symmetric Λ, minimized (or maximized) over θ_i ∈ [lo_i, hi_i] in closed form, with every
+//! floating-point error bounded and subtracted (see the parent module for how they bound f).
+//!
+//! With m̂ = P_i (cos θ, sin θ), P_i = [[1, 0], [0, 1], [−y_i, x_i]], the term is the quadratic form
+//! of the 2×2 matrix Q_i = P_iᵀ Λ P_i in the unit vector (cos θ, sin θ):
+//! q_i(θ) = k + α cos 2θ + β sin 2θ with k = (Q₁₁ + Q₂₂)/2, α = (Q₁₁ − Q₂₂)/2, β = Q₁₂. On an arc of
+//! u = 2θ its minimum is k − √(α² + β²) when the arc holds the minimizer atan2(−β, −α), else the
+//! smaller end value (q is unimodal on the circle).
+
+use std::f64::consts::TAU;
+
+/// Unit round-off of f64.
+const EPS: f64 = f64::EPSILON;
+
+/// Arcs that reach the unconstrained minimizer within this angle (radians of u = 2θ) use the
+/// global minimum k − √(α² + β²), which bounds every sub-arc from below: no misjudged test can
+/// overestimate a minimum.
+const ARC_MARGIN: f64 = 1e-9;
+
+/// Error allowance per module, in units of ε·scale_i (the rounding of Q_i, k, α, β, the hypot
+/// and the end-point sines and cosines is below 40 such units).
+const MODULE_ERROR_UNITS: f64 = 64.0;
+
+/// A symmetric 3×3 form Λ = Σ_k γ_k v_k v_kᵀ, kept as its terms (so it is exactly what it says,
+/// whatever rounding a product would bring).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Form {
+    terms: [(f64, [f64; 3]); 4],
+    len: usize,
+}
+
+impl Form {
+    /// The form γ v vᵀ (γ dimensionless, v a 3-vector).
+    pub(crate) fn single(gamma: f64, v: [f64; 3]) -> Form {
+        Form::default().plus(gamma, v)
+    }
+
+    /// This form plus γ v vᵀ (at most four terms).
+    pub(crate) fn plus(mut self, gamma: f64, v: [f64; 3]) -> Form {
+        debug_assert!(self.len < 4);
+        self.terms[self.len] = (gamma, v);
+        self.len += 1;
+        self
+    }
+
+    /// The form scaled by s (every γ_k times s; the rounding is part of the new form).
+    pub(crate) fn scaled(&self, s: f64) -> Form {
+        let mut f = *self;
+        for t in &mut f.terms[..f.len] {
+            t.0 *= s;
+        }
+        f
+    }
+
+    /// This form's terms followed by `other`'s.
+    pub(crate) fn sum(&self, other: &Form) -> Form {
+        other.terms[..other.len]
+            .iter()
+            .fold(*self, |f, &(g, v)| f.plus(g, v))
+    }
+
+    /// Σ_k γ_k (v_kᵀ m)² for a unit row m (the form's value on one module, not rigorous).
+    pub(crate) fn value(&self, m: [f64; 3]) -> f64 {
+        self.terms[..self.len]
+            .iter()
+            .map(|(g, v)| {
+                let d = v[0] * m[0] + v[1] * m[1] + v[2] * m[2];
+                g * d * d
+            })
+            .sum()
+    }
+
+    /// (k, α, β) of module (x, y) and its scale Σ|γ_k|(|v₀| + |v₁| + |v₂|(|x| + |y|))², which bounds
+    /// |Q_ij| and so |q_i(θ)|, and sets the size of the rounding errors.
+    fn coefficients(&self, x: f64, y: f64) -> ([f64; 3], f64) {
+        let (mut q11, mut q22, mut q12, mut scale) = (0.0, 0.0, 0.0, 0.0);
+        let reach = x.abs() + y.abs();
+        for &(g, v) in &self.terms[..self.len] {
+            let p0 = v[0] - y * v[2];
+            let p1 = v[1] + x * v[2];
+            q11 += g * (p0 * p0);
+            q22 += g * (p1 * p1);
+            q12 += g * (p0 * p1);
+            let s = v[0].abs() + v[1].abs() + v[2].abs() * reach;
+            scale += g.abs() * (s * s);
+        }
+        ([0.5 * (q11 + q22), 0.5 * (q11 - q22), q12], scale)
+    }
+}
+
+/// min over u ∈ [lo, hi] of k + α cos u + β sin u (lo ≤ hi, radians), to rounding.
+fn arc_min([k, a, b]: [f64; 3], lo: f64, hi: f64, scale: f64) -> f64 {
+    let rad = a.hypot(b);
+    if hi - lo >= TAU - ARC_MARGIN || rad <= 1e-6 * scale {
+        return k - rad;
+    }
+    let star = (-b).atan2(-a);
+    let u = lo + (star - lo).rem_euclid(TAU);
+    if u <= hi + ARC_MARGIN || u >= lo + TAU - ARC_MARGIN {
+        return k - rad;
+    }
+    let (sl, cl) = lo.sin_cos();
+    let (sh, ch) = hi.sin_cos();
+    (k + a * cl + b * sl).min(k + a * ch + b * sh)
+}
+
+/// The modules' positions (metres, structure frame).
+#[derive(Debug, Clone)]
+pub(crate) struct Modules {
+    /// x_i, metres.
+    pub(crate) x: Vec<f64>,
+    /// y_i, metres.
+    pub(crate) y: Vec<f64>,
+}
+
+impl Modules {
+    /// Number of modules.
+    pub(crate) fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// A rigorous lower bound of Σ_i m̂_i(θ_i)ᵀ Λ m̂_i(θ_i) over θ_i ∈ [lo_i, hi_i] (radians),
+    /// and each module's minimum (to rounding) for the branching rule when `per_module` is given.
+    pub(crate) fn lower_sum(
+        &self,
+        form: &Form,
+        lo: &[f64],
+        hi: &[f64],
+        mut per_module: Option<&mut [f64]>,
+    ) -> f64 {
+        let (mut sum, mut abs_sum, mut err) = (0.0, 0.0, 0.0);
+        for i in 0..self.len() {
+            let (c, scale) = form.coefficients(self.x[i], self.y[i]);
+            let m = arc_min(c, 2.0 * lo[i], 2.0 * hi[i], scale);
+            if let Some(p) = per_module.as_deref_mut() {
+                p[i] = m;
+            }
+            sum += m;
+            abs_sum += m.abs();
+            err += scale;
+        }
+        let n = self.len() as f64;
+        let total_err = MODULE_ERROR_UNITS * EPS * err + (n + 2.0) * EPS * abs_sum;
+        // The subtraction's own rounding is covered by doubling the allowance.
+        sum - 2.0 * total_err
+    }
+
+    /// A rigorous upper bound of the same sum over the box.
+    pub(crate) fn upper_sum(&self, form: &Form, lo: &[f64], hi: &[f64]) -> f64 {
+        -self.lower_sum(&form.scaled(-1.0), lo, hi, None)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::unit_row;
+
+    fn modules() -> Modules {
+        Modules {
+            x: vec![0.1, -0.05, -0.05, 0.02],
+            y: vec![0.0, 0.0866, -0.0866, 0.03],
+        }
+    }
+
+    #[test]
+    fn box_sums_enclose_every_sampled_point() {
+        let m = modules();
+        let form = Form::single(0.7, [0.3, -0.8, 0.5]).plus(-0.4, [0.9, 0.1, -0.2]);
+        let lo = [0.1, 1.0, 2.9, 0.0];
+        let hi = [0.4, 1.05, 3.1, 3.2];
+        let (l, u) = (
+            m.lower_sum(&form, &lo, &hi, None),
+            m.upper_sum(&form, &lo, &hi),
+        );
+        let (mut seen_min, mut seen_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        for k in 0..20_000u64 {
+            let s: f64 = (0..4)
+                .map(|i| {
+                    let t = ((k * 7 + i as u64 * 13) as f64 * 0.618_033_988_7).fract();
+                    let th = lo[i] + t * (hi[i] - lo[i]);
+                    form.value(unit_row([m.x[i], m.y[i]], th.sin(), th.cos()))
+                })
+                .sum();
+            seen_min = seen_min.min(s);
+            seen_max = seen_max.max(s);
+        }
+        assert!(
+            l <= seen_min && seen_max <= u,
+            "{l} {seen_min} {seen_max} {u}"
+        );
+        // Tight: within 1e-3 of what sampling finds on these boxes.
+        assert!(
+            seen_min - l < 1e-3 && u - seen_max < 1e-3,
+            "{l} {seen_min} {seen_max} {u}"
+        );
+    }
+
+    #[test]
+    fn arc_minimum_is_interior_or_an_end() {
+        // q = cos u: minimum −1 at u = π inside [3, 3.5], the end value cos 2 on [1, 2].
+        let c = [0.0, 1.0, 0.0];
+        assert!((arc_min(c, 3.0, 3.5, 1.0) + 1.0).abs() < 1e-15);
+        assert!((arc_min(c, 1.0, 2.0, 1.0) - 2f64.cos()).abs() < 1e-15);
+        // An arc past 2π wraps around.
+        assert!((arc_min(c, 6.0, 6.0 + 3.3, 1.0) + 1.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,279 @@
+//! A branch-and-bound certificate of global optimality for the headings (`optimize --certify`).
+//!
+//! The search runs over boxes of headings θ ∈ [lo, hi] ⊂ [0, π]ⁿ (f is π-periodic in every θ_i),
+//! best bound first. On each box a **rigorous** lower bound of f = cond + W·σ_max² is computed; a
+//! box whose bound reaches the incumbent's value·(1 − T) is closed, the others are split in two at
+//! the middle of one coordinate. The certificate is "proven" when every box is closed, and its
+//! `lower_bound` is the smallest bound of the closed and open boxes, so f(θ) ≥ lower_bound holds
+//! for every θ.
+//!
+//! ## Why the box bound is sound
+//!
+//! Write Ĝ(θ) = R²MᵀM = Σ_i m̂_i(θ_i) m̂_i(θ_i)ᵀ with eigenvalues λ̂₁ ≥ λ̂₂ ≥ λ̂₃; then
+//! f = φ(λ̂₁, λ̂₃) with φ(a, b) = √(a/b) + c·a, c = W/R², increasing in a and decreasing in b.
+//!
+//! 1. For any ρ = Σ_k γ_k v_k v_kᵀ with γ_k ≥ 0 and Σ γ_k|v_k|² ≤ 1, A(θ) = ⟨ρ, Ĝ(θ)⟩ ≤ λ̂₁ (each
+//!    v_kᵀĜv_k ≤ λ̂₁|v_k|²); for ρ_B = γ v vᵀ with γ|v|² ≥ 1, B(θ) = ⟨ρ_B, Ĝ(θ)⟩ ≥ λ̂₃. Both are sums
+//!    over modules of one-variable functions q_i(θ_i) = k + α cos 2θ_i + β sin 2θ_i, whose minimum
+//!    and maximum over an interval are in closed form (`bound.rs`). So on a box A ∈ [A_L, A_U],
+//!    B ∈ [B_L, B_U] rigorously, and since λ̂₁ ≥ n/2 always (the translation block has trace n),
+//!    f ≥ φ(max(A_L, n/2), B_U): the **simple bound**, first order in the box width.
+//! 2. The **joint bound** is second order. f ≥ φ(A, B) by monotonicity. h(a, b) = √(a/b) is not
+//!    convex, but h + ½κ(a − a₀)² is convex on the rectangle [A_L, A_U] × [B_L, B_U] once
+//!    κ ≥ (1/3)·A_L^(−3/2)·B_L^(−1/2) (its Hessian's determinant is then ≥ 0 and h_bb > 0). A convex
+//!    function lies above its tangent plane, so for every (A, B) in the rectangle
+//!    h(A, B) ≥ h₀ + h_a(A − a₀) + h_b(B − b₀) − ½κ·max(A − a₀)². Hence
+//!    f ≥ const + ⟨(h_a + c)ρ + h_b ρ_B, Ĝ(θ)⟩, a separable sum again, minimized module by module.
+//!    At an optimum on a kink (λ̂₁ = λ̂₂) the right ρ mixes the top two eigenvectors; the box
+//!    bound maximizes over those mixtures (a 2-parameter compass search: any choice is valid,
+//!    the search only tightens it). The linearization point (a₀, b₀) is the box centre's.
+//! 3. The box bound is the largest of LB, the simple and the joint bound, and of the parent box's
+//!    bound (a bound on a box holds on every sub-box).
+//!
+//! Floating point: the forms are kept as their terms (γ_k, v_k) with the normalizations rounded
+//! the safe way, so they are exactly valid ρ; every sum subtracts an explicit allowance for its
+//! rounding (`bound.rs`: per module 64ε times the term's scale, plus (n + 2)ε times the sum of
+//! magnitudes, doubled), and the combination in step 2 subtracts 8ε times every quantity it adds.
+//! Arcs whose minimizer lies within 1e-9 rad of them use the unconstrained minimum, so no
+//! rounded comparison can overestimate a minimum.
+//!
+//! Limits: the number of boxes needed grows quickly with n and with how flat f is around the
+//! optimum; a certificate that hits `node_limit` is "open" with the best bound reached.
+//! The search is single-threaded and deterministic (no clock is read for decisions).
+
+mod bound;
+mod node;
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::f64::consts::PI;
+use std::time::Instant;
+
+use crate::objective::Objective;
+use node::Bounder;
+
+/// Default relative tolerance T: proven when lower_bound ≥ objective·(1 − T).
+pub const DEFAULT_TOLERANCE: f64 = 1e-9;
+
+/// Default limit on the boxes split.
+pub const DEFAULT_NODE_LIMIT: u64 = 200_000;
+
+/// Settings of [`certify`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CertifySettings {
+    /// Relative tolerance T (dimensionless, ≥ 0): proven when the bound is within T·f of f.
+    pub tolerance: f64,
+    /// Largest number of boxes split before giving up ("open").
+    pub node_limit: u64,
+}
+
+/// Invalid certificate settings.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CertifyError {
+    /// The tolerance must be finite and in [0, 1).
+    #[error("certificate tolerance must be a finite number in [0, 1), got {0}")]
+    Tolerance(f64),
+}
+
+impl CertifySettings {
+    /// Settings with relative tolerance T ∈ [0, 1) and a node limit.
+    pub fn new(tolerance: f64, node_limit: u64) -> Result<CertifySettings, CertifyError> {
+        if !(tolerance.is_finite() && (0.0..1.0).contains(&tolerance)) {
+            return Err(CertifyError::Tolerance(tolerance));
+        }
+        Ok(CertifySettings {
+            tolerance,
+            node_limit,
+        })
+    }
+}
+
+impl Default for CertifySettings {
+    fn default() -> Self {
+        CertifySettings {
+            tolerance: DEFAULT_TOLERANCE,
+            node_limit: DEFAULT_NODE_LIMIT,
+        }
+    }
+}
+
+/// Whether the certificate closed the gap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CertificateStatus {
+    /// lower_bound ≥ objective·(1 − T): the headings are globally optimal to T.
+    Proven,
+    /// The node limit was reached first (or a better point exists).
+    Open,
+}
+
+impl CertificateStatus {
+    /// Name used in reports: "proven" or "open".
+    pub fn name(self) -> &'static str {
+        match self {
+            CertificateStatus::Proven => "proven",
+            CertificateStatus::Open => "open",
+        }
+    }
+}
+
+/// The outcome of the branch and bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Certificate {
+    /// "proven" or "open".
+    pub status: CertificateStatus,
+    /// A certified lower bound of f over all headings (same units as f).
+    pub lower_bound: f64,
+    /// objective − lower_bound (≥ 0).
+    pub gap: f64,
+    /// Boxes split.
+    pub nodes: u64,
+    /// Wall-clock time of the branch and bound, seconds.
+    pub elapsed_s: f64,
+    /// The tolerance T used.
+    pub tolerance: f64,
+}
+
+/// What [`certify`] found: the certificate and, when a box centre beat the incumbent, that point.
+#[derive(Debug, Clone)]
+pub struct CertifyOutcome {
+    /// The certificate relative to the incumbent value given.
+    pub certificate: Certificate,
+    /// The best box centre (headings in radians, f) when it is below the incumbent.
+    pub better: Option<(Vec<f64>, f64)>,
+}
+
+/// One open box with its bound (ordered smallest bound first, then creation order).
+struct OpenBox {
+    bound: f64,
+    seq: u64,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    split: usize,
+}
+
+impl PartialEq for OpenBox {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for OpenBox {}
+impl PartialOrd for OpenBox {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for OpenBox {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // BinaryHeap is a max-heap: the smallest bound (then the oldest box) is the greatest.
+        other
+            .bound
+            .total_cmp(&self.bound)
+            .then(other.seq.cmp(&self.seq))
+    }
+}
+
+/// The branch-and-bound state.
+struct Search<'a> {
+    objective: &'a Objective,
+    bounder: Bounder,
+    incumbent: f64,
+    best: Option<(Vec<f64>, f64)>,
+    closed_min: f64,
+    seq: u64,
+}
+
+impl Search<'_> {
+    /// Bounds the box (at least `parent`), tries its centre, and returns it if still open.
+    fn visit(&mut self, lo: Vec<f64>, hi: Vec<f64>, parent: f64, target: f64) -> Option<OpenBox> {
+        let centre: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+        let value = self.objective.value(&centre);
+        if value < self.incumbent && self.best.as_ref().is_none_or(|b| value < b.1) {
+            self.best = Some((centre.clone(), value));
+        }
+        let gram = self.objective.scaled_gram(&centre);
+        let r = self.bounder.bound(&lo, &hi, &centre, gram);
+        let bound = r.bound.max(parent);
+        self.seq += 1;
+        if bound >= target {
+            self.closed_min = self.closed_min.min(bound);
+            return None;
+        }
+        Some(OpenBox {
+            bound,
+            seq: self.seq,
+            lo,
+            hi,
+            split: r.split,
+        })
+    }
+}
+
+/// Branch and bound for `objective` against the incumbent value `incumbent` (f at the reported
+/// headings); see the module docs.
+pub fn certify(
+    objective: &Objective,
+    incumbent: f64,
+    settings: &CertifySettings,
+) -> CertifyOutcome {
+    let start = Instant::now();
+    let n = objective.len();
+    let tol = settings.tolerance.max(0.0);
+    let mut s = Search {
+        objective,
+        bounder: Bounder::new(objective),
+        incumbent,
+        best: None,
+        closed_min: f64::INFINITY,
+        seq: 0,
+    };
+    let target = |s: &Search| {
+        s.incumbent
+            .min(s.best.as_ref().map_or(f64::INFINITY, |b| b.1))
+            * (1.0 - tol)
+    };
+    let mut heap = BinaryHeap::new();
+    let t0 = target(&s);
+    if let Some(root) = s.visit(vec![0.0; n], vec![PI; n], f64::NEG_INFINITY, t0) {
+        heap.push(root);
+    }
+    let mut nodes = 0u64;
+    while let Some(b) = heap.peek() {
+        let t = target(&s);
+        if b.bound >= t || nodes >= settings.node_limit {
+            break;
+        }
+        let Some(b) = heap.pop() else { break };
+        nodes += 1;
+        let k = b.split;
+        let mid = 0.5 * (b.lo[k] + b.hi[k]);
+        let (mut left_hi, mut right_lo) = (b.hi.clone(), b.lo.clone());
+        left_hi[k] = mid;
+        right_lo[k] = mid;
+        for (lo, hi) in [(b.lo, left_hi), (right_lo, b.hi)] {
+            if let Some(child) = s.visit(lo, hi, b.bound, t) {
+                heap.push(child);
+            }
+        }
+    }
+    let open_min = heap.peek().map_or(f64::INFINITY, |b| b.bound);
+    let lower = open_min
+        .min(s.closed_min)
+        .min(incumbent)
+        .max(s.bounder.global.min(incumbent));
+    let proven = lower >= incumbent * (1.0 - tol);
+    CertifyOutcome {
+        certificate: Certificate {
+            status: if proven {
+                CertificateStatus::Proven
+            } else {
+                CertificateStatus::Open
+            },
+            lower_bound: lower,
+            gap: incumbent - lower,
+            nodes,
+            elapsed_s: start.elapsed().as_secs_f64(),
+            tolerance: tol,
+        },
+        better: s.best,
+    }
+}
