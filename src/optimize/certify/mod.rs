@@ -42,6 +42,7 @@
 //! The search is single-threaded and deterministic (no clock is read for decisions).
 
 mod bound;
+mod level;
 mod node;
 
 use std::cmp::Ordering;
@@ -191,7 +192,7 @@ impl Search<'_> {
             self.best = Some((centre.clone(), value));
         }
         let gram = self.objective.scaled_gram(&centre);
-        let r = self.bounder.bound(&lo, &hi, &centre, gram);
+        let r = self.bounder.bound(&lo, &hi, &centre, gram, target);
         let bound = r.bound.max(parent);
         self.seq += 1;
         if bound >= target {

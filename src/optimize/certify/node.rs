@@ -4,7 +4,7 @@
 use nalgebra::SymmetricEigen;
 
 use super::bound::{Form, Modules};
-use crate::kinematics::unit_row;
+use crate::kinematics::{unit_row, unit_row_derivative};
 use crate::linalg::{dot3, sym3_mul, sym3_to_matrix, Sym3};
 use crate::objective::Objective;
 
@@ -15,7 +15,7 @@ const EPS: f64 = f64::EPSILON;
 const MIN_PHASE_STEP: f64 = 1e-4;
 
 /// Most evaluations of the box bound spent choosing the density matrix on one box.
-const MAX_DENSITY_EVALUATIONS: usize = 64;
+const MAX_DENSITY_EVALUATIONS: usize = 16;
 
 /// What the box bound needs from the objective.
 #[derive(Debug, Clone)]
@@ -40,14 +40,14 @@ pub(crate) struct BoxResult {
 }
 
 /// The eigen-pairs of R²MᵀM at a box centre, descending.
-struct Centre {
+pub(super) struct Centre {
     gram: Sym3,
-    vectors: [[f64; 3]; 3],
-    values: [f64; 3],
+    pub(super) vectors: [[f64; 3]; 3],
+    pub(super) values: [f64; 3],
 }
 
 impl Centre {
-    fn new(gram: Sym3) -> Centre {
+    pub(super) fn new(gram: Sym3) -> Centre {
         let e = SymmetricEigen::new(sym3_to_matrix(&gram));
         let mut idx = [0, 1, 2];
         idx.sort_by(|&a, &b| e.eigenvalues[b].total_cmp(&e.eigenvalues[a]));
@@ -63,7 +63,7 @@ impl Centre {
     }
 
     /// ⟨Λ, Ĝ⟩ at the centre (not rigorous: a linearization point only).
-    fn value(&self, terms: &[(f64, [f64; 3])]) -> f64 {
+    pub(super) fn value(&self, terms: &[(f64, [f64; 3])]) -> f64 {
         terms
             .iter()
             .map(|(g, v)| g * dot3(*v, sym3_mul(&self.gram, *v)))
@@ -73,7 +73,7 @@ impl Centre {
 
 /// The density matrix ½(1+r)·v₊v₊ᵀ + ½(1−r)·v₋v₋ᵀ on the centre's top pair (v± rotated by φ/2
 /// from e₁, e₂), scaled so that Σγ|v|² ≤ 1 holds exactly: then ⟨ρ, Ĝ⟩ ≤ λ̂₁.
-fn top_density(c: &Centre, r: f64, phi: f64) -> ([(f64, [f64; 3]); 2], Form) {
+pub(super) fn top_density(c: &Centre, r: f64, phi: f64) -> ([(f64, [f64; 3]); 2], Form) {
     let (s, co) = (0.5 * phi).sin_cos();
     let [e1, e2, _] = c.vectors;
     let vp = [0, 1, 2].map(|k| co * e1[k] + s * e2[k]);
@@ -100,8 +100,16 @@ impl Bounder {
         }
     }
 
-    /// The bound on the box [lo, hi] (radians) with Ĝ at its centre `gram`.
-    pub(crate) fn bound(&self, lo: &[f64], hi: &[f64], centre: &[f64], gram: Sym3) -> BoxResult {
+    /// The bound on the box [lo, hi] (radians) with Ĝ at its centre `gram`; at least `target`
+    /// when the level test proves f ≥ target on the box.
+    pub(crate) fn bound(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        centre: &[f64],
+        gram: Sym3,
+        target: f64,
+    ) -> BoxResult {
         let c = Centre::new(gram);
         let e3 = c.vectors[2];
         // λ̂₃ ≤ v₃ᵀĜv₃/|v₃|² ≤ B: γ rounded so that γ|v₃|² ≥ 1.
@@ -117,7 +125,8 @@ impl Bounder {
             self.joint(&rho_a, c.value(&terms), &rho_b, b_range, b0, lo, hi, None)
                 .0
         };
-        let (r, phi, best) = search_density(eval);
+        let start = self.stationary_density(&c, centre);
+        let (r, phi, best) = search_density(start, eval);
         let mut per_module = vec![0.0; lo.len()];
         let mut split = widest(lo, hi);
         if best.is_finite() {
@@ -125,12 +134,60 @@ impl Bounder {
             let a0 = c.value(&terms);
             let pm = Some(per_module.as_mut_slice());
             let (_, lin) = self.joint(&rho_a, a0, &rho_b, b_range, b0, lo, hi, pm);
-            split = self.costliest(&lin, centre, &per_module).unwrap_or(split);
+            split = self
+                .costliest(&lin, lo, hi, centre, &per_module)
+                .unwrap_or(split);
         }
-        BoxResult {
-            bound: self.global.max(simple).max(best),
-            split,
+        let mut bound = self.global.max(simple).max(best);
+        if bound < target && self.level_test(&c, centre, lo, hi, &rho_b, target) {
+            bound = target;
         }
+        BoxResult { bound, split }
+    }
+
+    /// The top-pair density (r, φ) that makes the joint form stationary at the centre (least
+    /// squares over its two parameters): at an optimum the bound is then second order in the box.
+    fn stationary_density(&self, c: &Centre, centre: &[f64]) -> (f64, f64) {
+        let (a0, b0) = (c.values[0], c.values[2]);
+        if !(a0 > 0.0 && b0 > 0.0) {
+            return (1.0, 0.0);
+        }
+        let (_, ha, hb) = Self::tangent(a0, b0);
+        self.stationary_density_for(c, centre, ha + self.c, hb)
+    }
+
+    /// The top-pair density (r, φ) that makes ca·⟨ρ, Ĝ⟩ + hb·⟨e₃e₃ᵀ, Ĝ⟩ stationary at the centre.
+    pub(super) fn stationary_density_for(
+        &self,
+        c: &Centre,
+        centre: &[f64],
+        ca: f64,
+        hb: f64,
+    ) -> (f64, f64) {
+        let [e1, e2, e3] = c.vectors;
+        let m = &self.modules;
+        let (mut s11, mut s12, mut s22, mut r1, mut r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (i, &t) in centre.iter().enumerate() {
+            let (s, co) = t.sin_cos();
+            let r = [m.x[i], m.y[i]];
+            let (row, d) = (unit_row(r, s, co), unit_row_derivative(r, s, co));
+            let (p1, p2, q) = (dot3(e1, row), dot3(e2, row), dot3(e3, row));
+            let (d1, d2, dq) = (dot3(e1, d), dot3(e2, d), dot3(e3, d));
+            let alpha = ca * (p1 * d1 + p2 * d2) + 2.0 * hb * q * dq;
+            let beta = ca * (p1 * d1 - p2 * d2);
+            let gamma = ca * (p1 * d2 + p2 * d1);
+            s11 += beta * beta;
+            s12 += beta * gamma;
+            s22 += gamma * gamma;
+            r1 -= alpha * beta;
+            r2 -= alpha * gamma;
+        }
+        let det = s11 * s22 - s12 * s12;
+        if !(det > 1e-300 && det.is_finite()) {
+            return (1.0, 0.0);
+        }
+        let (x, y) = ((r1 * s22 - r2 * s12) / det, (s11 * r2 - s12 * r1) / det);
+        (x.hypot(y).min(1.0), y.atan2(x))
     }
 
     /// f ≥ √(L₁/U₃) + c·L₁ from λ̂₁ ≥ L₁ = max(n/2, min ⟨e₁e₁ᵀ, Ĝ⟩) and λ̂₃ ≤ U₃ (f is increasing
@@ -191,11 +248,24 @@ impl Bounder {
         (value - err - 4.0 * EPS * (constant.abs() + sum.abs()), lin)
     }
 
-    /// The coordinate whose term loses most between the centre and its box minimum.
-    fn costliest(&self, lin: &Form, centre: &[f64], per_module: &[f64]) -> Option<usize> {
+    /// The coordinate whose term loses most between the centre and its box minimum, among those
+    /// at least 1/[`BALANCE`] as wide as the widest (so no interval is left unsplit while the
+    /// others shrink to nothing: a term can be flat in the form yet matter to f).
+    fn costliest(
+        &self,
+        lin: &Form,
+        lo: &[f64],
+        hi: &[f64],
+        centre: &[f64],
+        per_module: &[f64],
+    ) -> Option<usize> {
         let m = &self.modules;
+        let widest = hi.iter().zip(lo).map(|(h, l)| h - l).fold(0.0f64, f64::max);
         let mut best: Option<(usize, f64)> = None;
         for (i, &t) in centre.iter().enumerate() {
+            if (hi[i] - lo[i]) * BALANCE < widest {
+                continue;
+            }
             let (s, c) = t.sin_cos();
             let loss = lin.value(unit_row([m.x[i], m.y[i]], s, c)) - per_module[i];
             if loss.is_finite() && best.is_none_or(|(_, b)| loss > b) {
@@ -205,6 +275,9 @@ impl Bounder {
         best.filter(|&(_, l)| l > 0.0).map(|(i, _)| i)
     }
 }
+
+/// Coordinates narrower than the widest by more than this factor are not split first.
+const BALANCE: f64 = 8.0;
 
 /// The widest coordinate of a box (the first among equals).
 fn widest(lo: &[f64], hi: &[f64]) -> usize {
@@ -218,18 +291,23 @@ fn widest(lo: &[f64], hi: &[f64]) -> usize {
 }
 
 /// Maximizes `eval(r, φ)` over r ∈ [0, 1], φ ∈ ℝ: a few fixed starts, then a compass search.
-fn search_density(eval: impl Fn(f64, f64) -> f64) -> (f64, f64, f64) {
+fn search_density(start: (f64, f64), eval: impl Fn(f64, f64) -> f64) -> (f64, f64, f64) {
     use std::f64::consts::FRAC_PI_4;
-    let mut best = (1.0, 0.0, eval(1.0, 0.0));
+    let mut best = (start.0, start.1, eval(start.0, start.1));
     let mut count = 1;
-    for (r, phi) in [(0.0, 0.0), (1.0, 2.0 * FRAC_PI_4), (1.0, -2.0 * FRAC_PI_4)] {
+    for (r, phi) in [
+        (1.0, 0.0),
+        (0.0, 0.0),
+        (1.0, 2.0 * FRAC_PI_4),
+        (1.0, -2.0 * FRAC_PI_4),
+    ] {
         let v = eval(r, phi);
         count += 1;
         if v > best.2 {
             best = (r, phi, v);
         }
     }
-    let (mut dr, mut dphi) = (0.25, FRAC_PI_4);
+    let (mut dr, mut dphi) = (0.0625, 0.125);
     while dphi >= MIN_PHASE_STEP && count < MAX_DENSITY_EVALUATIONS {
         let mut improved = false;
         for (sr, sp) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
