@@ -1,0 +1,222 @@
+//! The branch-and-bound certificate (`optimize --certify`) and the σ-weight W of
+//! f = cond + W·σ_max²: the certified bound is never beaten by exhaustive grids, dense sampling
+//! or polish; it is never below LB; a weak incumbent is never "proven"; W = 1 is the paper's f.
+
+use std::f64::consts::PI;
+
+use omniform::formation::families::{self, axial_to_xy};
+use omniform::optimize::certify::{certify, CertificateStatus, CertifySettings};
+use omniform::optimize::{certify_solution, kink, optimize, OptimizeSettings, SolverChoice};
+use omniform::{Formation, Objective};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+fn objective_of(f: &Formation) -> Objective {
+    Objective::new(&f.positions(), f.wheel_radius)
+}
+
+fn settings(node_limit: u64) -> CertifySettings {
+    CertifySettings::new(1e-9, node_limit).unwrap()
+}
+
+/// Every point of the grid with `steps` headings per module over [0, π)ⁿ: (best f, its θ).
+fn grid_minimum(obj: &Objective, steps: usize) -> (f64, Vec<f64>) {
+    let n = obj.len();
+    let mut idx = vec![0usize; n];
+    let mut best = (f64::INFINITY, vec![0.0; n]);
+    loop {
+        let theta: Vec<f64> = idx.iter().map(|&k| k as f64 * PI / steps as f64).collect();
+        let v = obj.value(&theta);
+        if v < best.0 {
+            best = (v, theta);
+        }
+        let mut i = 0;
+        while i < n {
+            idx[i] += 1;
+            if idx[i] < steps {
+                break;
+            }
+            idx[i] = 0;
+            i += 1;
+        }
+        if i == n {
+            return best;
+        }
+    }
+}
+
+#[test]
+fn exhaustive_grids_of_three_and_four_modules_never_beat_the_certified_bound() {
+    let shapes = [
+        Formation::from_centers("line-3", &[[0.0, 0.0], [0.1, 0.0], [0.2, 0.0]]).unwrap(),
+        Formation::from_centers("bent-3", &[[0.0, 0.0], [0.1, 0.0], [0.1, 0.1]]).unwrap(),
+        families::line(4).unwrap(),
+        Formation::from_centers("l-4", &[[0.0, 0.0], [0.1, 0.0], [0.2, 0.0], [0.2, 0.1]]).unwrap(),
+    ];
+    for f in &shapes {
+        let obj = objective_of(f);
+        let mut s = optimize(&obj, &OptimizeSettings::default());
+        certify_solution(&obj, &mut s, &settings(200_000));
+        let c = s.certificate.clone().unwrap();
+        assert_eq!(c.status, CertificateStatus::Proven, "{}: {c:?}", f.name);
+        let steps = if f.len() == 3 { 48 } else { 20 };
+        let (grid_best, theta) = grid_minimum(&obj, steps);
+        assert!(
+            grid_best >= c.lower_bound,
+            "{}: grid {grid_best} < {c:?}",
+            f.name
+        );
+        // Polishing the grid's best point reaches the incumbent (and never goes below the bound).
+        let polished = kink::polish(&obj, &theta).map_or(grid_best, |p| p.1.min(grid_best));
+        assert!(polished >= c.lower_bound, "{}: polish {polished}", f.name);
+        assert!(
+            polished <= s.objective + 1e-6 || grid_best <= s.objective + 1e-3,
+            "{}: polish {polished} vs incumbent {}",
+            f.name,
+            s.objective
+        );
+        assert!(c.lower_bound >= s.objective * (1.0 - 1e-9) && c.gap >= 0.0);
+    }
+}
+
+/// A random connected shape of `n` modules on the triangular lattice.
+fn random_shape(rng: &mut StdRng, n: usize) -> Formation {
+    let nbrs = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, -1), (-1, 1)];
+    let mut cells = vec![(0i64, 0i64)];
+    while cells.len() < n {
+        let (q, r) = cells[rng.random_range(0..cells.len())];
+        let (dq, dr) = nbrs[rng.random_range(0..6)];
+        let c = (q + dq, r + dr);
+        if !cells.contains(&c) {
+            cells.push(c);
+        }
+    }
+    let centers: Vec<[f64; 2]> = cells.iter().map(|&(q, r)| axial_to_xy(q, r)).collect();
+    Formation::from_centers("random", &centers).unwrap()
+}
+
+#[test]
+fn dense_sampling_of_random_formations_never_goes_below_the_certified_bound() {
+    let mut rng = StdRng::seed_from_u64(13);
+    for k in 0..6 {
+        let f = random_shape(&mut rng, 3 + k % 4);
+        let obj = objective_of(&f);
+        let s = optimize(&obj, &OptimizeSettings::default());
+        let out = certify(&obj, s.objective, &settings(3_000));
+        let c = out.certificate;
+        assert!(c.lower_bound >= obj.lower_bound() - 1e-12, "{c:?}");
+        assert!(c.lower_bound <= s.objective, "{c:?} {}", s.objective);
+        let n = obj.len();
+        for j in 0..20_000 {
+            // Half uniform, half within 0.05 rad of the optimum (where the bound is tightest).
+            let theta: Vec<f64> = (0..n)
+                .map(|i| {
+                    if j % 2 == 0 {
+                        rng.random::<f64>() * PI
+                    } else {
+                        s.headings[i] + 0.05 * (rng.random::<f64>() - 0.5)
+                    }
+                })
+                .collect();
+            let v = obj.evaluate_svd(&theta).objective;
+            assert!(
+                v >= c.lower_bound,
+                "shape {k}: f {v} < bound {c:?} at {theta:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_weak_incumbent_is_improved_or_left_open_never_proven() {
+    let f = Formation::from_centers(
+        "p",
+        &[[0.0, 0.0], [0.1, 0.0], [-0.1, 0.0], [0.0, 0.1], [0.1, -0.1]],
+    )
+    .unwrap();
+    let obj = objective_of(&f);
+    let strong = optimize(&obj, &OptimizeSettings::default());
+    let weak_settings = OptimizeSettings {
+        solver: SolverChoice::NelderMead,
+        starts: 1,
+        polish: false,
+        ..OptimizeSettings::default()
+    };
+    let weak = optimize(&obj, &weak_settings);
+    assert!(
+        weak.objective > strong.objective + 1e-3,
+        "the search-off run is weak"
+    );
+    // Against the weak value itself: never proven.
+    let out = certify(&obj, weak.objective, &settings(2_000));
+    assert_eq!(out.certificate.status, CertificateStatus::Open);
+    assert!(
+        out.better.is_some(),
+        "the branch and bound sees better box centres"
+    );
+    // Through certify_solution the headings are improved; proven only once they are optimal.
+    let mut s = weak.clone();
+    certify_solution(&obj, &mut s, &settings(2_000));
+    assert!(s.objective < weak.objective);
+    let c = s.certificate.unwrap();
+    if c.status == CertificateStatus::Proven {
+        assert!(s.objective <= strong.objective * (1.0 + 1e-9), "{c:?}");
+    }
+}
+
+#[test]
+fn sigma_weight_one_is_the_papers_objective_bit_for_bit() {
+    let f = families::grid(2, 3).unwrap();
+    let a = objective_of(&f);
+    let b = objective_of(&f).with_sigma_weight(1.0).unwrap();
+    let (sa, sb) = (
+        optimize(&a, &OptimizeSettings::default()),
+        optimize(&b, &OptimizeSettings::default()),
+    );
+    assert_eq!(sa.headings, sb.headings);
+    assert_eq!(sa.objective.to_bits(), sb.objective.to_bits());
+    assert_eq!(sa.evaluations, sb.evaluations);
+    assert_eq!(a.lower_bound().to_bits(), b.lower_bound().to_bits());
+    assert!(objective_of(&f).with_sigma_weight(0.0).is_err());
+    assert!(objective_of(&f).with_sigma_weight(f64::NAN).is_err());
+}
+
+#[test]
+fn weighted_lower_bound_holds_and_is_reached_in_closed_form() {
+    let mut rng = StdRng::seed_from_u64(17);
+    for w in [1e-6, 1e-3, 0.5, 4.0] {
+        for k in 0..4 {
+            let f = random_shape(&mut rng, 3 + 2 * k);
+            let obj = objective_of(&f).with_sigma_weight(w).unwrap();
+            for _ in 0..500 {
+                let theta: Vec<f64> = (0..obj.len()).map(|_| rng.random::<f64>() * PI).collect();
+                let e = obj.evaluate_svd(&theta);
+                assert!(e.objective >= obj.lower_bound() * (1.0 - 1e-12), "W {w}");
+                let expect = e.cond + w * e.sigma_max * e.sigma_max;
+                assert!((e.objective - expect).abs() <= 1e-12 * expect);
+            }
+        }
+        // Ring of 6, tangential headings: cond = √(6/(2·6·d²)) = √50 and σ_max² = 3/R².
+        let ring = families::ring(6).unwrap();
+        let obj = objective_of(&ring).with_sigma_weight(w).unwrap();
+        let closed = 50f64.sqrt() + w * 3.0 / (0.028f64 * 0.028);
+        assert!((obj.lower_bound() - closed).abs() <= 1e-9 * closed);
+        let s = optimize(&obj, &OptimizeSettings::default());
+        assert!(s.gap <= 1e-9 * closed, "W {w}: gap {}", s.gap);
+        // The certificate follows W too.
+        let c = certify(&obj, s.objective, &settings(1_000)).certificate;
+        assert_eq!(c.status, CertificateStatus::Proven, "W {w}: {c:?}");
+    }
+}
+
+#[test]
+fn a_small_sigma_weight_moves_the_optimum_off_the_energy_floor() {
+    // With W → 0 only cond matters: the optimum of the L tetromino trades energy for cond.
+    let f =
+        Formation::from_centers("l-4", &[[0.0, 0.0], [0.1, 0.0], [0.2, 0.0], [0.2, 0.1]]).unwrap();
+    let paper = optimize(&objective_of(&f), &OptimizeSettings::default());
+    let obj = objective_of(&f).with_sigma_weight(1e-4).unwrap();
+    let light = optimize(&obj, &OptimizeSettings::default());
+    assert!(light.evaluation.cond <= paper.evaluation.cond + 1e-9);
+    assert!(light.objective <= obj.value(&paper.headings) + 1e-9);
+}
