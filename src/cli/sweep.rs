@@ -9,8 +9,8 @@ use anyhow::{anyhow, Context};
 
 use super::Failure;
 use omniform::formation::Formation;
-use omniform::optimize::{OptimizeSettings, DEFAULT_SEED};
-use omniform::sweep::row::{self, csv_header, Format, Summary, SweepRow};
+use omniform::optimize::{certify, OptimizeSettings, DEFAULT_SEED};
+use omniform::sweep::row::{self, Format, Summary, SweepRow};
 use omniform::sweep::run;
 
 const EXAMPLES: &str = "\
@@ -88,6 +88,15 @@ pub struct Args {
     /// Merge earlier outputs (e.g. shards) into --out in input order instead of optimizing.
     #[arg(long, num_args = 1.., value_name = "FILES")]
     merge: Vec<PathBuf>,
+    /// Certify every result by branch and bound: adds `certified_lower_bound` and `status` columns.
+    #[arg(long)]
+    certify: bool,
+    /// Relative tolerance T of --certify (proven when the certified bound ≥ f·(1 − T)).
+    #[arg(long, default_value_t = certify::DEFAULT_TOLERANCE, requires = "certify")]
+    certify_tol: f64,
+    /// Most boxes --certify splits per formation before it stops with status "open".
+    #[arg(long, default_value_t = 20_000, requires = "certify")]
+    certify_limit: u64,
 }
 
 impl From<run::SweepError> for Failure {
@@ -145,6 +154,11 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         threads: 1,
         ..OptimizeSettings::default()
     };
+    let certify_settings = args
+        .certify
+        .then(|| certify::CertifySettings::new(args.certify_tol, args.certify_limit))
+        .transpose()
+        .context("--certify-tol")?;
     let bar = progress_bar(plan.todo.len());
     let tick = || {
         if let Some(b) = &bar {
@@ -156,7 +170,14 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
     // enough that rows still stream out every second or so.
     let chunk = (threads * 256).max(256);
     for batch in plan.todo.chunks(chunk) {
-        let outcomes = run::optimize_batch(&pool, batch, &options, args.results.as_deref(), &tick);
+        let outcomes = run::optimize_batch(
+            &pool,
+            batch,
+            &options,
+            certify_settings.as_ref(),
+            args.results.as_deref(),
+            &tick,
+        );
         let mut text = String::new();
         for o in outcomes {
             if let Some(e) = o.write_error {
@@ -221,6 +242,7 @@ fn open_output(
     done: &mut HashSet<String>,
     plot_rows: &mut Vec<SweepRow>,
 ) -> anyhow::Result<Box<dyn Write>> {
+    let certified = args.certify;
     let writer: Box<dyn Write> = match &args.out {
         Some(p) if p.as_os_str() != "-" => {
             if args.resume && p.exists() {
@@ -244,7 +266,7 @@ fn open_output(
                     .open(p)
                     .with_context(|| format!("cannot append to {}", p.display()))?;
                 if format == Format::Csv && !existing.header {
-                    f.write_all(csv_header().as_bytes())
+                    f.write_all(row::csv_header_for(certified).as_bytes())
                         .with_context(|| format!("cannot write {}", p.display()))?;
                 }
                 eprintln!(
@@ -257,7 +279,7 @@ fn open_output(
                 let mut f = std::fs::File::create(p)
                     .with_context(|| format!("cannot create {}", p.display()))?;
                 if format == Format::Csv {
-                    f.write_all(csv_header().as_bytes())
+                    f.write_all(row::csv_header_for(certified).as_bytes())
                         .with_context(|| format!("cannot write {}", p.display()))?;
                 }
                 Box::new(f)
@@ -265,7 +287,7 @@ fn open_output(
         }
         _ => {
             let mut out = std::io::stdout();
-            out.write_all(csv_header().as_bytes())
+            out.write_all(row::csv_header_for(certified).as_bytes())
                 .context("cannot write to stdout")?;
             Box::new(out)
         }

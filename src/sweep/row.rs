@@ -23,9 +23,57 @@ pub const COLUMNS: [&str; 12] = [
     "elapsed_s",
 ];
 
+/// The columns `sweep --certify` appends to every row.
+pub const CERTIFY_COLUMNS: [&str; 2] = ["certified_lower_bound", "status"];
+
 /// The CSV header line (with its newline).
 pub fn csv_header() -> String {
     format!("{}\n", COLUMNS.join(","))
+}
+
+/// The CSV header line of a sweep with or without `--certify` (with its newline).
+pub fn csv_header_for(certified: bool) -> String {
+    if certified {
+        format!("{},{}\n", COLUMNS.join(","), CERTIFY_COLUMNS.join(","))
+    } else {
+        csv_header()
+    }
+}
+
+/// Whether `line` (without its newline) is one of the CSV header lines.
+pub fn is_csv_header(line: &str) -> bool {
+    line == csv_header().trim_end() || line == csv_header_for(true).trim_end()
+}
+
+/// The certificate columns of a row: certified lower bound and whether it is proven.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowCertificate {
+    /// Certified lower bound of f over all headings.
+    pub lower_bound: f64,
+    /// Whether the certificate is "proven".
+    pub proven: bool,
+}
+
+impl RowCertificate {
+    fn status(&self) -> &'static str {
+        if self.proven {
+            "proven"
+        } else {
+            "open"
+        }
+    }
+
+    fn parse(lower_bound: f64, status: &str) -> Result<RowCertificate, String> {
+        let proven = match status {
+            "proven" => true,
+            "open" => false,
+            other => return Err(format!("status: `{other}` is not proven or open")),
+        };
+        Ok(RowCertificate {
+            lower_bound,
+            proven,
+        })
+    }
 }
 
 /// Output format of a sweep.
@@ -64,6 +112,8 @@ pub struct SweepRow {
     pub evaluations: u64,
     /// Wall-clock seconds.
     pub elapsed_s: f64,
+    /// The certificate columns (`sweep --certify` only).
+    pub certificate: Option<RowCertificate>,
 }
 
 impl SweepRow {
@@ -83,6 +133,10 @@ impl SweepRow {
             headings: s.headings.clone(),
             evaluations: s.evaluations,
             elapsed_s: s.elapsed_s,
+            certificate: s.certificate.as_ref().map(|c| RowCertificate {
+                lower_bound: c.lower_bound,
+                proven: c.status == crate::optimize::certify::CertificateStatus::Proven,
+            }),
         }
     }
 
@@ -92,7 +146,7 @@ impl SweepRow {
             Format::Csv => self.csv_line(),
             Format::Jsonl => {
                 let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
-                let v = json!({
+                let mut v = json!({
                     "name": self.name,
                     "n": self.n,
                     "objective": num(self.objective),
@@ -106,6 +160,10 @@ impl SweepRow {
                     "evaluations": self.evaluations,
                     "elapsed_s": round6(self.elapsed_s),
                 });
+                if let (Some(c), Some(m)) = (&self.certificate, v.as_object_mut()) {
+                    m.insert("certified_lower_bound".into(), num(c.lower_bound));
+                    m.insert("status".into(), json!(c.status()));
+                }
                 format!("{v}\n")
             }
         }
@@ -115,7 +173,7 @@ impl SweepRow {
         let mut s = csv_field(&self.name);
         // `{:?}` is the shortest round-trip form, with an exponent for tiny and huge values.
         let headings: Vec<String> = self.headings.iter().map(|h| format!("{h:?}")).collect();
-        let _ = writeln!(
+        let _ = write!(
             s,
             ",{},{:?},{:?},{:?},{:?},{:?},{:?},{},{},{},{:?}",
             self.n,
@@ -130,6 +188,10 @@ impl SweepRow {
             self.evaluations,
             round6(self.elapsed_s),
         );
+        if let Some(c) = &self.certificate {
+            let _ = write!(s, ",{:?},{}", c.lower_bound, c.status());
+        }
+        s.push('\n');
         s
     }
 
@@ -138,9 +200,10 @@ impl SweepRow {
         match format {
             Format::Csv => {
                 let f = split_csv(line)?;
-                if f.len() != COLUMNS.len() {
+                let certified_len = COLUMNS.len() + CERTIFY_COLUMNS.len();
+                if f.len() != COLUMNS.len() && f.len() != certified_len {
                     return Err(format!(
-                        "expected {} fields, found {}",
+                        "expected {} or {certified_len} fields, found {}",
                         COLUMNS.len(),
                         f.len()
                     ));
@@ -170,6 +233,14 @@ impl SweepRow {
                     headings,
                     evaluations: int(10)?,
                     elapsed_s: num(11)?,
+                    certificate: if f.len() == certified_len {
+                        let lb = f[12].parse::<f64>().map_err(|_| {
+                            format!("certified_lower_bound: `{}` is not a number", f[12])
+                        })?;
+                        Some(RowCertificate::parse(lb, &f[13])?)
+                    } else {
+                        None
+                    },
                 })
             }
             Format::Jsonl => {
@@ -213,6 +284,13 @@ impl SweepRow {
                     headings,
                     evaluations: int("evaluations")?,
                     elapsed_s: num("elapsed_s")?,
+                    certificate: match v.get("status").and_then(Value::as_str) {
+                        Some(status) => Some(RowCertificate::parse(
+                            num("certified_lower_bound")?,
+                            status,
+                        )?),
+                        None => None,
+                    },
                 })
             }
         }
@@ -285,6 +363,8 @@ struct Group {
     worst: (String, f64),
     objective: (f64, f64, f64),
     gap: (f64, f64, f64),
+    certified: usize,
+    proven: usize,
 }
 
 /// Per-n statistics of a sweep.
@@ -312,8 +392,14 @@ impl Summary {
             worst: (row.name.clone(), row.objective),
             objective: (f64::INFINITY, 0.0, f64::NEG_INFINITY),
             gap: (f64::INFINITY, 0.0, f64::NEG_INFINITY),
+            certified: 0,
+            proven: 0,
         });
         g.count += 1;
+        if let Some(c) = &row.certificate {
+            g.certified += 1;
+            g.proven += usize::from(c.proven);
+        }
         if row.objective < g.best.1 {
             g.best = (row.name.clone(), row.objective);
         }
@@ -350,14 +436,19 @@ impl Summary {
             .groups
             .iter()
             .map(|(n, g)| {
-                json!({
+                let mut v = json!({
                     "n": n,
                     "count": g.count,
                     "best": {"name": g.best.0, "objective": g.best.1},
                     "worst": {"name": g.worst.0, "objective": g.worst.1},
                     "objective": stats(g.objective, g.count),
                     "gap": stats(g.gap, g.count),
-                })
+                });
+                if let (true, Some(m)) = (g.certified > 0, v.as_object_mut()) {
+                    m.insert("certified".into(), json!(g.certified));
+                    m.insert("proven".into(), json!(g.proven));
+                }
+                v
             })
             .collect();
         let failures: Vec<Value> = self
@@ -394,6 +485,13 @@ impl Summary {
                 g.gap.1 / c,
                 g.gap.2
             );
+            if g.certified > 0 {
+                let _ = writeln!(
+                    s,
+                    "         certificate: {} of {} proven",
+                    g.proven, g.certified
+                );
+            }
         }
         for f in &self.failures {
             let _ = writeln!(s, "  failed: {}: {}", f.source, f.reason);

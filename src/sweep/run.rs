@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use super::row::{self, csv_header, Format, Summary, SweepRow};
+use super::row::{self, Format, Summary, SweepRow};
 use super::spec::{looks_like_spec, Spec, SpecError};
 use crate::formation::Formation;
+use crate::optimize::certify::CertifySettings;
 use crate::optimize::{self, OptimizeSettings};
 use crate::{report, Objective};
 
@@ -228,7 +229,7 @@ pub fn read_rows(path: &Path, format: Format, truncate: bool) -> Result<Existing
         if line.is_empty() {
             continue;
         }
-        if i == 0 && format == Format::Csv && line == csv_header().trim_end() {
+        if i == 0 && format == Format::Csv && row::is_csv_header(line) {
             out.header = true;
             continue;
         }
@@ -270,12 +271,13 @@ pub struct Outcome {
 }
 
 /// Optimizes `batch` in parallel on `pool` (one thread per formation, deterministic per seed);
-/// writes result files into `results` when given; calls `tick` after each formation. Outcomes
-/// are in batch order.
+/// certifies each result when `certify` is given (`sweep --certify`); writes result files into
+/// `results` when given; calls `tick` after each formation. Outcomes are in batch order.
 pub fn optimize_batch(
     pool: &rayon::ThreadPool,
     batch: &[&Formation],
     options: &OptimizeSettings,
+    certify: Option<&CertifySettings>,
     results: Option<&Path>,
     tick: &(dyn Fn() + Sync),
 ) -> Vec<Outcome> {
@@ -288,7 +290,10 @@ pub fn optimize_batch(
             .par_iter()
             .map(|f| {
                 let objective = Objective::new(&f.positions(), f.wheel_radius);
-                let solution = optimize::optimize(&objective, &options);
+                let mut solution = optimize::optimize(&objective, &options);
+                if let Some(c) = certify {
+                    optimize::certify_solution(&objective, &mut solution, c);
+                }
                 let mut write_error = None;
                 if let Some(dir) = results {
                     let result = report::result_formation(f, &solution, &options);
@@ -370,8 +375,9 @@ pub fn merge(
             by_name.entry(r.name.clone()).or_insert(r);
         }
     }
+    let certified = by_name.values().any(|r: &SweepRow| r.certificate.is_some());
     let mut text = if format == Format::Csv {
-        csv_header()
+        row::csv_header_for(certified)
     } else {
         String::new()
     };
