@@ -518,7 +518,30 @@ mod tests {
             headings: vec![0.5, 1.0, 3.0],
             evaluations: 1234,
             elapsed_s: 0.0012345678,
+            certificate: None,
         }
+    }
+
+    #[test]
+    fn certified_rows_round_trip_and_count_as_proven() {
+        let mut s = Summary::new();
+        for (k, proven) in [true, false, true].into_iter().enumerate() {
+            let mut r = row(&format!("c{k}"));
+            r.certificate = Some(RowCertificate {
+                lower_bound: 1916.2999999,
+                proven,
+            });
+            for format in [Format::Csv, Format::Jsonl] {
+                let line = r.line(format);
+                let back = SweepRow::parse(line.trim_end_matches('\n'), format).unwrap();
+                assert_eq!(back.certificate, r.certificate, "{format:?} {line}");
+            }
+            s.add(&r);
+        }
+        assert!(is_csv_header(csv_header_for(true).trim_end()));
+        let per_n = &s.to_json()["per_n"][0];
+        assert_eq!((per_n["certified"].as_u64(), per_n["proven"].as_u64()), (Some(3), Some(2)));
+        assert!(s.to_text().contains("2 of 3 proven"));
     }
 
     #[test]
