@@ -38,7 +38,7 @@ impl PySweep {
         let end = (self.next + self.batch).min(self.formations.len());
         let todo: Vec<&Formation> = self.formations[self.next..end].iter().collect();
         let (pool, options) = (&self.pool, &self.options);
-        let outcomes = py.detach(|| run::optimize_batch(pool, &todo, options, None, &|| {}));
+        let outcomes = py.detach(|| run::optimize_batch(pool, &todo, options, None, None, &|| {}));
         self.pending.extend(outcomes.into_iter().map(|o| o.row));
         self.next = end;
     }

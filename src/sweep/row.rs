@@ -540,7 +540,10 @@ mod tests {
         }
         assert!(is_csv_header(csv_header_for(true).trim_end()));
         let per_n = &s.to_json()["per_n"][0];
-        assert_eq!((per_n["certified"].as_u64(), per_n["proven"].as_u64()), (Some(3), Some(2)));
+        assert_eq!(
+            (per_n["certified"].as_u64(), per_n["proven"].as_u64()),
+            (Some(3), Some(2))
+        );
         assert!(s.to_text().contains("2 of 3 proven"));
     }
 
