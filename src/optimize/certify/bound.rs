@@ -174,27 +174,20 @@ mod tests {
             m.lower_sum(&form, &lo, &hi, None),
             m.upper_sum(&form, &lo, &hi),
         );
-        let (mut seen_min, mut seen_max) = (f64::INFINITY, f64::NEG_INFINITY);
-        for k in 0..20_000u64 {
-            let s: f64 = (0..4)
-                .map(|i| {
-                    let t = ((k * 7 + i as u64 * 13) as f64 * 0.618_033_988_7).fract();
-                    let th = lo[i] + t * (hi[i] - lo[i]);
-                    form.value(unit_row([m.x[i], m.y[i]], th.sin(), th.cos()))
-                })
-                .sum();
-            seen_min = seen_min.min(s);
-            seen_max = seen_max.max(s);
+        // The sum is separable: its extremes are the sums of each module's extremes, which a
+        // fine 1-D grid per module finds (to 1e-7 here).
+        let (mut grid_min, mut grid_max) = (0.0, 0.0);
+        for i in 0..4 {
+            let term = |k: usize| {
+                let th = lo[i] + (hi[i] - lo[i]) * k as f64 / 100_000.0;
+                form.value(unit_row([m.x[i], m.y[i]], th.sin(), th.cos()))
+            };
+            let vals: Vec<f64> = (0..=100_000).map(term).collect();
+            grid_min += vals.iter().copied().fold(f64::INFINITY, f64::min);
+            grid_max += vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         }
-        assert!(
-            l <= seen_min && seen_max <= u,
-            "{l} {seen_min} {seen_max} {u}"
-        );
-        // Tight: within 1e-3 of what sampling finds on these boxes.
-        assert!(
-            seen_min - l < 1e-3 && u - seen_max < 1e-3,
-            "{l} {seen_min} {seen_max} {u}"
-        );
+        assert!(l <= grid_min && grid_max <= u, "{l} {grid_min} {grid_max} {u}");
+        assert!(grid_min - l < 1e-7 && u - grid_max < 1e-7, "{l} {grid_min} {grid_max} {u}");
     }
 
     #[test]
@@ -203,7 +196,8 @@ mod tests {
         let c = [0.0, 1.0, 0.0];
         assert!((arc_min(c, 3.0, 3.5, 1.0) + 1.0).abs() < 1e-15);
         assert!((arc_min(c, 1.0, 2.0, 1.0) - 2f64.cos()).abs() < 1e-15);
-        // An arc past 2π wraps around.
-        assert!((arc_min(c, 6.0, 6.0 + 3.3, 1.0) + 1.0).abs() < 1e-15);
+        // An arc past 2π wraps around: [6, 9.5] holds 3π, [6, 9.3] does not.
+        assert!((arc_min(c, 6.0, 9.5, 1.0) + 1.0).abs() < 1e-15);
+        assert!((arc_min(c, 6.0, 9.3, 1.0) - 9.3f64.cos()).abs() < 1e-15);
     }
 }
