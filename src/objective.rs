@@ -358,8 +358,14 @@ pub fn weighted_lower_bound(positions: &[[f64; 2]], wheel_radius: f64, sigma_wei
     } else {
         f64::INFINITY
     };
-    // W·(n/(2R²)) rounds exactly like n/(2R²) when W = 1.
-    cond_floor + sigma_weight * (n / (2.0 * wheel_radius * wheel_radius))
+    // W·floor rounds exactly like the floor when W = 1.
+    cond_floor + sigma_weight * energy_floor(positions.len(), wheel_radius)
+}
+
+/// The energy floor n / (2R²), 1/m²: the least σ_max² any headings of `n` wheels of radius
+/// `wheel_radius` (m) can have (tr MᵀM over the translations is n/R², split over two axes).
+pub fn energy_floor(n: usize, wheel_radius: f64) -> f64 {
+    n as f64 / (2.0 * wheel_radius * wheel_radius)
 }
 
 #[cfg(test)]

@@ -186,8 +186,14 @@ mod tests {
             grid_min += vals.iter().copied().fold(f64::INFINITY, f64::min);
             grid_max += vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         }
-        assert!(l <= grid_min && grid_max <= u, "{l} {grid_min} {grid_max} {u}");
-        assert!(grid_min - l < 1e-7 && u - grid_max < 1e-7, "{l} {grid_min} {grid_max} {u}");
+        assert!(
+            l <= grid_min && grid_max <= u,
+            "{l} {grid_min} {grid_max} {u}"
+        );
+        assert!(
+            grid_min - l < 1e-7 && u - grid_max < 1e-7,
+            "{l} {grid_min} {grid_max} {u}"
+        );
     }
 
     #[test]
