@@ -59,33 +59,38 @@ impl Bounder {
         let phi_a = 0.5 / (astar * bstar).sqrt() + self.c;
         let phi_b = -0.5 * (astar / bstar).sqrt() / bstar;
         let (r0, p0) = self.stationary_density_for(c, centre, phi_a, phi_b);
-        let mut best = (r0, p0, astar, margin(r0, p0, astar));
-        let mut count = 1;
-        let (mut dr, mut dp, mut da) = (0.0625, 0.125, 1e-2);
-        while best.3 <= 0.0 && count < MAX_EVALUATIONS && dp > 1e-5 {
-            let mut improved = false;
-            for k in 0..6 {
-                let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-                let (mut r, mut p, mut a) = (best.0, best.1, best.2);
-                match k / 2 {
-                    0 => r = (r + sign * dr).clamp(0.0, 1.0),
-                    1 => p += sign * dp,
-                    _ => a *= 1.0 + sign * da,
-                }
-                let v = margin(r, p, a);
-                count += 1;
-                if v > best.3 {
-                    best = (r, p, a, v);
-                    improved = true;
-                    break;
-                }
+        positive_margin((r0, p0, astar), margin)
+    }
+}
+
+/// Compass search over (r, φ, a*) from `start` until `margin` is positive or the budget is spent.
+fn positive_margin(start: (f64, f64, f64), margin: impl Fn(f64, f64, f64) -> f64) -> bool {
+    let mut best = (start.0, start.1, start.2, margin(start.0, start.1, start.2));
+    let mut count = 1;
+    let (mut dr, mut dp, mut da) = (0.0625, 0.125, 1e-2);
+    while best.3 <= 0.0 && count < MAX_EVALUATIONS && dp > 1e-5 {
+        let mut improved = false;
+        for k in 0..6 {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let (mut r, mut p, mut a) = (best.0, best.1, best.2);
+            match k / 2 {
+                0 => r = (r + sign * dr).clamp(0.0, 1.0),
+                1 => p += sign * dp,
+                _ => a *= 1.0 + sign * da,
             }
-            if !improved {
-                dr *= 0.5;
-                dp *= 0.5;
-                da *= 0.5;
+            let v = margin(r, p, a);
+            count += 1;
+            if v > best.3 {
+                best = (r, p, a, v);
+                improved = true;
+                break;
             }
         }
-        best.3 > 0.0
+        if !improved {
+            dr *= 0.5;
+            dp *= 0.5;
+            da *= 0.5;
+        }
     }
+    best.3 > 0.0
 }

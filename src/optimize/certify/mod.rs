@@ -261,20 +261,27 @@ pub fn certify(
         .min(s.closed_min)
         .min(incumbent)
         .max(s.bounder.global.min(incumbent));
-    let proven = lower >= incumbent * (1.0 - tol);
     CertifyOutcome {
-        certificate: Certificate {
-            status: if proven {
-                CertificateStatus::Proven
-            } else {
-                CertificateStatus::Open
-            },
+        certificate: Certificate::new(incumbent, lower, tol, nodes, start),
+        better: s.best,
+    }
+}
+
+impl Certificate {
+    /// The certificate of a bound `lower` against `incumbent` with tolerance `tol`.
+    fn new(incumbent: f64, lower: f64, tol: f64, nodes: u64, start: Instant) -> Certificate {
+        let status = if lower >= incumbent * (1.0 - tol) {
+            CertificateStatus::Proven
+        } else {
+            CertificateStatus::Open
+        };
+        Certificate {
+            status,
             lower_bound: lower,
             gap: incumbent - lower,
             nodes,
             elapsed_s: start.elapsed().as_secs_f64(),
             tolerance: tol,
-        },
-        better: s.best,
+        }
     }
 }
