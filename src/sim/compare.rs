@@ -39,6 +39,33 @@ pub fn tangential(positions: &[[f64; 2]]) -> Vec<f64> {
     headings
 }
 
+/// Headings closer than this (rad, modulo π) count as the same configuration: θ and θ + π give
+/// the same M up to a row sign, and the optimizer's output agrees with a closed form to ~1e-15.
+pub const SAME_HEADINGS_TOLERANCE: f64 = 1e-9;
+
+/// Whether `a` and `b` are the same configuration: equal length and every heading within
+/// [`SAME_HEADINGS_TOLERANCE`] rad of the other's, modulo π.
+pub fn same_headings(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            let d = (x - y).rem_euclid(PI);
+            d.min(PI - d) <= SAME_HEADINGS_TOLERANCE
+        })
+}
+
+/// Names of the rows other than `reference` whose headings are `reference`'s (in row order);
+/// empty when no row is named `reference`.
+pub fn duplicates_of<'a>(rows: &'a [ConfigurationRow], reference: &str) -> Vec<&'a str> {
+    let Some(r) = rows.iter().find(|r| r.configuration.name == reference) else {
+        return Vec::new();
+    };
+    rows.iter()
+        .filter(|o| o.configuration.name != reference)
+        .filter(|o| same_headings(&o.configuration.headings, &r.configuration.headings))
+        .map(|o| o.configuration.name.as_str())
+        .collect()
+}
+
 /// The hand-designed alternatives: tangential, all parallel with every third wheel turned 90°,
 /// alternating 0/90°, and uniformly random in [0, π) from `seed`.
 pub fn alternatives(positions: &[[f64; 2]], seed: u64) -> Vec<Configuration> {
@@ -165,27 +192,53 @@ mod tests {
         assert_eq!(t[3], 0.0);
     }
 
-    #[test]
-    fn rank_deficient_configurations_are_skipped_with_the_reason() {
-        let pos: [[f64; 2]; 3] = [[0.1, 0.0], [-0.05, 0.0866], [-0.05, -0.0866]];
-        let radial: Vec<f64> = pos.iter().map(|p| p[1].atan2(p[0])).collect();
-        let configs = vec![
-            Configuration {
-                name: "radial".into(),
-                headings: radial,
-            },
-            Configuration {
-                name: "tangential".into(),
-                headings: tangential(&pos),
-            },
-        ];
+    /// Compares the named heading vectors on a circle of `duration` s, unrecorded.
+    fn run_named<const K: usize>(
+        pos: &[[f64; 2]],
+        named: [(&str, Vec<f64>); K],
+        duration: f64,
+    ) -> (Vec<ConfigurationRow>, Vec<Skipped>) {
+        let configs = named
+            .into_iter()
+            .map(|(name, headings)| Configuration {
+                name: name.into(),
+                headings,
+            })
+            .collect();
         let cfg = SimSettings {
-            duration: 5.0,
+            duration,
             record: false,
             ..SimSettings::default()
         };
         let tr = Trajectory::parse("circle").unwrap();
-        let (rows, skipped) = compare(&pos, 0.028, configs, &tr, &cfg).unwrap();
+        compare(pos, 0.028, configs, &tr, &cfg).unwrap()
+    }
+
+    #[test]
+    fn same_headings_is_modulo_pi_and_duplicates_are_found() {
+        assert!(same_headings(&[0.1, 3.0], &[0.1 + PI, 3.0 - PI]));
+        assert!(same_headings(&[0.0], &[PI - 1e-12]));
+        assert!(!same_headings(&[0.1, 3.0], &[0.1, 3.0 + 1e-6]));
+        assert!(!same_headings(&[0.1], &[0.1, 0.2]));
+        let pos = [[0.1, 0.0], [-0.05, 0.0866], [-0.05, -0.0866]];
+        let t = tangential(&pos);
+        let shifted = t.iter().map(|h| h + PI).collect();
+        let named = [
+            ("optimized", shifted),
+            ("tangential", t),
+            ("other", vec![0.0, 1.0, 2.0]),
+        ];
+        let (rows, _) = run_named(&pos, named, 1.0);
+        assert_eq!(duplicates_of(&rows, "optimized"), ["tangential"]);
+        assert!(duplicates_of(&rows, "missing").is_empty());
+    }
+
+    #[test]
+    fn rank_deficient_configurations_are_skipped_with_the_reason() {
+        let pos: [[f64; 2]; 3] = [[0.1, 0.0], [-0.05, 0.0866], [-0.05, -0.0866]];
+        let radial: Vec<f64> = pos.iter().map(|p| p[1].atan2(p[0])).collect();
+        let named = [("radial", radial), ("tangential", tangential(&pos))];
+        let (rows, skipped) = run_named(&pos, named, 5.0);
         assert_eq!(rows.len(), 1);
         assert_eq!(skipped[0].configuration.name, "radial");
         assert!(matches!(skipped[0].reason, SimError::RankDeficient { .. }));
