@@ -113,7 +113,7 @@ impl CheckReport {
     /// The report in its format.
     pub fn text(&self) -> String {
         match self.format {
-            CheckFormat::Text => self.rows.iter().map(text_line).collect(),
+            CheckFormat::Text => report::check_text(&self.rows),
             CheckFormat::Json => super::pretty(self),
             CheckFormat::Junit => report::junit_xml(&self.rows),
         }
@@ -131,15 +131,26 @@ impl CheckReport {
         self.rows.iter().filter(|r| r.failure.is_some()).count()
     }
 
-    /// The one-line count (stderr).
+    /// The one-line count (stderr), after the near-singular warnings when the report itself is
+    /// JSON or JUnit (the text report carries them inline).
     pub fn summary(&self) -> String {
         let failed = self.failed();
-        format!(
-            "checked {} formation(s): {} passed, {} failed\n",
+        let mut s = String::new();
+        if self.format != CheckFormat::Text {
+            for r in &self.rows {
+                if let Some(w) = &r.warning {
+                    s += &format!("{}: warning: {w}\n", r.file);
+                }
+            }
+        }
+        let near = self.rows.iter().filter(|r| r.near_singular).count();
+        s += &format!(
+            "checked {} formation(s): {} passed, {} failed, {near} near-singular\n",
             self.rows.len(),
             self.rows.len() - failed,
             failed
-        )
+        );
+        s
     }
 
     /// Failed when any file failed.
@@ -150,29 +161,6 @@ impl CheckReport {
             Verdict::Passed
         }
     }
-}
-
-/// One text line of a row.
-fn text_line(r: &CheckRow) -> String {
-    let e = &r.evaluation;
-    format!(
-        "{}: {} (n = {}, rank {}, cond {:.4}, σmin {:.4} 1/m, σmax {:.4} 1/m{}{}){}\n",
-        r.file,
-        if r.failure.is_none() { "PASS" } else { "FAIL" },
-        r.n,
-        e.rank,
-        e.cond,
-        e.sigma_min,
-        e.sigma_max,
-        r.bound_holds
-            .map(|b| format!(", bound_holds {b}"))
-            .unwrap_or_default(),
-        crate::report::check_certificate_text(r),
-        r.failure
-            .as_ref()
-            .map(|w| format!(": {w}"))
-            .unwrap_or_default()
-    )
 }
 
 #[cfg(test)]

@@ -121,6 +121,12 @@ pub fn run(req: &OptimizeRequest) -> Result<OptimizeReport, CommandError> {
     if let Some(c) = &certify {
         optimize::certify_solution(&objective, &mut solution, c);
     }
+    if let Some(field) = report::non_finite_field(&solution) {
+        return Err(super::bad(format!(
+            "{}: the optimum's `{field}` is not a finite number; no result written",
+            req.formation.display()
+        )));
+    }
     let mut result = report::result_formation(&formation, &solution, &settings);
     let check = req
         .energy_check
@@ -132,7 +138,7 @@ pub fn run(req: &OptimizeRequest) -> Result<OptimizeReport, CommandError> {
                 level,
                 plot.is_some(),
             )
-            .ctx(|| "energy check".to_string())
+            .ctx(|| format!("{}: energy check", req.formation.display()))
         })
         .transpose()?;
     if let Some(c) = &check {

@@ -258,21 +258,26 @@ fn optimize_all(
         .ctx(|| "--certify-tol".to_string())?;
     progress.start(plan.todo.len());
     let tick = || progress.tick();
-    for batch in plan.todo.chunks(chunk) {
-        let results = req.results.as_deref();
+    let names: Vec<&str> = plan.todo.iter().map(|f| f.name.as_str()).collect();
+    let files = sweep_run::result_file_names(&names);
+    for (batch, files) in plan.todo.chunks(chunk).zip(files.chunks(chunk)) {
+        let results = req.results.as_deref().map(|dir| (dir, files));
         let certify = certify.as_ref();
         let outcomes = sweep_run::optimize_batch(pool, batch, &options, certify, results, &tick);
         let mut text = String::new();
         for o in outcomes {
             if let Some(e) = o.write_error {
                 report.write_failed = true;
-                let source = o.row.name.clone();
-                report.summary.fail(row::Failure { source, reason: e });
+                report.summary.fail(row::Failure {
+                    source: o.name,
+                    reason: e,
+                });
             }
-            text.push_str(&o.row.line(format));
-            report.summary.add(&o.row);
+            let Some(r) = o.row else { continue };
+            text.push_str(&r.line(format));
+            report.summary.add(&r);
             if report.plot.is_some() {
-                report.rows.push(o.row);
+                report.rows.push(r);
             }
         }
         writer

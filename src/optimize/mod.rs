@@ -14,6 +14,7 @@
 pub mod certify;
 pub mod floor;
 pub mod kink;
+mod order;
 pub mod problem;
 pub mod sqp;
 
@@ -32,6 +33,8 @@ use crate::objective::{Evaluation, Objective};
 use floor::FloorProblem;
 use problem::HeadingCost;
 use sqp::Sqp;
+
+pub use order::{canonical_order, optimize};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Random floor-polish starts per requested start (they are cheap: O(n) per SQP iteration).
@@ -186,8 +189,9 @@ struct Candidate {
     dual_feasible: bool,
 }
 
-/// Finds optimal wheel headings for `objective` (see the module docs for the method).
-pub fn optimize(objective: &Objective, options: &OptimizeSettings) -> Solution {
+/// The search in the modules' given order (see the module docs for the method); callers use
+/// [`optimize`], which first puts the modules in a canonical order.
+fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     let start = Instant::now();
     let floor = FloorProblem::new(&objective.positions());
     let mut tasks = Vec::new();
