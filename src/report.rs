@@ -182,7 +182,7 @@ pub fn energy_check_json(check: &EnergyCheck) -> Map<String, Value> {
 /// The `optimization` object of a result file (angles in radians, `headings_deg` in degrees).
 pub fn optimization_report(solution: &Solution, options: &OptimizeSettings) -> Map<String, Value> {
     let e = &solution.evaluation;
-    object(json!({
+    let mut m = object(json!({
         "objective": solution.objective,
         "cond": e.cond,
         "sigma_max": e.sigma_max,
@@ -200,7 +200,27 @@ pub fn optimization_report(solution: &Solution, options: &OptimizeSettings) -> M
         "polish_iterations": solution.polish_iterations,
         "elapsed_s": solution.elapsed_s,
         "headings_deg": solution.headings.iter().map(|t| t.to_degrees()).collect::<Vec<f64>>(),
-    }))
+    }));
+    // Recorded only off the paper's default, so default results stay as they were.
+    if solution.sigma_weight != crate::objective::DEFAULT_SIGMA_WEIGHT {
+        m.insert("sigma_weight".into(), json!(solution.sigma_weight));
+    }
+    if let Some(c) = &solution.certificate {
+        m.insert("certificate".into(), certificate_json(c));
+    }
+    m
+}
+
+/// The `certificate` object of a result file (present only with `optimize --certify`).
+pub fn certificate_json(c: &crate::optimize::certify::Certificate) -> Value {
+    json!({
+        "status": c.status.name(),
+        "lower_bound": c.lower_bound,
+        "gap": c.gap,
+        "tolerance": c.tolerance,
+        "nodes": c.nodes,
+        "elapsed_s": c.elapsed_s,
+    })
 }
 
 /// The first figure of `solution` that is not a finite number (headings, objective, cond, σ,
@@ -260,6 +280,8 @@ pub struct CheckRow {
     pub bound_holds: Option<bool>,
     /// None when the check passes, else why it fails.
     pub failure: Option<String>,
+    /// The recorded `optimization.certificate` of a result file, when it has one.
+    pub certificate: Option<Value>,
     /// Whether M is near-singular: full rank, but cond above [`NEAR_SINGULAR_FACTOR`] × the reference.
     pub near_singular: bool,
     /// The warning to print when `near_singular`, with the reference (optimum's) cond.
@@ -295,6 +317,11 @@ pub fn check(
     } else {
         None
     };
+    let certificate = formation
+        .optimization
+        .as_ref()
+        .and_then(|m| m.get("certificate"))
+        .cloned();
     let warning = if evaluation.rank == 3 {
         near_singular_warning(formation, &objective, evaluation.cond)
     } else {
@@ -307,6 +334,7 @@ pub fn check(
         evaluation,
         bound_holds,
         failure,
+        certificate,
         near_singular: warning.is_some(),
         warning,
     }
@@ -364,7 +392,7 @@ pub fn check_text(rows: &[CheckRow]) -> String {
     for r in rows {
         let e = &r.evaluation;
         s += &format!(
-            "{}: {} (n = {}, rank {}, cond {:.4}, σmin {:.4} 1/m, σmax {:.4} 1/m{}){}\n",
+            "{}: {} (n = {}, rank {}, cond {:.4}, σmin {:.4} 1/m, σmax {:.4} 1/m{}{}){}\n",
             r.file,
             if r.failure.is_none() { "PASS" } else { "FAIL" },
             r.n,
@@ -375,6 +403,7 @@ pub fn check_text(rows: &[CheckRow]) -> String {
             r.bound_holds
                 .map(|b| format!(", bound_holds {b}"))
                 .unwrap_or_default(),
+            check_certificate_text(r),
             r.failure
                 .as_ref()
                 .map(|w| format!(": {w}"))
@@ -387,10 +416,37 @@ pub fn check_text(rows: &[CheckRow]) -> String {
     s
 }
 
+/// ", certificate proven (lower bound …, gap …)" for a check line, or "" without a certificate.
+pub fn check_certificate_text(row: &CheckRow) -> String {
+    let Some(c) = &row.certificate else {
+        return String::new();
+    };
+    let num = |k: &str| c.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+    format!(
+        ", certificate {} (lower bound {:.9}, gap {:.3e})",
+        c.get("status").and_then(Value::as_str).unwrap_or("?"),
+        num("lower_bound"),
+        num("gap")
+    )
+}
+
+/// The summary line of a certificate: status, certified bound, gap, boxes and time.
+pub fn certificate_line(c: &crate::optimize::certify::Certificate) -> String {
+    format!(
+        "certificate: {} (certified lower bound {:.9}, gap {:.3e}, tolerance {:e}; {} boxes in {:.3} s).",
+        c.status.name(),
+        c.lower_bound,
+        c.gap,
+        c.tolerance,
+        c.nodes,
+        c.elapsed_s
+    )
+}
+
 /// JSON value of a check row.
 pub fn check_row_json(row: &CheckRow) -> Value {
     let e = &row.evaluation;
-    json!({
+    let mut v = json!({
         "file": row.file,
         "name": row.name,
         "n": row.n,
@@ -404,7 +460,11 @@ pub fn check_row_json(row: &CheckRow) -> Value {
         "verdict": if row.failure.is_none() { "pass" } else { "fail" },
         "reason": row.failure,
         "warning": row.warning,
-    })
+    });
+    if let (Some(c), Some(m)) = (&row.certificate, v.as_object_mut()) {
+        m.insert("certificate".into(), c.clone());
+    }
+    v
 }
 
 fn finite_or_null(v: f64) -> Value {

@@ -6,7 +6,7 @@ use clap::ValueEnum;
 
 use super::Failure;
 use omniform::command::optimize::{self, OptimizeRequest, DEFAULT_ROS_NODE, DEFAULT_STARTS};
-use omniform::optimize::{SolverChoice, DEFAULT_SEED};
+use omniform::optimize::{certify, SolverChoice, DEFAULT_SEED};
 use omniform::sim::energy_check::EnergyCheckLevel;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -78,6 +78,18 @@ pub struct Args {
     /// Node name used in the ROS 2 parameter file.
     #[arg(long, default_value = DEFAULT_ROS_NODE)]
     ros_node: String,
+    /// σ-weight W (m²) of f = cond + W·σmax² (1: the paper's f; recorded in the result when ≠ 1).
+    #[arg(long, default_value_t = omniform::objective::DEFAULT_SIGMA_WEIGHT)]
+    sigma_weight: f64,
+    /// Prove global optimality by branch and bound; the result gains a `certificate`.
+    #[arg(long)]
+    certify: bool,
+    /// Relative tolerance T of --certify: proven when the certified bound ≥ f·(1 − T).
+    #[arg(long, default_value_t = certify::DEFAULT_TOLERANCE, requires = "certify")]
+    certify_tol: f64,
+    /// Most boxes --certify splits before it stops with status "open".
+    #[arg(long, default_value_t = certify::DEFAULT_NODE_LIMIT, requires = "certify")]
+    certify_limit: u64,
     /// Energy check of the structure controller recorded in the result (dynamic: on the rapier2d model).
     #[arg(long, value_enum, default_value_t = EnergyCheckMode::Quick)]
     energy_check: EnergyCheckMode,
@@ -104,6 +116,10 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         plot: args.plot,
         ros_params: args.ros_params,
         ros_node: args.ros_node,
+        sigma_weight: args.sigma_weight,
+        certify: args
+            .certify
+            .then_some((args.certify_tol, args.certify_limit)),
     };
     let report = optimize::run(&req)?;
     super::finish(report.stage(&req), &report.summary(), report.verdict())

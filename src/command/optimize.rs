@@ -8,6 +8,7 @@ use serde::{Serialize, Serializer};
 use super::{bad, read_formation, worker_threads, CommandError, Context, Verdict};
 use crate::formation::Formation;
 use crate::io::{FigureName, OutputSet};
+use crate::optimize::certify::CertifySettings;
 use crate::optimize::{self, OptimizeSettings, Solution, SolverChoice, DEFAULT_SEED};
 use crate::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
 use crate::{plot, report, Objective};
@@ -40,6 +41,10 @@ pub struct OptimizeRequest {
     pub ros_params: Option<PathBuf>,
     /// Node name in the ROS 2 parameter file.
     pub ros_node: String,
+    /// σ-weight W (m²) of f = cond + W·σ_max² (1: the paper's f).
+    pub sigma_weight: f64,
+    /// `--certify`: (relative tolerance T, node limit) of the branch-and-bound certificate.
+    pub certify: Option<(f64, u64)>,
 }
 
 impl Default for OptimizeRequest {
@@ -55,6 +60,8 @@ impl Default for OptimizeRequest {
             plot: None,
             ros_params: None,
             ros_node: DEFAULT_ROS_NODE.to_string(),
+            sigma_weight: crate::objective::DEFAULT_SIGMA_WEIGHT,
+            certify: None,
         }
     }
 }
@@ -138,8 +145,18 @@ pub fn run_on(
         threads: worker_threads(req.threads)?,
         polish: true,
     };
-    let objective = Objective::new(&formation.positions(), formation.wheel_radius);
-    let solution = optimize::optimize(&objective, &settings);
+    let objective = Objective::new(&formation.positions(), formation.wheel_radius)
+        .with_sigma_weight(req.sigma_weight)
+        .ctx(|| "--sigma-weight".to_string())?;
+    let certify = req
+        .certify
+        .map(|(tol, limit)| CertifySettings::new(tol, limit))
+        .transpose()
+        .ctx(|| "--certify-tol".to_string())?;
+    let mut solution = optimize::optimize(&objective, &settings);
+    if let Some(c) = &certify {
+        optimize::certify_solution(&objective, &mut solution, c);
+    }
     if let Some(field) = report::non_finite_field(&solution) {
         return Err(bad(format!(
             "{}: the optimum's `{field}` is not a finite number; no result written",
@@ -225,6 +242,10 @@ impl OptimizeReport {
             s.lower_bound, s.gap, e.rank, e.sigma_min, degs.join(", "), s.evaluations,
             s.elapsed_s * 1e3, self.settings.seed, self.settings.starts, s.origin.name(),
         );
+        if let Some(c) = &s.certificate {
+            text.push_str(&report::certificate_line(c));
+            text.push('\n');
+        }
         if let Some(c) = &self.check {
             text.push_str(&energy_check_summary(c));
         }

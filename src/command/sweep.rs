@@ -15,8 +15,9 @@ use super::{bad, worker_threads, CommandError, Context, Verdict};
 use crate::formation::{Formation, DEFAULT_WHEEL_RADIUS};
 use crate::io::{FigureName, OutputSet};
 use crate::objective::energy_floor;
+use crate::optimize::certify::CertifySettings;
 use crate::optimize::{OptimizeSettings, DEFAULT_SEED};
-use crate::sweep::row::{self, csv_header, Format, Summary, SweepRow};
+use crate::sweep::row::{self, Format, Summary, SweepRow};
 use crate::sweep::{plot, run as sweep_run};
 
 /// Default random starts per formation (half of `optimize`'s 8: on all 1,895 polyhexes
@@ -48,6 +49,9 @@ pub struct SweepRequest {
     pub shard: Option<String>,
     /// Merge these earlier outputs into `out` in input order instead of optimizing.
     pub merge: Vec<PathBuf>,
+    /// `--certify`: (relative tolerance T, node limit per formation); adds the
+    /// `certified_lower_bound` and `status` columns.
+    pub certify: Option<(f64, u64)>,
 }
 
 impl Default for SweepRequest {
@@ -64,6 +68,7 @@ impl Default for SweepRequest {
             resume: false,
             shard: None,
             merge: Vec::new(),
+            certify: None,
         }
     }
 }
@@ -250,7 +255,8 @@ impl SweepRows {
     pub fn next_batch(&mut self, count: usize) -> Vec<SweepRow> {
         let end = (self.next + count.max(1)).min(self.formations.len());
         let todo: Vec<&Formation> = self.formations[self.next..end].iter().collect();
-        let outcomes = sweep_run::optimize_batch(&self.pool, &todo, &self.options, None, &|| {});
+        let outcomes =
+            sweep_run::optimize_batch(&self.pool, &todo, &self.options, None, None, &|| {});
         self.next = end;
         outcomes.into_iter().filter_map(|o| o.row).collect()
     }
@@ -266,7 +272,7 @@ fn open_output(
 ) -> Result<(Box<dyn Write>, HashSet<String>), CommandError> {
     let mut done = HashSet::new();
     let header = |w: &mut dyn Write, p: &Path| {
-        w.write_all(csv_header().as_bytes())
+        w.write_all(row::csv_header_for(req.certify.is_some()).as_bytes())
             .ctx(|| format!("cannot write {}", p.display()))
     };
     let p = match req.out.as_deref() {
@@ -340,13 +346,19 @@ fn optimize_all(
         report.summary.fail(e);
     }
     let options = req.optimize_settings();
+    let certify = req
+        .certify
+        .map(|(tol, limit)| CertifySettings::new(tol, limit))
+        .transpose()
+        .ctx(|| "--certify-tol".to_string())?;
     progress.start(plan.todo.len());
     let tick = || progress.tick();
     let names: Vec<&str> = plan.todo.iter().map(|f| f.name.as_str()).collect();
     let files = sweep_run::result_file_names(&names);
     for (batch, files) in plan.todo.chunks(chunk).zip(files.chunks(chunk)) {
         let results = req.results.as_deref().map(|dir| (dir, files));
-        let outcomes = sweep_run::optimize_batch(pool, batch, &options, results, &tick);
+        let certify = certify.as_ref();
+        let outcomes = sweep_run::optimize_batch(pool, batch, &options, certify, results, &tick);
         let mut text = String::new();
         for o in outcomes {
             if let Some(e) = o.write_error {

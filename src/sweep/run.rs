@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use super::row::{self, csv_header, Format, Summary, SweepRow};
+use super::row::{self, Format, Summary, SweepRow};
 use super::spec::{looks_like_spec, Spec, SpecError};
 use crate::formation::Formation;
+use crate::optimize::certify::CertifySettings;
 use crate::optimize::{self, OptimizeSettings};
 use crate::{report, Objective};
 
@@ -235,9 +236,8 @@ pub fn read_rows(path: &Path, format: Format, truncate: bool) -> Result<Existing
         partial_bytes: bytes.len() - keep,
         ..Existing::default()
     };
-    let header: Vec<String> = row::COLUMNS.iter().map(|c| c.to_string()).collect();
     for (k, r) in records.into_iter().enumerate() {
-        if k == 0 && format == Format::Csv && r.fields == header {
+        if k == 0 && format == Format::Csv && row::is_csv_header(&r.fields) {
             out.header = true;
             continue;
         }
@@ -334,13 +334,14 @@ pub struct Outcome {
 }
 
 /// Optimizes `batch` in parallel on `pool` (one thread per formation, deterministic per seed);
-/// when `results` is given, writes formation k's result file into its directory under the k-th
-/// file name (from [`result_file_names`]); calls `tick` after each formation. Outcomes are in
-/// batch order.
+/// certifies each result when `certify` is given (`sweep --certify`); when `results` is given,
+/// writes formation k's result file into its directory under the k-th file name (from
+/// [`result_file_names`]); calls `tick` after each formation. Outcomes are in batch order.
 pub fn optimize_batch(
     pool: &rayon::ThreadPool,
     batch: &[&Formation],
     options: &OptimizeSettings,
+    certify: Option<&CertifySettings>,
     results: Option<(&Path, &[String])>,
     tick: &(dyn Fn() + Sync),
 ) -> Vec<Outcome> {
@@ -354,7 +355,10 @@ pub fn optimize_batch(
             .enumerate()
             .map(|(k, f)| {
                 let objective = Objective::new(&f.positions(), f.wheel_radius);
-                let solution = optimize::optimize(&objective, &options);
+                let mut solution = optimize::optimize(&objective, &options);
+                if let Some(c) = certify {
+                    optimize::certify_solution(&objective, &mut solution, c);
+                }
                 if let Some(field) = report::non_finite_field(&solution) {
                     tick();
                     return Outcome {
@@ -445,8 +449,9 @@ pub fn merge(
             by_name.entry(r.name.clone()).or_insert(r);
         }
     }
+    let certified = by_name.values().any(|r: &SweepRow| r.certificate.is_some());
     let mut text = if format == Format::Csv {
-        csv_header()
+        row::csv_header_for(certified)
     } else {
         String::new()
     };
