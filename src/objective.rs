@@ -134,6 +134,19 @@ impl Objective {
         self.sigma_weight
     }
 
+    /// The same objective (wheel radius R in m, σ-weight W in m²) over the modules taken in
+    /// `order`: module k of the result is module `order[k]` of `self`.
+    pub fn reordered(&self, order: &[usize]) -> Objective {
+        let positions = self.positions();
+        let picked: Vec<[f64; 2]> = order.iter().map(|&i| positions[i]).collect();
+        let mut o = Objective::new(&picked, self.wheel_radius);
+        if self.sigma_weight != o.sigma_weight {
+            o.sigma_weight = self.sigma_weight;
+            o.lower_bound = weighted_lower_bound(&picked, self.wheel_radius, self.sigma_weight);
+        }
+        o
+    }
+
     /// Number of modules n.
     pub fn len(&self) -> usize {
         self.x.len()

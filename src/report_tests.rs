@@ -146,12 +146,14 @@ fn the_optimization_object_reports_the_solution() {
         evaluation,
         objective: 5.5,
         lower_bound: 5.25,
+        sigma_weight: 1.0,
         gap: 0.25,
         dual_certified: true,
         origin: Origin::Dual,
         evaluations: 17,
         polish_iterations: 9,
         elapsed_s: 0.125,
+        certificate: None,
     };
     let options = OptimizeSettings::default();
     let m = optimization_report(&solution, &options);

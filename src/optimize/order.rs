@@ -33,8 +33,7 @@ pub fn optimize(objective: &Objective, options: &OptimizeSettings) -> Solution {
     if order.iter().enumerate().all(|(k, &i)| k == i) {
         return search(objective, options);
     }
-    let sorted: Vec<[f64; 2]> = order.iter().map(|&i| positions[i]).collect();
-    let mut solution = search(&Objective::new(&sorted, objective.wheel_radius()), options);
+    let mut solution = search(&objective.reordered(&order), options);
     let mut headings = vec![0.0; order.len()];
     for (k, &i) in order.iter().enumerate() {
         headings[i] = solution.headings[k];
@@ -76,5 +75,28 @@ mod tests {
                 "module {i}"
             );
         }
+    }
+
+    #[test]
+    fn the_sigma_weight_survives_the_canonical_order() {
+        // Listed out of order, so the search runs on the reordered objective.
+        let shape = [[0.1, 0.0], [0.0, 0.0], [0.0, 0.1], [0.1, 0.1], [0.2, 0.0]];
+        let options = OptimizeSettings {
+            starts: 2,
+            threads: 1,
+            ..OptimizeSettings::default()
+        };
+        let weighted = Objective::new(&shape, 0.028)
+            .with_sigma_weight(1e-3)
+            .unwrap();
+        let s = optimize(&weighted, &options);
+        assert_eq!(s.sigma_weight, 1e-3);
+        assert_eq!(s.lower_bound.to_bits(), weighted.lower_bound().to_bits());
+        let f = weighted.value(&s.headings);
+        assert!(
+            (s.objective - f).abs() <= 1e-9 * f,
+            "{} vs {f}",
+            s.objective
+        );
     }
 }
