@@ -227,6 +227,7 @@ fn hostile_rows() -> Vec<omniform::sweep::row::SweepRow> {
             headings: vec![0.5, 1.5e-300, 3.0],
             evaluations: 100 + k as u64,
             elapsed_s: 0.25,
+            certificate: None,
         })
         .collect()
 }

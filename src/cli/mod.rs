@@ -20,6 +20,31 @@ use clap::{Parser, Subcommand};
 use omniform::command::{self, CommandError, Verdict};
 use omniform::io::OutputSet;
 
+/// The branch-and-bound options shared by `optimize` and `sweep`.
+#[derive(Debug, clap::Args)]
+struct CertifyArgs {
+    /// Prove global optimality by branch and bound (a `certificate` in the result; in a sweep, the
+    /// columns `certified_lower_bound` and `status`).
+    #[arg(long)]
+    certify: bool,
+    /// Relative tolerance T of --certify: proven when the certified bound ≥ f·(1 − T).
+    #[arg(long, default_value_t = omniform::optimize::certify::DEFAULT_TOLERANCE, requires = "certify")]
+    certify_tol: f64,
+    /// Most boxes --certify splits (per formation) before it stops with status "open"
+    /// [default: 200000 in optimize, 20000 per formation in sweep].
+    #[arg(long, requires = "certify")]
+    certify_limit: Option<u64>,
+}
+
+impl CertifyArgs {
+    /// The request's (tolerance, box limit), or None without --certify; `limit` is the default.
+    fn request(&self, limit: u64) -> Option<(f64, u64)> {
+        let tol = self.certify_tol;
+        self.certify
+            .then(|| (tol, self.certify_limit.unwrap_or(limit)))
+    }
+}
+
 /// Exit status: a check failed.
 pub const EXIT_CHECK_FAILED: u8 = 1;
 /// Exit status: bad input or usage.

@@ -81,15 +81,8 @@ pub struct Args {
     /// σ-weight W (m²) of f = cond + W·σmax² (1: the paper's f; recorded in the result when ≠ 1).
     #[arg(long, default_value_t = omniform::objective::DEFAULT_SIGMA_WEIGHT)]
     sigma_weight: f64,
-    /// Prove global optimality by branch and bound; the result gains a `certificate`.
-    #[arg(long)]
-    certify: bool,
-    /// Relative tolerance T of --certify: proven when the certified bound ≥ f·(1 − T).
-    #[arg(long, default_value_t = certify::DEFAULT_TOLERANCE, requires = "certify")]
-    certify_tol: f64,
-    /// Most boxes --certify splits before it stops with status "open".
-    #[arg(long, default_value_t = certify::DEFAULT_NODE_LIMIT, requires = "certify")]
-    certify_limit: u64,
+    #[command(flatten)]
+    certify: super::CertifyArgs,
     /// Energy check of the structure controller recorded in the result (dynamic: on the rapier2d model).
     #[arg(long, value_enum, default_value_t = EnergyCheckMode::Quick)]
     energy_check: EnergyCheckMode,
@@ -117,9 +110,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         ros_params: args.ros_params,
         ros_node: args.ros_node,
         sigma_weight: args.sigma_weight,
-        certify: args
-            .certify
-            .then_some((args.certify_tol, args.certify_limit)),
+        certify: args.certify.request(certify::DEFAULT_NODE_LIMIT),
     };
     let report = optimize::run(&req)?;
     super::finish(report.stage(&req), &report.summary(), report.verdict())

@@ -82,15 +82,8 @@ pub struct Args {
     /// Merge earlier outputs (e.g. shards) into --out in input order instead of optimizing.
     #[arg(long, num_args = 1.., value_name = "FILES")]
     merge: Vec<PathBuf>,
-    /// Certify every result by branch and bound: adds `certified_lower_bound` and `status` columns.
-    #[arg(long)]
-    certify: bool,
-    /// Relative tolerance T of --certify (proven when the certified bound ≥ f·(1 − T)).
-    #[arg(long, default_value_t = omniform::optimize::certify::DEFAULT_TOLERANCE, requires = "certify")]
-    certify_tol: f64,
-    /// Most boxes --certify splits per formation before it stops with status "open".
-    #[arg(long, default_value_t = 20_000, requires = "certify")]
-    certify_limit: u64,
+    #[command(flatten)]
+    certify: super::CertifyArgs,
 }
 
 /// Progress on stderr: notices as lines, a bar when stderr is a terminal.
@@ -146,7 +139,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         merge: args.merge,
         certify: args
             .certify
-            .then_some((args.certify_tol, args.certify_limit)),
+            .request(omniform::optimize::certify::SWEEP_NODE_LIMIT),
     };
     let report = sweep::run(&req, &Stderr::default())?;
     super::finish(report.stage(&req), &report.summary(), report.verdict())

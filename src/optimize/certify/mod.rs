@@ -59,6 +59,9 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-9;
 /// Default limit on the boxes split.
 pub const DEFAULT_NODE_LIMIT: u64 = 200_000;
 
+/// Default box limit per formation of `sweep --certify` (a sweep certifies many formations).
+pub const SWEEP_NODE_LIMIT: u64 = 20_000;
+
 /// Settings of [`certify`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CertifySettings {
