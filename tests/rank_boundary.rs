@@ -130,8 +130,13 @@ fn text_and_junit_give_the_same_verdicts() {
     let dir = Scratch::new("rank-text");
     let files = write_cases(&dir);
     let text = check(&dir, &files, "text").stdout;
-    let lines: Vec<&str> = text.lines().collect();
+    // Full-rank rows here are all near-singular, so each is followed by its warning line.
+    let (warnings, lines): (Vec<&str>, Vec<&str>) = text
+        .lines()
+        .partition(|l| l.contains(": warning: near-singular M"));
     assert_eq!(lines.len(), files.len(), "{text}");
+    let full_rank = files.iter().filter(|(_, case)| case.full_rank).count();
+    assert_eq!(warnings.len(), full_rank, "{text}");
     for (line, (path, case)) in lines.iter().zip(&files) {
         let want = if case.full_rank {
             format!("{path}: PASS (n = ")
