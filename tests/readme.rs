@@ -61,8 +61,8 @@ fn example(line: usize, text: &str) -> Example {
     let skipped = comment(&command).is_some_and(|c| c.contains(SKIP_MARKER));
     let cargo = NOT_RUN.iter().any(|c| command.starts_with(c));
     assert!(
-        command.starts_with("omniform ") || cargo,
-        "README.md:{line}: a ```sh command is neither `omniform …` nor a known build step: {command}"
+        command.starts_with("omniform ") || cargo || skipped,
+        "README.md:{line}: a ```sh command is neither `omniform …`, a known build step nor marked: {command}"
     );
     Example {
         line,
