@@ -359,22 +359,7 @@ fn optimize_all(
         let results = req.results.as_deref().map(|dir| (dir, files));
         let certify = certify.as_ref();
         let outcomes = sweep_run::optimize_batch(pool, batch, &options, certify, results, &tick);
-        let mut text = String::new();
-        for o in outcomes {
-            if let Some(e) = o.write_error {
-                report.write_failed = true;
-                report.summary.fail(row::Failure {
-                    source: o.name,
-                    reason: e,
-                });
-            }
-            let Some(r) = o.row else { continue };
-            text.push_str(&r.line(format));
-            report.summary.add(&r);
-            if report.plot.is_some() {
-                report.rows.push(r);
-            }
-        }
+        let text = report.record(outcomes, format);
         writer
             .write_all(text.as_bytes())
             .and_then(|_| writer.flush())
@@ -388,6 +373,28 @@ fn optimize_all(
 }
 
 impl SweepReport {
+    /// Adds a batch's outcomes to the summary (and to the plotted rows with `--plot`); returns
+    /// their output lines in batch order.
+    fn record(&mut self, outcomes: Vec<sweep_run::Outcome>, format: Format) -> String {
+        let mut text = String::new();
+        for o in outcomes {
+            if let Some(e) = o.write_error {
+                self.write_failed = true;
+                self.summary.fail(row::Failure {
+                    source: o.name,
+                    reason: e,
+                });
+            }
+            let Some(r) = o.row else { continue };
+            text.push_str(&r.line(format));
+            self.summary.add(&r);
+            if self.plot.is_some() {
+                self.rows.push(r);
+            }
+        }
+        text
+    }
+
     /// Stages the merged rows (with `merge`), the summary file and the figures.
     pub fn stage(&self, req: &SweepRequest) -> Result<OutputSet, CommandError> {
         let mut set = OutputSet::new();
