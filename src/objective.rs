@@ -378,15 +378,20 @@ pub fn lower_bound(positions: &[[f64; 2]], wheel_radius: f64) -> f64 {
 /// LB = max(1, √(n / (2 Σ|r_i|²))) + W·n / (2R²) (positions and R in metres, W in m²): σ_max² ≥ n/(2R²)
 /// and cond ≥ √(n / (2Σ|r_i|²)) hold for every heading vector, whatever W ≥ 0.
 pub fn weighted_lower_bound(positions: &[[f64; 2]], wheel_radius: f64, sigma_weight: f64) -> f64 {
+    // W·floor rounds exactly like the floor when W = 1.
+    cond_floor(positions) + sigma_weight * energy_floor(positions.len(), wheel_radius)
+}
+
+/// The cond floor max(1, √(n / (2 Σ|r_i|²))) for positions in metres (structure frame): no
+/// headings give a smaller cond(M); ∞ when every module sits at the origin.
+pub fn cond_floor(positions: &[[f64; 2]]) -> f64 {
     let n = positions.len() as f64;
     let s: f64 = positions.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum();
-    let cond_floor = if s > 0.0 {
+    if s > 0.0 {
         (n / (2.0 * s)).sqrt().max(1.0)
     } else {
         f64::INFINITY
-    };
-    // W·floor rounds exactly like the floor when W = 1.
-    cond_floor + sigma_weight * energy_floor(positions.len(), wheel_radius)
+    }
 }
 
 /// The energy floor n / (2R²), 1/m²: the least σ_max² any headings of `n` wheels of radius

@@ -346,13 +346,7 @@ fn near_singular_warning(
     objective: &Objective,
     cond: f64,
 ) -> Option<String> {
-    let n = formation.len() as f64;
-    let s: f64 = formation
-        .positions()
-        .iter()
-        .map(|p| p[0] * p[0] + p[1] * p[1])
-        .sum();
-    let floor = (n / (2.0 * s)).sqrt().max(1.0);
+    let floor = crate::objective::cond_floor(&formation.positions());
     if cond <= NEAR_SINGULAR_FACTOR * floor {
         return None;
     }

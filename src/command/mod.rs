@@ -77,6 +77,17 @@ impl<T, E: std::error::Error + Send + Sync + 'static> Context<T> for Result<T, E
     }
 }
 
+/// The branch-and-bound settings of a request's `certify` (relative tolerance, box limit), checked;
+/// None without `--certify`.
+pub(crate) fn certify_settings(
+    certify: Option<(f64, u64)>,
+) -> Result<Option<crate::optimize::certify::CertifySettings>, CommandError> {
+    certify
+        .map(|(tol, limit)| crate::optimize::certify::CertifySettings::new(tol, limit))
+        .transpose()
+        .ctx(|| "--certify-tol".to_string())
+}
+
 /// A bad-input error with `message`.
 pub(crate) fn bad(message: impl Into<String>) -> CommandError {
     CommandError::Input(message.into())

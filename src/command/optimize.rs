@@ -8,7 +8,6 @@ use serde::{Serialize, Serializer};
 use super::{bad, read_formation, worker_threads, CommandError, Context, Verdict};
 use crate::formation::Formation;
 use crate::io::{FigureName, OutputSet};
-use crate::optimize::certify::CertifySettings;
 use crate::optimize::{self, OptimizeSettings, Solution, SolverChoice, DEFAULT_SEED};
 use crate::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
 use crate::{plot, report, Objective};
@@ -148,11 +147,7 @@ pub fn run_on(
     let objective = Objective::new(&formation.positions(), formation.wheel_radius)
         .with_sigma_weight(req.sigma_weight)
         .ctx(|| "--sigma-weight".to_string())?;
-    let certify = req
-        .certify
-        .map(|(tol, limit)| CertifySettings::new(tol, limit))
-        .transpose()
-        .ctx(|| "--certify-tol".to_string())?;
+    let certify = super::certify_settings(req.certify)?;
     let mut solution = optimize::optimize(&objective, &settings);
     if let Some(c) = &certify {
         optimize::certify_solution(&objective, &mut solution, c);

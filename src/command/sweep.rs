@@ -15,7 +15,6 @@ use super::{bad, worker_threads, CommandError, Context, Verdict};
 use crate::formation::{Formation, DEFAULT_WHEEL_RADIUS};
 use crate::io::{FigureName, OutputSet};
 use crate::objective::energy_floor;
-use crate::optimize::certify::CertifySettings;
 use crate::optimize::{OptimizeSettings, DEFAULT_SEED};
 use crate::sweep::row::{self, Format, Summary, SweepRow};
 use crate::sweep::{plot, run as sweep_run};
@@ -346,11 +345,7 @@ fn optimize_all(
         report.summary.fail(e);
     }
     let options = req.optimize_settings();
-    let certify = req
-        .certify
-        .map(|(tol, limit)| CertifySettings::new(tol, limit))
-        .transpose()
-        .ctx(|| "--certify-tol".to_string())?;
+    let certify = super::certify_settings(req.certify)?;
     progress.start(plan.todo.len());
     let tick = || progress.tick();
     let names: Vec<&str> = plan.todo.iter().map(|f| f.name.as_str()).collect();
