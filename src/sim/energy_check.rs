@@ -184,4 +184,50 @@ mod tests {
         assert_eq!(xo.dock_failures, 0);
         assert!(o.rms_error.x < 2e-3 && o.rms_error.y < 2e-3, "{o:?}");
     }
+
+    #[test]
+    fn level_names_parse_back_to_their_level() {
+        use crate::command::optimize::energy_check_level;
+        for level in [
+            EnergyCheckLevel::Quick,
+            EnergyCheckLevel::Full,
+            EnergyCheckLevel::Dynamic,
+        ] {
+            assert_eq!(energy_check_level(level.name()).unwrap(), Some(level));
+        }
+    }
+
+    #[test]
+    fn each_level_sets_its_documented_settings() {
+        // A wheel radius and lap length unlike the defaults, so every field must be set.
+        let (radius, lap) = (0.05, 7.0);
+        let default = SimSettings::default();
+        assert!(default.record && default.delay > 0.0 && default.saturation);
+        let quick = level_settings(EnergyCheckLevel::Quick, radius, lap);
+        let full = level_settings(EnergyCheckLevel::Full, radius, lap);
+        let dynamic = level_settings(EnergyCheckLevel::Dynamic, radius, lap);
+        for s in [&quick, &full, &dynamic] {
+            assert!(!s.record);
+            assert!((s.max_wheel_speed - MAX_LINEAR_SPEED / radius).abs() < 1e-12);
+            assert_eq!(s.dt, default.dt);
+        }
+        assert_eq!((quick.duration, quick.delay, quick.saturation), (lap, 0.0, false));
+        assert_eq!(quick.model.name(), "kinematic");
+        assert_eq!((full.duration, full.delay), (lap + lap, default.delay));
+        assert!(full.saturation);
+        assert_eq!((dynamic.duration, dynamic.delay), (lap, default.delay));
+        assert_eq!(dynamic.model.name(), "dynamic");
+    }
+
+    #[test]
+    fn the_time_series_is_kept_only_when_asked() {
+        let pos = [[-0.1, 0.0], [0.1, 0.0], [0.0, 0.1]];
+        let th = [0.3, 1.9, 3.4];
+        for record in [false, true] {
+            let c = run(&pos, &th, 0.028, EnergyCheckLevel::Quick, record).unwrap();
+            assert_eq!(c.settings.record, record);
+            assert_eq!(c.optimal.trace.is_some(), record);
+            assert_eq!(c.baseline.unwrap().trace.is_some(), record);
+        }
+    }
 }
