@@ -122,7 +122,7 @@ pub struct DirectionSweep {
     pub directions: usize,
     /// Largest sampled translation energy rate, rad²/s per (m/s)².
     pub translation_max: f64,
-    /// Direction of the largest sample, rad (structure frame).
+    /// Direction of the largest sample (the first of equal ones), rad (structure frame).
     pub translation_max_direction: f64,
     /// Mean over the samples, rad²/s per (m/s)² (equals n/(2R²) for any headings).
     pub translation_mean: f64,
@@ -180,6 +180,7 @@ pub fn direction_sweep(structure: &Structure, directions: usize) -> DirectionSwe
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     fn view(rec: &WheelStep) -> StepView<'_, WheelStep> {
         StepView {
@@ -260,5 +261,77 @@ mod tests {
         // And nothing exceeds σ_max².
         assert!(d.translation_max_exact <= s.sigma_max_sq() * (1.0 + 1e-12));
         assert!(d.rotation <= s.sigma_max_sq() * (1.0 + 1e-12));
+    }
+
+    fn step(power: f64, twist: [f64; 3]) -> WheelStep {
+        let mut rec = WheelStep::new(2);
+        rec.wheels = vec![0.25, -0.5];
+        rec.power = power;
+        rec.twist = twist;
+        rec
+    }
+
+    #[test]
+    fn the_bound_uses_every_twist_component() {
+        let mut a = EnergyAccount::new(3.0, 1.0);
+        assert_eq!(a.tolerance, crate::sim::bound_tolerance(1.0));
+        let v = [0.5, -1.5, 2.0];
+        let bound = 3.0 * v.iter().map(|x| x * x).sum::<f64>();
+        a.observe(&view(&step(20.0, v)));
+        assert_eq!(a.min_slack, bound - 20.0);
+        assert_eq!(a.min_relative_slack, (bound - 20.0) / bound);
+        assert_eq!((a.violations, a.energy), (1, 10.0));
+    }
+
+    #[test]
+    fn a_violation_is_a_slack_strictly_beyond_the_relative_tolerance() {
+        let mut a = EnergyAccount::new(2.0, 1.0);
+        a.tolerance = 0.25;
+        // Bound 2·(1 + 1) = 4, so the limit is a slack of −0.25·4 = −1.
+        for (power, violations) in [(5.0, 0), (4.5, 0), (6.0, 1), (5.0, 1)] {
+            a.observe(&view(&step(power, [1.0, 1.0, 0.0])));
+            assert_eq!(a.violations, violations, "power {power}");
+        }
+        assert_eq!(a.min_slack, -2.0);
+    }
+
+    #[test]
+    fn a_still_twist_adds_no_relative_slack_and_counts_turning_wheels() {
+        let mut a = EnergyAccount::new(2.0, 1.0);
+        a.observe(&view(&step(0.0, [0.0; 3])));
+        assert_eq!((a.min_relative_slack, a.violations), (1.0, 0));
+        a.observe(&view(&step(0.5, [0.0; 3])));
+        assert_eq!((a.min_relative_slack, a.violations), (1.0, 1));
+        assert_eq!(a.min_slack, -0.5);
+    }
+
+    #[test]
+    fn no_substeps_means_no_slip() {
+        assert_eq!(ExtrasTotals::default().slip_fraction(), 0.0);
+    }
+
+    #[test]
+    fn power_is_the_sum_of_squared_wheel_speeds() {
+        let pos = [[0.1, -0.05], [-0.2, 0.3], [0.0, 0.1], [0.07, 0.02]];
+        let th = [0.3, 2.0, -1.0, 0.8];
+        let s = Structure::new(&pos, &th, 0.028).unwrap();
+        let v = [0.04, -0.02, 0.5];
+        let mut w = [0.0; 4];
+        crate::kinematics::wheel_speeds(&pos, &th, 0.028, v, &mut w);
+        let want: f64 = w.iter().map(|x| x * x).sum();
+        assert!((power(&s, v) - want).abs() < 1e-12 * want, "{} {want}", power(&s, v));
+    }
+
+    #[test]
+    fn the_sweep_reports_the_first_of_equal_largest_samples() {
+        // Wheels near the x axis: at φ = π each wheel speed is exactly the negated one at φ = 0
+        // (sin π·m_y is below half an ulp of m_x), so the two samples tie bit for bit.
+        let pos = [[0.1, 0.0], [-0.1, 0.05], [0.0, -0.1]];
+        let s = Structure::new(&pos, &[0.3, -0.3, 0.2], 0.028).unwrap();
+        let (e0, e_pi) = (power(&s, [1.0, 0.0, 0.0]), power(&s, [-1.0, PI.sin(), 0.0]));
+        assert_eq!(e0, e_pi);
+        let d = direction_sweep(&s, 2);
+        assert_eq!((d.translation_max, d.translation_max_direction), (e0, 0.0));
+        assert_eq!(direction_sweep(&s, 0).directions, 1);
     }
 }
