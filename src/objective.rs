@@ -219,7 +219,8 @@ impl Objective {
         Evaluation::from_sigmas(s[0], s[2], rank, Method::Svd, self.sigma_weight)
     }
 
-    /// The three singular values of M (1/m), descending, from faer; NaN if the SVD fails.
+    /// The three singular values of M (1/m), descending, from faer; NaN if the SVD fails or M has
+    /// fewer than three rows.
     pub fn singular_values(&self, theta: &[f64]) -> [f64; 3] {
         let m = kinematics::matrix(&self.positions(), theta, self.wheel_radius);
         match m.singular_values() {
@@ -403,6 +404,10 @@ pub fn energy_floor(n: usize, wheel_radius: f64) -> f64 {
 #[cfg(test)]
 #[path = "objective_rank_tests.rs"]
 mod rank_tests;
+
+#[cfg(test)]
+#[path = "objective_core_tests.rs"]
+mod core_tests;
 
 #[cfg(test)]
 mod tests {

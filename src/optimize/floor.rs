@@ -343,4 +343,141 @@ mod tests {
         let k = p.k_of(&r.u);
         assert!((e.cond - (n / (2.0 * k)).sqrt()).abs() < 1e-9);
     }
+
+    /// An irregular formation (no symmetry hides a wrong sign) and headings u = 2θ.
+    fn irregular() -> (Vec<[f64; 2]>, Vec<f64>) {
+        let pos = vec![
+            [0.11, -0.03],
+            [-0.07, 0.09],
+            [0.02, 0.13],
+            [-0.12, -0.08],
+            [0.05, 0.04],
+        ];
+        let u = vec![0.7, -2.1, 2.9, 1.3, -0.4];
+        (pos, u)
+    }
+
+    #[test]
+    fn values_are_the_floor_constraints_in_real_form() {
+        let (pos, u) = irregular();
+        let n = pos.len() as f64;
+        let sum = |f: &dyn Fn(usize) -> f64| (0..pos.len()).map(f).sum::<f64>();
+        let (x, y) = (|i: usize| pos[i][0], |i: usize| pos[i][1]);
+        // Re(p̄²w) = (x² − y²) cos u + 2xy sin u, p̄w = (x cos u + y sin u) + j(x sin u − y cos u).
+        let re_aw =
+            |i: usize| (x(i) * x(i) - y(i) * y(i)) * u[i].cos() + 2.0 * x(i) * y(i) * u[i].sin();
+        let want = [
+            sum(&|i| u[i].cos()),
+            sum(&|i| u[i].sin()),
+            sum(&|i| x(i) * u[i].cos() + y(i) * u[i].sin() - x(i)),
+            sum(&|i| x(i) * u[i].sin() - y(i) * u[i].cos() - y(i)),
+            sum(&|i| re_aw(i) - x(i) * x(i) - y(i) * y(i)) + n,
+        ];
+        let anchor = [0.3, 0.1, -0.2, 1.0, 0.5];
+        let max_k = FloorProblem::new(&pos);
+        let iso = max_k.feasibility(&anchor);
+        assert_eq!((max_k.dim(), max_k.num_constraints()), (5, 4));
+        assert_eq!((iso.dim(), iso.num_constraints()), (5, 5));
+        let (phi, c) = max_k.values(&u);
+        assert!((phi - sum(&re_aw)).abs() < 1e-15, "{phi}");
+        let (phi_iso, c_iso) = iso.values(&u);
+        let dist = 0.5 * sum(&|i| (u[i] - anchor[i]).powi(2));
+        assert!((phi_iso - dist).abs() < 1e-14, "{phi_iso} {dist}");
+        for k in 0..5 {
+            assert!(
+                (c[k] - want[k]).abs() < 1e-14,
+                "c[{k}] {} vs {}",
+                c[k],
+                want[k]
+            );
+            assert_eq!(c_iso[k], c[k], "c[{k}]");
+        }
+        // eval agrees with values.
+        let mut e = SeparableEval::with_dim(5);
+        iso.eval(&u, &mut e);
+        assert_eq!((e.phi, e.c), (phi_iso, c_iso));
+    }
+
+    #[test]
+    fn k_is_the_sum_of_squared_rotation_lever_arms() {
+        // K = Σ (x sin θ − y cos θ)² with θ = u/2, and the fifth constraint is n − 2K.
+        let (pos, u) = irregular();
+        let p = FloorProblem::new(&pos);
+        let k: f64 = pos
+            .iter()
+            .zip(&u)
+            .map(|(r, u)| (r[0] * (u / 2.0).sin() - r[1] * (u / 2.0).cos()).powi(2))
+            .sum();
+        assert!((p.k_of(&u) - k).abs() < 1e-15, "{} vs {k}", p.k_of(&u));
+        let c4 = p.feasibility(&u).values(&u).1[4];
+        assert!((c4 - (5.0 - 2.0 * k)).abs() < 1e-14);
+        assert_eq!(p.isotropic_target(), 2.5);
+    }
+
+    #[test]
+    fn dual_g_is_a_plus_alpha_plus_beta_conj_p() {
+        let (pos, _) = irregular();
+        let p = FloorProblem::new(&pos);
+        let y = [0.3, -0.2, 0.7, 0.4];
+        for (i, r) in pos.iter().enumerate() {
+            let (x, yy) = (r[0], r[1]);
+            // (x − jy)² + (y0 + j y1) + (y2 + j y3)(x − jy)
+            let re = x * x - yy * yy + y[0] + y[2] * x + y[3] * yy;
+            let im = -2.0 * x * yy + y[1] + y[3] * x - y[2] * yy;
+            let g = p.dual_g(i, &y);
+            assert!(
+                (g.re - re).abs() < 1e-15 && (g.im - im).abs() < 1e-15,
+                "{i}"
+            );
+        }
+    }
+
+    /// max |c_k| over the four floor constraints at `u`.
+    fn floor_violation(p: &FloorProblem, u: &[f64]) -> f64 {
+        p.values(u).1[..4]
+            .iter()
+            .fold(0.0f64, |a, c| a.max(c.abs()))
+    }
+
+    #[test]
+    fn the_dual_read_off_is_feasible_and_no_primal_point_beats_it() {
+        // Formations without a module on the centroid, where the duality gap closes.
+        for f in [
+            families::grid(2, 3).unwrap(),
+            families::grid(2, 4).unwrap(),
+            families::ring(6).unwrap(),
+        ] {
+            let pos = f.positions();
+            let p = FloorProblem::new(&pos);
+            let mut it = 0;
+            let u = dual_candidate(&p, &mut it).unwrap();
+            assert_eq!(u.len(), pos.len());
+            // Newton's method on a smooth concave dual: a handful of steps.
+            assert!((1..=12).contains(&it), "{it} Newton steps");
+            assert!(floor_violation(&p, &u) < 1e-12, "{u:?}");
+            // SQP from the tangential headings finds nothing lower on the floor.
+            let start: Vec<f64> = crate::kinematics::tangential_headings(&pos)
+                .iter()
+                .map(|t| 2.0 * t)
+                .collect();
+            let r = Sqp::default().minimize(&p, &start);
+            assert!(r.violation < 1e-12);
+            assert!(
+                p.values(&u).0 <= r.phi + 1e-12,
+                "{} vs {}",
+                p.values(&u).0,
+                r.phi
+            );
+        }
+    }
+
+    #[test]
+    fn a_module_on_the_centroid_gives_no_dual_read_off() {
+        // The centre module of a 3 × 3 grid has p = 0, so g = α there, and α → 0 at the dual
+        // optimum by symmetry: the read-off w = −ḡ/|g| is undefined.
+        let p = FloorProblem::new(&families::grid(3, 3).unwrap().positions());
+        let mut it = 0;
+        assert_eq!(dual_candidate(&p, &mut it), None);
+        assert!(it > 0);
+    }
 }

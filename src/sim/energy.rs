@@ -319,7 +319,11 @@ mod tests {
         let mut w = [0.0; 4];
         crate::kinematics::wheel_speeds(&pos, &th, 0.028, v, &mut w);
         let want: f64 = w.iter().map(|x| x * x).sum();
-        assert!((power(&s, v) - want).abs() < 1e-12 * want, "{} {want}", power(&s, v));
+        assert!(
+            (power(&s, v) - want).abs() < 1e-12 * want,
+            "{} {want}",
+            power(&s, v)
+        );
     }
 
     #[test]

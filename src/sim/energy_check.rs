@@ -211,7 +211,10 @@ mod tests {
             assert!((s.max_wheel_speed - MAX_LINEAR_SPEED / radius).abs() < 1e-12);
             assert_eq!(s.dt, default.dt);
         }
-        assert_eq!((quick.duration, quick.delay, quick.saturation), (lap, 0.0, false));
+        assert_eq!(
+            (quick.duration, quick.delay, quick.saturation),
+            (lap, 0.0, false)
+        );
         assert_eq!(quick.model.name(), "kinematic");
         assert_eq!((full.duration, full.delay), (lap + lap, default.delay));
         assert!(full.saturation);
