@@ -275,12 +275,13 @@ mod tests {
     fn the_bound_uses_every_twist_component() {
         let mut a = EnergyAccount::new(3.0, 1.0);
         assert_eq!(a.tolerance, crate::sim::bound_tolerance(1.0));
-        let v = [0.5, -1.5, 2.0];
+        // No component is 2, where x·x = x + x.
+        let v = [0.5, -1.5, 3.0];
         let bound = 3.0 * v.iter().map(|x| x * x).sum::<f64>();
-        a.observe(&view(&step(20.0, v)));
-        assert_eq!(a.min_slack, bound - 20.0);
-        assert_eq!(a.min_relative_slack, (bound - 20.0) / bound);
-        assert_eq!((a.violations, a.energy), (1, 10.0));
+        a.observe(&view(&step(40.0, v)));
+        assert_eq!(a.min_slack, bound - 40.0);
+        assert_eq!(a.min_relative_slack, (bound - 40.0) / bound);
+        assert_eq!((a.violations, a.energy), (1, 20.0));
     }
 
     #[test]
