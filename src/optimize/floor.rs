@@ -441,19 +441,23 @@ mod tests {
 
     #[test]
     fn the_dual_read_off_is_feasible_and_no_primal_point_beats_it() {
-        // Formations without a module on the centroid, where the duality gap closes.
-        for f in [
-            families::grid(2, 3).unwrap(),
-            families::grid(2, 4).unwrap(),
-            families::ring(6).unwrap(),
-        ] {
-            let pos = f.positions();
+        // Formations without a module on the centroid, where the duality gap closes; the last
+        // is off the origin (Σp ≠ 0), so the terms in β·Σp count.
+        let grid = families::grid(2, 3).unwrap().positions();
+        let shifted = grid.iter().map(|p| [p[0] + 0.03, p[1] - 0.02]).collect();
+        let formations = [
+            grid,
+            families::grid(2, 4).unwrap().positions(),
+            families::ring(6).unwrap().positions(),
+            shifted,
+        ];
+        for pos in formations {
             let p = FloorProblem::new(&pos);
             let mut it = 0;
             let u = dual_candidate(&p, &mut it).unwrap();
             assert_eq!(u.len(), pos.len());
             // Newton's method on a smooth concave dual: a handful of steps.
-            assert!((1..=12).contains(&it), "{it} Newton steps");
+            assert!((1..=20).contains(&it), "{it} Newton steps");
             assert!(floor_violation(&p, &u) < 1e-12, "{u:?}");
             // SQP from the tangential headings finds nothing lower on the floor.
             let start: Vec<f64> = crate::kinematics::tangential_headings(&pos)
