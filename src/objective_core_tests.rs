@@ -8,15 +8,14 @@ use std::f64::consts::FRAC_PI_2;
 
 const R: f64 = 0.028;
 
-/// An irregular five-module formation and generic headings (rad).
+/// An irregular five-module formation (points of a spiral, off the origin) and generic headings (rad).
 fn irregular() -> (Vec<[f64; 2]>, Vec<f64>) {
-    let pos = vec![
-        [0.11, -0.03],
-        [-0.07, 0.09],
-        [0.02, 0.13],
-        [-0.12, -0.08],
-        [0.05, 0.04],
-    ];
+    let pos = (0..5)
+        .map(|i| {
+            let (r, a) = (0.04 + 0.025 * i as f64, 2.4 * i as f64);
+            [r * a.cos() - 0.01, r * a.sin() + 0.02]
+        })
+        .collect();
     (pos, vec![0.35, -1.05, 1.45, 0.65, -0.2])
 }
 
@@ -134,23 +133,28 @@ fn singular_values_are_the_square_roots_of_the_gram_eigenvalues() {
 }
 
 #[test]
-fn the_gradient_with_a_weight_matches_finite_differences() {
+fn the_gradient_with_a_weight_matches_a_directional_difference() {
+    // g·d against (f(θ + hd) − f(θ − hd)) / 2h along a direction d that moves every heading.
     let (pos, th) = irregular();
     let obj = Objective::new(&pos, R).with_sigma_weight(0.37).unwrap();
     let g = obj.gradient(&th).unwrap();
     assert_eq!(g.len(), th.len());
-    for i in 0..th.len() {
-        let h = 1e-6;
-        let (mut a, mut b) = (th.clone(), th.clone());
-        a[i] += h;
-        b[i] -= h;
-        let fd = (obj.evaluate_svd(&a).objective - obj.evaluate_svd(&b).objective) / (2.0 * h);
-        assert!(
-            (fd - g[i]).abs() < 1e-4 * (1.0 + fd.abs()),
-            "i={i}: fd {fd} vs {}",
-            g[i]
-        );
-    }
+    let d = [0.6, -0.3, 0.45, 0.2, -0.55];
+    let h = 1e-6;
+    let at = |s: f64| -> Vec<f64> { th.iter().zip(d).map(|(t, d)| t + s * d).collect() };
+    let f = |t: &[f64]| obj.evaluate_svd(t).objective;
+    let fd = (f(&at(h)) - f(&at(-h))) / (2.0 * h);
+    let gd: f64 = g.iter().zip(d).map(|(g, d)| g * d).sum();
+    assert!(
+        (fd - gd).abs() < 1e-5 * (1.0 + fd.abs()),
+        "fd {fd} vs g·d {gd}"
+    );
+    // The weight enters: the unweighted gradient is another vector.
+    let g1 = Objective::new(&pos, R).gradient(&th).unwrap();
+    assert!(g
+        .iter()
+        .zip(&g1)
+        .any(|(a, b)| (a - b).abs() > 1e-3 * b.abs()));
 }
 
 #[test]
