@@ -208,7 +208,35 @@ pub fn optimization_report(solution: &Solution, options: &OptimizeSettings) -> M
     if let Some(c) = &solution.certificate {
         m.insert("certificate".into(), certificate_json(c));
     }
+    // Recorded only where the budget differs from the full one, so small results stay as they were.
+    if solution.search.budget.large {
+        m.insert("search".into(), search_json(&solution.search));
+    }
     m
+}
+
+/// The `search` object of a large formation's result: what Nelder-Mead, the swarms and the kink
+/// polish ran with and reached (raw values of f before the floor polish; null when none ran).
+pub fn search_json(s: &crate::optimize::SearchSummary) -> Value {
+    let b = &s.budget;
+    json!({
+        "budget": "large-formation",
+        "nelder_mead": {
+            "starts": s.nelder_mead_starts,
+            "headings_per_start": b.nelder_mead_block,
+            "max_iterations": b.nelder_mead_iterations,
+            "evaluations": s.nelder_mead_evaluations,
+            "best_raw_objective": s.nelder_mead_best.filter(|v| v.is_finite()),
+        },
+        "particle_swarm": {
+            "swarms": s.swarms,
+            "particles": b.swarm_particles,
+            "iterations": b.swarm_iterations,
+            "evaluations": s.swarm_evaluations,
+            "best_raw_objective": s.swarm_best.filter(|v| v.is_finite()),
+        },
+        "kink_polishes": s.kink_polishes,
+    })
 }
 
 /// The `certificate` object of a result file (present only with `optimize --certify`).

@@ -154,6 +154,7 @@ fn the_optimization_object_reports_the_solution() {
         polish_iterations: 9,
         elapsed_s: 0.125,
         certificate: None,
+        search: crate::optimize::SearchSummary::empty(crate::optimize::Budget::for_modules(3)),
     };
     let options = OptimizeSettings::default();
     let m = optimization_report(&solution, &options);

@@ -14,6 +14,9 @@ use crate::{plot, report, Objective};
 
 /// Default number of random starts of `optimize`.
 pub const DEFAULT_STARTS: usize = 8;
+
+/// Headings the human summary lists (a larger formation's are all in the result file).
+pub const SUMMARY_HEADINGS: usize = 24;
 /// Default node name of the ROS 2 parameter file.
 pub const DEFAULT_ROS_NODE: &str = "omniform_structure";
 
@@ -218,12 +221,16 @@ impl OptimizeReport {
     /// The human summary (stderr): the optimum, then the energy check's lines.
     pub fn summary(&self) -> String {
         let (s, e) = (&self.solution, &self.solution.evaluation);
-        let degs: Vec<String> = s
+        let mut degs: Vec<String> = s
             .headings
             .iter()
+            .take(SUMMARY_HEADINGS)
             .map(|t| format!("{:.2}", t.to_degrees()))
             .collect();
-        let certified = if s.gap <= 1e-9 {
+        if s.headings.len() > SUMMARY_HEADINGS {
+            degs.push(format!("… {} in all, in the result", s.headings.len()));
+        }
+        let certified = if s.gap <= 1e-9 * s.objective.abs().max(1.0) {
             " (certified global optimum)"
         } else if s.dual_certified {
             " (dual-certified on the floor)"

@@ -31,11 +31,17 @@ use rayon::prelude::*;
 use crate::kinematics::tangential_headings;
 use crate::objective::{Evaluation, Objective};
 use floor::FloorProblem;
-use problem::HeadingCost;
+use problem::{BlockCost, HeadingCost};
 use sqp::Sqp;
 
 pub use order::{canonical_order, optimize};
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Iteration limit of the minimum-norm Newton search for an isotropic floor point.
+const FEASIBLE_POINT_ITERATIONS: usize = 60;
+
+/// Relative constraint tolerance of that search (of the constraints' scale Σ_i ‖∂c/∂u_i‖∞).
+const FEASIBLE_POINT_TOL: f64 = 1e-15;
 
 /// Random floor-polish starts per requested start (they are cheap: O(n) per SQP iteration).
 const FLOOR_STARTS_PER_START: u64 = 2;
@@ -53,6 +59,99 @@ const KINK_STARTS_PER_START: u64 = 1;
 
 /// Default seed (the paper's arXiv number).
 pub const DEFAULT_SEED: u64 = 2308_03328;
+
+/// Formations with more modules than this get the large-formation [`Budget`].
+pub const LARGE_FORMATION: usize = 256;
+
+/// Headings each Nelder-Mead start moves in a large formation (the rest keep the start's values).
+pub const LARGE_NELDER_MEAD_BLOCK: usize = 32;
+
+/// Particles per swarm in a large formation (20 + n below [`LARGE_FORMATION`]).
+pub const LARGE_SWARM_PARTICLES: usize = 64;
+
+/// Largest formation the kink polish runs on: its KKT matrix is dense, (n + 1)² entries, and each
+/// Newton step factors it in O(n³).
+pub const KINK_MAX_MODULES: usize = 512;
+
+/// A large formation's best candidate is kink-polished only when its gap exceeds this share of f.
+const LARGE_KINK_GAP: f64 = 1e-9;
+
+/// How much of each stage the search runs for n modules.
+///
+/// Up to [`LARGE_FORMATION`] modules every stage runs in full: Nelder-Mead over all n headings
+/// (15n + 30 iterations), swarms of 20 + n particles, random kink starts and the kink polish of
+/// every raw end point and of the best distinct candidates. Above it the memory would be O(n²)
+/// (a Nelder-Mead simplex has n + 1 vertices of n headings, a swarm 20 + n particles of n) and the
+/// kink polish O(n³), so: each Nelder-Mead start moves a block of [`LARGE_NELDER_MEAD_BLOCK`]
+/// headings drawn from its seed, each swarm has [`LARGE_SWARM_PARTICLES`] particles, no random
+/// kink starts run, and only the best candidate is kink-polished, only when its gap to the lower
+/// bound is open and n ≤ [`KINK_MAX_MODULES`]. Large compact formations are the easy case: their
+/// floor is wide and the floor polish reaches the lower bound itself.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Budget {
+    /// Headings each Nelder-Mead start moves.
+    pub nelder_mead_block: usize,
+    /// Iteration limit of each Nelder-Mead start.
+    pub nelder_mead_iterations: u64,
+    /// Particles per swarm.
+    pub swarm_particles: usize,
+    /// Iterations of each swarm.
+    pub swarm_iterations: u64,
+    /// Whether the large-formation limits apply (n > [`LARGE_FORMATION`]).
+    pub large: bool,
+}
+
+impl Budget {
+    /// The budget of a formation of `n` modules.
+    pub fn for_modules(n: usize) -> Budget {
+        let large = n > LARGE_FORMATION;
+        let block = if large { LARGE_NELDER_MEAD_BLOCK } else { n };
+        Budget {
+            nelder_mead_block: block,
+            nelder_mead_iterations: 15 * block as u64 + 30,
+            swarm_particles: if large { LARGE_SWARM_PARTICLES } else { 20 + n },
+            swarm_iterations: 40,
+            large,
+        }
+    }
+}
+
+/// What the derivative-free searches did (the result file reports it for large formations).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchSummary {
+    /// The budget the search ran with.
+    pub budget: Budget,
+    /// Nelder-Mead starts run.
+    pub nelder_mead_starts: u64,
+    /// Objective evaluations of all Nelder-Mead starts.
+    pub nelder_mead_evaluations: u64,
+    /// Best raw (unpolished) Nelder-Mead end value of f, if any start ran.
+    pub nelder_mead_best: Option<f64>,
+    /// Swarms run.
+    pub swarms: u64,
+    /// Objective evaluations of all swarms.
+    pub swarm_evaluations: u64,
+    /// Best raw (unpolished) swarm end value of f, if any swarm ran.
+    pub swarm_best: Option<f64>,
+    /// Kink polishes run (on candidates and from random kink starts).
+    pub kink_polishes: u64,
+}
+
+impl SearchSummary {
+    /// A search with `budget` that has run nothing yet.
+    pub fn empty(budget: Budget) -> SearchSummary {
+        SearchSummary {
+            budget,
+            nelder_mead_starts: 0,
+            nelder_mead_evaluations: 0,
+            nelder_mead_best: None,
+            swarms: 0,
+            swarm_evaluations: 0,
+            swarm_best: None,
+            kink_polishes: 0,
+        }
+    }
+}
 
 /// Which derivative-free global search runs before the polish.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -165,6 +264,8 @@ pub struct Solution {
     pub elapsed_s: f64,
     /// The branch-and-bound certificate, when one was asked for ([`certify_solution`]).
     pub certificate: Option<certify::Certificate>,
+    /// What the derivative-free searches did.
+    pub search: SearchSummary,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -185,6 +286,8 @@ struct Candidate {
     value: f64,
     origin: Origin,
     evaluations: u64,
+    /// Evaluations of the derivative-free search alone (NM/PSO; 0 for the other tasks).
+    search_evaluations: u64,
     polish_iterations: u64,
     dual_feasible: bool,
 }
@@ -194,22 +297,8 @@ struct Candidate {
 fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     let start = Instant::now();
     let floor = FloorProblem::new(&objective.positions());
-    let mut tasks = Vec::new();
-    if options.polish {
-        tasks.push(Task::Dual);
-        tasks.push(Task::Tangential);
-    }
-    let starts = options.starts.max(1) as u64;
-    if options.solver != SolverChoice::Pso {
-        tasks.extend((0..starts).map(Task::NelderMead));
-    }
-    if options.solver != SolverChoice::NelderMead {
-        tasks.extend((0..starts.div_ceil(8)).map(Task::Pso));
-    }
-    if options.polish {
-        tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
-        tasks.extend((0..KINK_STARTS_PER_START * starts).map(Task::KinkStart));
-    }
+    let budget = Budget::for_modules(objective.len());
+    let tasks = plan_tasks(options, &budget);
     let pool = if options.threads > 1 {
         rayon::ThreadPoolBuilder::new()
             .num_threads(options.threads)
@@ -219,8 +308,9 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
         None
     };
     let candidates: Vec<Candidate> = par_map(pool.as_ref(), &tasks, |task| {
-        run_task(objective, &floor, options, *task)
+        run_task(objective, &floor, options, &budget, *task)
     });
+    let mut search = summarize(&candidates, budget);
     let mut evaluations: u64 = candidates.iter().map(|c| c.evaluations).sum();
     let polish_iterations: u64 = candidates.iter().map(|c| c.polish_iterations).sum();
     let dual_value = candidates
@@ -236,26 +326,10 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
         }
     }
     points.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let (mut theta, mut best_value, mut origin) = (points[0].0.to_vec(), points[0].1, points[0].2);
+    let mut best = (points[0].0.to_vec(), points[0].1, points[0].2);
     if options.polish {
-        // The optimum can sit on a kink just above the floor: kink-polish the distinct candidates
-        // near the best, and every raw Nelder-Mead/PSO end point (each stands for its own basin).
-        let mut picked: Vec<(&[f64], f64, Origin)> = Vec::new();
-        for &p in &points {
-            if picked.len() >= KINK_MAX_CANDIDATES || p.1 > best_value + KINK_MARGIN {
-                break;
-            }
-            if !picked.iter().any(|q| (q.1 - p.1).abs() <= 1e-9 * p.1.abs()) {
-                picked.push(p);
-            }
-        }
-        for c in &candidates {
-            if let Some((t, v)) = &c.raw {
-                if !picked.iter().any(|q| q.1 == *v) {
-                    picked.push((t.as_slice(), *v, c.origin));
-                }
-            }
-        }
+        let picked = kink_candidates(objective, &candidates, &points, &budget);
+        search.kink_polishes += picked.iter().filter(|p| p.2 != Origin::KinkStart).count() as u64;
         // Kink-start candidates are kink-polish results already: polishing them again
         // reproduces them (to rounding), so they are not polished twice.
         let polished = par_map(pool.as_ref(), &picked, |&(t0, v0, o)| {
@@ -267,13 +341,12 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
         });
         for ((t, v, evals), p) in polished.into_iter().zip(&picked) {
             evaluations += evals;
-            if v < best_value {
-                theta = t;
-                best_value = v;
-                origin = p.2;
+            if v < best.1 {
+                best = (t, v, p.2);
             }
         }
     }
+    let (mut theta, _, origin) = best;
     for t in theta.iter_mut() {
         *t = canonical(*t);
     }
@@ -295,7 +368,98 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
         polish_iterations,
         elapsed_s: start.elapsed().as_secs_f64(),
         certificate: None,
+        search,
     }
+}
+
+/// The search's tasks in their fixed order (the reduction order of the results).
+fn plan_tasks(options: &OptimizeSettings, budget: &Budget) -> Vec<Task> {
+    let mut tasks = Vec::new();
+    if options.polish {
+        tasks.push(Task::Dual);
+        tasks.push(Task::Tangential);
+    }
+    let starts = options.starts.max(1) as u64;
+    if options.solver != SolverChoice::Pso {
+        tasks.extend((0..starts).map(Task::NelderMead));
+    }
+    if options.solver != SolverChoice::NelderMead {
+        tasks.extend((0..starts.div_ceil(8)).map(Task::Pso));
+    }
+    if options.polish {
+        tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
+        if !budget.large {
+            tasks.extend((0..KINK_STARTS_PER_START * starts).map(Task::KinkStart));
+        }
+    }
+    tasks
+}
+
+/// The Nelder-Mead and swarm figures of the tasks' candidates.
+fn summarize(candidates: &[Candidate], budget: Budget) -> SearchSummary {
+    let stats = |origin: Origin| {
+        let of: Vec<&Candidate> = candidates.iter().filter(|c| c.origin == origin).collect();
+        let best = of
+            .iter()
+            .map(|c| c.raw.as_ref().map_or(c.value, |r| r.1))
+            .min_by(f64::total_cmp);
+        (
+            of.len() as u64,
+            of.iter().map(|c| c.search_evaluations).sum(),
+            best,
+        )
+    };
+    let (nm_starts, nm_evals, nm_best) = stats(Origin::NelderMead);
+    let (swarms, swarm_evals, swarm_best) = stats(Origin::Pso);
+    let kink_starts = candidates.iter().filter(|c| c.origin == Origin::KinkStart);
+    SearchSummary {
+        nelder_mead_starts: nm_starts,
+        nelder_mead_evaluations: nm_evals,
+        nelder_mead_best: nm_best,
+        swarms,
+        swarm_evaluations: swarm_evals,
+        swarm_best,
+        kink_polishes: kink_starts.count() as u64,
+        ..SearchSummary::empty(budget)
+    }
+}
+
+/// The candidates the kink polish gets: an optimum can sit on a kink just above the floor, so in
+/// full the distinct candidates near the best and every raw Nelder-Mead/PSO end point (each stands
+/// for its own basin); in a large formation only the best, when its gap is open ([`Budget`]).
+fn kink_candidates<'a>(
+    objective: &Objective,
+    candidates: &'a [Candidate],
+    points: &[(&'a [f64], f64, Origin)],
+    budget: &Budget,
+) -> Vec<(&'a [f64], f64, Origin)> {
+    let best_value = points[0].1;
+    if budget.large {
+        let gap = best_value - objective.lower_bound();
+        let open = gap > LARGE_KINK_GAP * best_value.abs();
+        return if open && objective.len() <= KINK_MAX_MODULES {
+            vec![points[0]]
+        } else {
+            Vec::new()
+        };
+    }
+    let mut picked: Vec<(&[f64], f64, Origin)> = Vec::new();
+    for &p in points {
+        if picked.len() >= KINK_MAX_CANDIDATES || p.1 > best_value + KINK_MARGIN {
+            break;
+        }
+        if !picked.iter().any(|q| (q.1 - p.1).abs() <= 1e-9 * p.1.abs()) {
+            picked.push(p);
+        }
+    }
+    for c in candidates {
+        if let Some((t, v)) = &c.raw {
+            if !picked.iter().any(|q| q.1 == *v) {
+                picked.push((t.as_slice(), *v, c.origin));
+            }
+        }
+    }
+    picked
 }
 
 /// Runs the certificate's branch and bound on `solution` (found for `objective`) and records it.
@@ -385,6 +549,7 @@ fn run_task(
     objective: &Objective,
     floor: &FloorProblem,
     options: &OptimizeSettings,
+    budget: &Budget,
     task: Task,
 ) -> Candidate {
     let n = objective.len();
@@ -392,12 +557,22 @@ fn run_task(
         Task::NelderMead(k) => {
             let mut rng = StdRng::seed_from_u64(start_seed(options.seed, 1, k));
             let x0 = random_theta(&mut rng, n);
-            let (t, e) = nelder_mead(objective, &x0, 0.5, 15 * n as u64 + 30);
+            let (t, e) = if budget.nelder_mead_block < n {
+                let block = random_block(&mut rng, n, budget.nelder_mead_block);
+                nelder_mead_block(objective, &x0, &block, 0.5, budget.nelder_mead_iterations)
+            } else {
+                nelder_mead(objective, &x0, 0.5, budget.nelder_mead_iterations)
+            };
             (t, Origin::NelderMead, e)
         }
         Task::Pso(k) => {
             let rng = StdRng::seed_from_u64(start_seed(options.seed, 2, k));
-            let (t, e) = pso(objective, rng, 20 + n, 40);
+            let (t, e) = pso(
+                objective,
+                rng,
+                budget.swarm_particles,
+                budget.swarm_iterations,
+            );
             (t, Origin::Pso, e)
         }
         Task::FloorStart(k) => {
@@ -432,6 +607,7 @@ fn run_task(
                 value,
                 origin: Origin::KinkStart,
                 evaluations: 2,
+                search_evaluations: 0,
                 polish_iterations: 0,
                 dual_feasible: false,
             };
@@ -456,6 +632,7 @@ fn polish_candidate(
         value: raw_value,
         origin,
         evaluations: evaluations + 1,
+        search_evaluations: evaluations,
         polish_iterations: 0,
         dual_feasible: false,
     };
@@ -493,12 +670,19 @@ fn floor_polish(
     }
     let mut u = r.u;
     if floor.k_of(&u) > floor.isotropic_target() {
-        // Wide formation: K can reach n/2, which makes MᵀM isotropic and f = LB.
+        // Wide formation: K can reach n/2, which makes MᵀM isotropic and f = LB. The nearest such
+        // point by SQP; where that stalls (large n), any such point by minimum-norm Newton steps.
         let feas = floor.feasibility(&u);
         let r2 = sqp.minimize(&feas, &u);
         iterations += r2.iterations as u64;
         if r2.violation <= 1e-9 {
             u = r2.u;
+        } else {
+            let r3 = sqp::feasible_point(&feas, &u, FEASIBLE_POINT_ITERATIONS, FEASIBLE_POINT_TOL);
+            iterations += r3.iterations as u64;
+            if r3.converged {
+                u = r3.u;
+            }
         }
     }
     let theta: Vec<f64> = u.iter().map(|u| 0.5 * u).collect();
@@ -510,6 +694,15 @@ fn floor_polish(
 fn nelder_mead(objective: &Objective, x0: &[f64], step: f64, max_iters: u64) -> (Vec<f64>, u64) {
     let counter = AtomicU64::new(0);
     let cost = HeadingCost::new(objective, &counter);
+    let best = run_nelder_mead(cost, x0, step, max_iters);
+    (best, counter.load(Ordering::Relaxed))
+}
+
+/// argmin's Nelder-Mead on `cost` from `x0` with an axis simplex of size `step`; its best point.
+fn run_nelder_mead<C>(cost: C, x0: &[f64], step: f64, max_iters: u64) -> Vec<f64>
+where
+    C: argmin::core::CostFunction<Param = Vec<f64>, Output = f64>,
+{
     let mut simplex = vec![x0.to_vec()];
     for i in 0..x0.len() {
         let mut p = x0.to_vec();
@@ -518,18 +711,49 @@ fn nelder_mead(objective: &Objective, x0: &[f64], step: f64, max_iters: u64) -> 
     }
     let solver = match NelderMead::new(simplex).with_sd_tolerance(1e-12) {
         Ok(s) => s,
-        Err(_) => return (x0.to_vec(), 0),
+        Err(_) => return x0.to_vec(),
     };
     // No timer: two clock reads per iteration, and the result never uses them.
     let result = Executor::new(cost, solver)
         .configure(|s| s.max_iters(max_iters))
         .timer(false)
         .run();
-    let best = result
+    result
         .ok()
         .and_then(|r| r.state().get_best_param().cloned())
-        .unwrap_or_else(|| x0.to_vec());
-    (best, counter.load(Ordering::Relaxed))
+        .unwrap_or_else(|| x0.to_vec())
+}
+
+/// `k` distinct module indices drawn from `rng` (a partial Fisher-Yates shuffle), ascending.
+fn random_block(rng: &mut StdRng, n: usize, k: usize) -> Vec<usize> {
+    let mut index: Vec<usize> = (0..n).collect();
+    for i in 0..k.min(n) {
+        let j = rng.random_range(i..n);
+        index.swap(i, j);
+    }
+    index.truncate(k.min(n));
+    index.sort_unstable();
+    index
+}
+
+/// One argmin Nelder-Mead run that moves only the headings `block` of `x0` (the others stay),
+/// with an axis simplex of size `step` radians: O(|block|²) memory instead of O(n²).
+fn nelder_mead_block(
+    objective: &Objective,
+    x0: &[f64],
+    block: &[usize],
+    step: f64,
+    max_iters: u64,
+) -> (Vec<f64>, u64) {
+    let counter = AtomicU64::new(0);
+    let cost = BlockCost::new(objective, x0, block, &counter);
+    let y0: Vec<f64> = block.iter().map(|&i| x0[i]).collect();
+    let best = run_nelder_mead(cost, &y0, step, max_iters);
+    let mut theta = x0.to_vec();
+    for (&i, &t) in block.iter().zip(&best) {
+        theta[i] = t;
+    }
+    (theta, counter.load(Ordering::Relaxed))
 }
 
 /// One argmin particle-swarm run over [0, π]ⁿ.

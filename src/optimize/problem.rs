@@ -31,3 +31,66 @@ impl CostFunction for HeadingCost<'_> {
         Ok(self.objective.penalized(theta))
     }
 }
+
+/// f over a block of headings for argmin solvers: the other headings stay at a base vector.
+///
+/// A parameter is the block's headings in the block's order; the cost is f of the base vector
+/// with them put in ([`RANK_PENALTY`](crate::objective::RANK_PENALTY) for rank loss), counted.
+pub struct BlockCost<'a> {
+    objective: &'a Objective,
+    base: Vec<f64>,
+    block: &'a [usize],
+    evaluations: &'a AtomicU64,
+}
+
+impl<'a> BlockCost<'a> {
+    /// Moves the headings `block` (module indices) of `base` (radians); every evaluation
+    /// increments `evaluations`.
+    pub fn new(
+        objective: &'a Objective,
+        base: &[f64],
+        block: &'a [usize],
+        evaluations: &'a AtomicU64,
+    ) -> Self {
+        BlockCost {
+            objective,
+            base: base.to_vec(),
+            block,
+            evaluations,
+        }
+    }
+}
+
+impl CostFunction for BlockCost<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, block_theta: &Self::Param) -> Result<f64, Error> {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let mut theta = self.base.clone();
+        for (&i, &t) in self.block.iter().zip(block_theta) {
+            theta[i] = t;
+        }
+        Ok(self.objective.penalized(&theta))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_block_cost_is_f_of_the_base_with_the_block_put_in() {
+        let pos = [[0.0, 0.0], [0.1, 0.0], [0.0, 0.1], [0.1, 0.1], [0.2, 0.0]];
+        let obj = Objective::new(&pos, 0.028);
+        let base = [0.1, 0.7, 1.3, 2.0, 2.9];
+        let block = [1, 3];
+        let counter = AtomicU64::new(0);
+        let cost = BlockCost::new(&obj, &base, &block, &counter);
+        let got = cost.cost(&vec![0.4, 1.1]).unwrap();
+        let want = obj.penalized(&[0.1, 0.4, 1.3, 1.1, 2.9]);
+        assert_eq!(got, want);
+        assert_ne!(got, obj.penalized(&base));
+        assert_eq!(counter.load(Ordering::Relaxed), 1);
+    }
+}

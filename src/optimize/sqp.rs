@@ -213,6 +213,87 @@ impl Sqp {
     }
 }
 
+/// Finds a point with c(u) = 0 near `u0` by damped minimum-norm Newton steps (the objective of
+/// the problem is ignored).
+///
+/// Each step solves the linearized constraints c + J d = 0 for the shortest d (d = −Jᵀ(JJᵀ)⁻¹c,
+/// an m × m solve, O(n m²) work) and halves it until ‖c‖₂ falls. With n ≫ m the steps converge
+/// quadratically from far away; the run stops when ‖c‖∞ ≤ `feas_tol` times the constraints' scale
+/// Σ_i ‖∂c/∂u_i‖∞ (so the test is relative for large n), or when ‖c‖ no longer falls.
+pub fn feasible_point<P: SeparableProblem>(
+    problem: &P,
+    u0: &[f64],
+    max_iters: usize,
+    feas_tol: f64,
+) -> SqpResult {
+    let n = problem.dim();
+    let m = problem.num_constraints();
+    assert!(m <= MAX_CONSTRAINTS && u0.len() == n);
+    let norm2 = |c: &[f64; MAX_CONSTRAINTS]| c[..m].iter().map(|c| c * c).sum::<f64>();
+    let mut u = u0.to_vec();
+    let mut trial = vec![0.0; n];
+    let mut ev = SeparableEval::with_dim(n);
+    let (mut converged, mut iterations) = (false, 0);
+    for it in 0..max_iters {
+        iterations = it + 1;
+        problem.eval(&u, &mut ev);
+        let scale = ev
+            .jac
+            .iter()
+            .map(|a| a[..m].iter().fold(0.0f64, |x, v| x.max(v.abs())))
+            .sum::<f64>();
+        let vmax = ev.c[..m].iter().fold(0.0f64, |x, c| x.max(c.abs()));
+        if vmax <= feas_tol * scale.max(1.0) {
+            converged = true;
+            break;
+        }
+        let mut jjt = [[0.0; MAX_CONSTRAINTS]; MAX_CONSTRAINTS];
+        for a in &ev.jac {
+            for k in 0..m {
+                for l in 0..=k {
+                    jjt[k][l] += a[k] * a[l];
+                }
+            }
+        }
+        for k in 0..m {
+            for l in 0..k {
+                jjt[l][k] = jjt[k][l];
+            }
+        }
+        let y = spd_solve_ridged(&jjt, ev.c, m);
+        let c0 = norm2(&ev.c);
+        let mut t = 1.0;
+        let accepted = loop {
+            for i in 0..n {
+                let d: f64 = (0..m).map(|k| ev.jac[i][k] * y[k]).sum();
+                trial[i] = u[i] - t * d;
+            }
+            let (_, c) = problem.values(&trial);
+            if norm2(&c) < (1.0 - 1e-4 * t) * c0 {
+                break true;
+            }
+            t *= 0.5;
+            if t < 1e-10 {
+                break false;
+            }
+        };
+        if !accepted {
+            break;
+        }
+        std::mem::swap(&mut u, &mut trial);
+    }
+    let (phi, c) = problem.values(&u);
+    let violation = c[..m].iter().fold(0.0f64, |a, c| a.max(c.abs()));
+    SqpResult {
+        u,
+        phi,
+        violation,
+        multipliers: [0.0; MAX_CONSTRAINTS],
+        iterations,
+        converged,
+    }
+}
+
 /// Solves the (n + m) KKT system [[H, Aᵀ], [A, 0]] [d; λ] = −[g; c] with the exact diagonal
 /// Lagrangian Hessian H at multipliers `lam`, through the m × m Schur complement A H⁻¹ Aᵀ
 /// (H may be indefinite); writes d and returns the new λ (None if H or the complement is singular).
@@ -266,8 +347,9 @@ fn exact_kkt_step(
 mod tests {
     use super::*;
 
-    /// min Σ (u_i − t_i)² / 2 s.t. Σ u_i = 1 and Σ cos u_i = 2.5 (n = 3).
-    struct Toy;
+    /// min Σ (u_i − t_i)² / 2 s.t. Σ u_i = 1 and Σ cos u_i = C (n = 3; `Toy` has C = 2.5).
+    struct Toy(f64);
+    const TOY: Toy = Toy(2.5);
     impl SeparableProblem for Toy {
         fn dim(&self) -> usize {
             3
@@ -278,7 +360,7 @@ mod tests {
         fn eval(&self, u: &[f64], out: &mut SeparableEval) {
             let t = [0.3, -0.2, 0.5];
             out.phi = 0.0;
-            out.c = [-1.0, -2.5, 0.0, 0.0, 0.0];
+            out.c = [-1.0, -self.0, 0.0, 0.0, 0.0];
             for i in 0..3 {
                 out.phi += 0.5 * (u[i] - t[i]).powi(2);
                 out.grad[i] = u[i] - t[i];
@@ -297,8 +379,19 @@ mod tests {
     }
 
     #[test]
+    fn feasible_point_solves_the_constraints_from_far_away() {
+        let r = feasible_point(&TOY, &[2.0, -1.5, 0.7], 50, 1e-15);
+        assert!(r.converged, "{r:?}");
+        let (_, c) = TOY.values(&r.u);
+        assert!(c[0].abs() < 1e-13 && c[1].abs() < 1e-13, "{c:?}");
+        // Σ cos u_i = 4 cannot hold for three angles: the run stops unconverged.
+        let r = feasible_point(&Toy(4.0), &[2.0, -1.5, 0.7], 50, 1e-15);
+        assert!(!r.converged && r.violation > 0.5, "{r:?}");
+    }
+
+    #[test]
     fn converges_to_a_kkt_point() {
-        let r = Sqp::default().minimize(&Toy, &[0.0, 0.0, 0.0]);
+        let r = Sqp::default().minimize(&TOY, &[0.0, 0.0, 0.0]);
         assert!(r.converged && r.violation < 1e-13, "{r:?}");
         // Stationarity: (u − t) + λ₀ − λ₁ sin u = 0 for every i.
         let t = [0.3, -0.2, 0.5];
