@@ -11,6 +11,7 @@
 //! Determinism: every start draws from its own RNG seeded by (seed, start index), results are
 //! reduced in start order, so the outcome is bit-identical for any thread count.
 
+pub mod budget;
 pub mod certify;
 pub mod floor;
 pub mod kink;
@@ -30,10 +31,12 @@ use rayon::prelude::*;
 
 use crate::kinematics::tangential_headings;
 use crate::objective::{Evaluation, Objective};
+use budget::{KINK_MAX_MODULES, LARGE_KINK_GAP};
 use floor::FloorProblem;
 use problem::{BlockCost, HeadingCost};
 use sqp::Sqp;
 
+pub use budget::{Budget, SearchSummary, LARGE_FORMATION};
 pub use order::{canonical_order, optimize};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -59,99 +62,6 @@ const KINK_STARTS_PER_START: u64 = 1;
 
 /// Default seed (the paper's arXiv number).
 pub const DEFAULT_SEED: u64 = 2308_03328;
-
-/// Formations with more modules than this get the large-formation [`Budget`].
-pub const LARGE_FORMATION: usize = 256;
-
-/// Headings each Nelder-Mead start moves in a large formation (the rest keep the start's values).
-pub const LARGE_NELDER_MEAD_BLOCK: usize = 32;
-
-/// Particles per swarm in a large formation (20 + n below [`LARGE_FORMATION`]).
-pub const LARGE_SWARM_PARTICLES: usize = 64;
-
-/// Largest formation the kink polish runs on: its KKT matrix is dense, (n + 1)² entries, and each
-/// Newton step factors it in O(n³).
-pub const KINK_MAX_MODULES: usize = 512;
-
-/// A large formation's best candidate is kink-polished only when its gap exceeds this share of f.
-const LARGE_KINK_GAP: f64 = 1e-9;
-
-/// How much of each stage the search runs for n modules.
-///
-/// Up to [`LARGE_FORMATION`] modules every stage runs in full: Nelder-Mead over all n headings
-/// (15n + 30 iterations), swarms of 20 + n particles, random kink starts and the kink polish of
-/// every raw end point and of the best distinct candidates. Above it the memory would be O(n²)
-/// (a Nelder-Mead simplex has n + 1 vertices of n headings, a swarm 20 + n particles of n) and the
-/// kink polish O(n³), so: each Nelder-Mead start moves a block of [`LARGE_NELDER_MEAD_BLOCK`]
-/// headings drawn from its seed, each swarm has [`LARGE_SWARM_PARTICLES`] particles, no random
-/// kink starts run, and only the best candidate is kink-polished, only when its gap to the lower
-/// bound is open and n ≤ [`KINK_MAX_MODULES`]. Large compact formations are the easy case: their
-/// floor is wide and the floor polish reaches the lower bound itself.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Budget {
-    /// Headings each Nelder-Mead start moves.
-    pub nelder_mead_block: usize,
-    /// Iteration limit of each Nelder-Mead start.
-    pub nelder_mead_iterations: u64,
-    /// Particles per swarm.
-    pub swarm_particles: usize,
-    /// Iterations of each swarm.
-    pub swarm_iterations: u64,
-    /// Whether the large-formation limits apply (n > [`LARGE_FORMATION`]).
-    pub large: bool,
-}
-
-impl Budget {
-    /// The budget of a formation of `n` modules.
-    pub fn for_modules(n: usize) -> Budget {
-        let large = n > LARGE_FORMATION;
-        let block = if large { LARGE_NELDER_MEAD_BLOCK } else { n };
-        Budget {
-            nelder_mead_block: block,
-            nelder_mead_iterations: 15 * block as u64 + 30,
-            swarm_particles: if large { LARGE_SWARM_PARTICLES } else { 20 + n },
-            swarm_iterations: 40,
-            large,
-        }
-    }
-}
-
-/// What the derivative-free searches did (the result file reports it for large formations).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SearchSummary {
-    /// The budget the search ran with.
-    pub budget: Budget,
-    /// Nelder-Mead starts run.
-    pub nelder_mead_starts: u64,
-    /// Objective evaluations of all Nelder-Mead starts.
-    pub nelder_mead_evaluations: u64,
-    /// Best raw (unpolished) Nelder-Mead end value of f, if any start ran.
-    pub nelder_mead_best: Option<f64>,
-    /// Swarms run.
-    pub swarms: u64,
-    /// Objective evaluations of all swarms.
-    pub swarm_evaluations: u64,
-    /// Best raw (unpolished) swarm end value of f, if any swarm ran.
-    pub swarm_best: Option<f64>,
-    /// Kink polishes run (on candidates and from random kink starts).
-    pub kink_polishes: u64,
-}
-
-impl SearchSummary {
-    /// A search with `budget` that has run nothing yet.
-    pub fn empty(budget: Budget) -> SearchSummary {
-        SearchSummary {
-            budget,
-            nelder_mead_starts: 0,
-            nelder_mead_evaluations: 0,
-            nelder_mead_best: None,
-            swarms: 0,
-            swarm_evaluations: 0,
-            swarm_best: None,
-            kink_polishes: 0,
-        }
-    }
-}
 
 /// Which derivative-free global search runs before the polish.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -310,7 +220,13 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     let candidates: Vec<Candidate> = par_map(pool.as_ref(), &tasks, |task| {
         run_task(objective, &floor, options, &budget, *task)
     });
-    let mut search = summarize(&candidates, budget);
+    let mut search = SearchSummary::of_candidates(
+        candidates.iter().map(|c| {
+            let raw = c.raw.as_ref().map_or(c.value, |r| r.1);
+            (c.origin, c.search_evaluations, raw)
+        }),
+        budget,
+    );
     let mut evaluations: u64 = candidates.iter().map(|c| c.evaluations).sum();
     let polish_iterations: u64 = candidates.iter().map(|c| c.polish_iterations).sum();
     let dual_value = candidates
@@ -393,35 +309,6 @@ fn plan_tasks(options: &OptimizeSettings, budget: &Budget) -> Vec<Task> {
         }
     }
     tasks
-}
-
-/// The Nelder-Mead and swarm figures of the tasks' candidates.
-fn summarize(candidates: &[Candidate], budget: Budget) -> SearchSummary {
-    let stats = |origin: Origin| {
-        let of: Vec<&Candidate> = candidates.iter().filter(|c| c.origin == origin).collect();
-        let best = of
-            .iter()
-            .map(|c| c.raw.as_ref().map_or(c.value, |r| r.1))
-            .min_by(f64::total_cmp);
-        (
-            of.len() as u64,
-            of.iter().map(|c| c.search_evaluations).sum(),
-            best,
-        )
-    };
-    let (nm_starts, nm_evals, nm_best) = stats(Origin::NelderMead);
-    let (swarms, swarm_evals, swarm_best) = stats(Origin::Pso);
-    let kink_starts = candidates.iter().filter(|c| c.origin == Origin::KinkStart);
-    SearchSummary {
-        nelder_mead_starts: nm_starts,
-        nelder_mead_evaluations: nm_evals,
-        nelder_mead_best: nm_best,
-        swarms,
-        swarm_evaluations: swarm_evals,
-        swarm_best,
-        kink_polishes: kink_starts.count() as u64,
-        ..SearchSummary::empty(budget)
-    }
 }
 
 /// The candidates the kink polish gets: an optimum can sit on a kink just above the floor, so in
