@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the full default optimization: the 2×3 rectangle, a compact
-//! 50-module disc, and a sweep over every free polyhex of 3..=6 modules.
+//! 50-module disc, compact discs of 1,000 and 10,000 modules (the large-formation budget), and a
+//! sweep over every free polyhex of 3..=6 modules.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -41,6 +42,14 @@ fn optimize_benches(c: &mut Criterion) {
     group.bench_function("disc-50", |b| {
         b.iter(|| optimize(black_box(&disc), &options))
     });
+    // Large formations: a few seconds per optimization, so the fewest samples criterion takes.
+    group.measurement_time(Duration::from_secs(20));
+    for n in [1_000, 10_000] {
+        let disc = objective_of(&compact_disc(n).expect("a compact disc is a valid formation"));
+        group.bench_function(format!("disc-{n}"), |b| {
+            b.iter(|| optimize(black_box(&disc), &options))
+        });
+    }
     group.finish();
 
     // Formations are built once; the timed loop optimizes all of them in order.

@@ -472,7 +472,15 @@ fn run_task(
             let theta = u
                 .map(|u| u.iter().map(|u| u / 2.0).collect())
                 .unwrap_or_else(|| tangential_headings(&objective.positions()));
-            let mut c = polish_candidate(objective, floor, theta, Origin::Dual, 0, options.polish);
+            let mut c = polish_candidate(
+                objective,
+                floor,
+                theta,
+                Origin::Dual,
+                0,
+                options.polish,
+                budget,
+            );
             c.polish_iterations += it;
             return c;
         }
@@ -500,7 +508,15 @@ fn run_task(
             };
         }
     };
-    polish_candidate(objective, floor, theta, origin, evaluations, options.polish)
+    polish_candidate(
+        objective,
+        floor,
+        theta,
+        origin,
+        evaluations,
+        options.polish,
+        budget,
+    )
 }
 
 /// Polishes θ on the floor when that helps; returns the better of the raw and polished points.
@@ -511,6 +527,7 @@ fn polish_candidate(
     origin: Origin,
     evaluations: u64,
     polish: bool,
+    budget: &Budget,
 ) -> Candidate {
     let raw_value = objective.penalized(&theta);
     let mut best = Candidate {
@@ -527,7 +544,7 @@ fn polish_candidate(
         return best;
     }
     let raw_theta = best.theta.clone();
-    if let Some((theta, value, iterations)) = floor_polish(objective, floor, &raw_theta) {
+    if let Some((theta, value, iterations)) = floor_polish(objective, floor, &raw_theta, budget) {
         best.polish_iterations += iterations;
         best.evaluations += 1;
         best.dual_feasible = origin == Origin::Dual;
@@ -547,6 +564,7 @@ fn floor_polish(
     objective: &Objective,
     floor: &FloorProblem,
     theta: &[f64],
+    budget: &Budget,
 ) -> Option<(Vec<f64>, f64, u64)> {
     let u0: Vec<f64> = theta.iter().map(|t| 2.0 * t).collect();
     let sqp = Sqp::default();
@@ -558,17 +576,20 @@ fn floor_polish(
     let mut u = r.u;
     if floor.k_of(&u) > floor.isotropic_target() {
         // Wide formation: K can reach n/2, which makes MᵀM isotropic and f = LB. The nearest such
-        // point by SQP; where that stalls (large n), any such point by minimum-norm Newton steps.
+        // point by SQP; where that stalls (it does for hundreds of modules, so large formations
+        // skip it), any such point by minimum-norm Newton steps.
         let feas = floor.feasibility(&u);
-        let r2 = sqp.minimize(&feas, &u);
-        iterations += r2.iterations as u64;
-        if r2.violation <= 1e-9 {
-            u = r2.u;
-        } else {
-            let r3 = sqp::feasible_point(&feas, &u, FEASIBLE_POINT_ITERATIONS, FEASIBLE_POINT_TOL);
-            iterations += r3.iterations as u64;
-            if r3.converged {
-                u = r3.u;
+        let nearest = (!budget.large).then(|| sqp.minimize(&feas, &u));
+        iterations += nearest.as_ref().map_or(0, |r| r.iterations as u64);
+        match nearest {
+            Some(r) if r.violation <= 1e-9 => u = r.u,
+            _ => {
+                let r =
+                    sqp::feasible_point(&feas, &u, FEASIBLE_POINT_ITERATIONS, FEASIBLE_POINT_TOL);
+                iterations += r.iterations as u64;
+                if r.converged {
+                    u = r.u;
+                }
             }
         }
     }
