@@ -610,6 +610,7 @@ mod tests {
             &f.positions(),
             &t,
             f.wheel_radius,
+            f.module_diameter,
             crate::sim::energy_check::EnergyCheckLevel::Quick,
             false,
         )

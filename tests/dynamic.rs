@@ -328,3 +328,39 @@ fn compare_under_the_dynamic_model_adds_its_columns_and_keys() {
     ]);
     assert!(!k.stdout.contains("elec_J"));
 }
+
+#[test]
+fn a_formation_of_larger_modules_runs_on_the_dynamic_model_with_its_own_diameter() {
+    // The hexagon cage scaled to 0.12 m modules: the dynamic bodies and the docks inferred for
+    // them must use the file's diameter (with the default 0.1 m no module would touch another).
+    let dir = Scratch::new("dyn-diameter");
+    let text = std::fs::read_to_string(common::formation("hexagon-cage.json")).unwrap();
+    let mut f: Value = serde_json::from_str(&text).unwrap();
+    f["module_diameter"] = 0.12.into();
+    for m in f["modules"].as_array_mut().unwrap() {
+        for k in ["x", "y"] {
+            m[k] = (m[k].as_f64().unwrap() * 1.2).into();
+        }
+    }
+    let file = dir.write("cage-12cm.json", &f.to_string());
+    let result = dir.arg("cage.result.json");
+    let args = [
+        "optimize",
+        &file,
+        "--energy-check",
+        "dynamic",
+        "--out",
+        &result,
+    ];
+    dir.run(&args)
+        .expect_code(0, "optimize --energy-check dynamic");
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&result).unwrap()).unwrap();
+    assert_eq!(
+        r["energy_check"]["dock_failures"], 0,
+        "{}",
+        r["energy_check"]
+    );
+    let s = simulate(&dir, &result, &["--model", "dynamic"]);
+    assert!(num(&s, "electrical_energy_j") > 0.0);
+    dynamic(&dir, "compare", &file, "figure8", &[]).expect_code(0, "compare --model dynamic");
+}

@@ -198,7 +198,7 @@ fn configuration_file(path: &Path, n: usize) -> Result<Configuration, CommandErr
 pub fn run(req: &CompareRequest) -> Result<CompareReport, CommandError> {
     req.plot.as_deref().map(FigureName::parse).transpose()?;
     let formation = read_formation(&req.formation)?;
-    let (trajectory, settings) = req.sim.build(formation.wheel_radius)?;
+    let (trajectory, settings) = req.sim.build(&formation)?;
     let configurations = configurations(req, &formation)?;
     let (rows, skipped) = compare::compare(
         &formation.positions(),

@@ -169,6 +169,7 @@ pub fn run_on(
                 &formation.positions(),
                 &solution.headings,
                 formation.wheel_radius,
+                formation.module_diameter,
                 level,
                 plot.is_some(),
             )

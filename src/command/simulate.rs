@@ -78,20 +78,25 @@ impl Default for SimOptions {
 }
 
 impl SimOptions {
-    /// The trajectory and validated simulation settings for wheels of radius `wheel_radius` (m).
-    pub fn build(&self, wheel_radius: f64) -> Result<(Trajectory, SimSettings), CommandError> {
-        self.build_with(wheel_radius, None)
+    /// The trajectory and validated simulation settings for `formation`'s wheels (its radius)
+    /// and modules (its diameter, for the dynamic model's bodies and docks).
+    pub fn build(&self, formation: &Formation) -> Result<(Trajectory, SimSettings), CommandError> {
+        self.build_with(formation, None)
     }
 
     /// As [`SimOptions::build`], with `physics` (when given) in place of the `physics` file.
     pub fn build_with(
         &self,
-        wheel_radius: f64,
+        formation: &Formation,
         physics: Option<&PhysicsSettings>,
     ) -> Result<(Trajectory, SimSettings), CommandError> {
-        let model = || match physics {
-            Some(p) => super::plant_model_with(&self.model, Some(p.clone())),
-            None => super::plant_model(&self.model, self.physics.as_deref()),
+        let wheel_radius = formation.wheel_radius;
+        let model = || {
+            match physics {
+                Some(p) => super::plant_model_with(&self.model, Some(p.clone())),
+                None => super::plant_model(&self.model, self.physics.as_deref()),
+            }
+            .map(|m| m.with_module_diameter(formation.module_diameter))
         };
         let trajectory = Trajectory::parse(&self.trajectory).ctx(|| "--trajectory".to_string())?;
         let settings = SimSettings {
@@ -209,7 +214,7 @@ pub fn run_on(
 ) -> Result<SimulateReport, CommandError> {
     req.outputs.figure()?;
     let structure = structure_of(&req.file, &formation)?;
-    let (trajectory, settings) = req.sim.build_with(formation.wheel_radius, physics)?;
+    let (trajectory, settings) = req.sim.build_with(&formation, physics)?;
     let (report, trace) =
         sim::simulate(&structure, &trajectory, &settings).map_err(super::other)?;
     let trace = trace.ok_or_else(|| bad("no time series recorded"))?;

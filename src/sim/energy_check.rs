@@ -87,19 +87,23 @@ pub fn level_settings(level: EnergyCheckLevel, wheel_radius: f64, duration: f64)
     }
 }
 
-/// Runs the check for `headings` (rad) at `positions` (m) with wheel radius `wheel_radius` (m), keeping the time series when `record`;
-/// errors if M is rank-deficient.
+/// Runs the check for `headings` (rad) at `positions` (m) with wheel radius `wheel_radius` (m)
+/// and modules of diameter `module_diameter` (m; the dynamic level's bodies and docks), keeping
+/// the time series when `record`; errors if M is rank-deficient.
 pub fn run(
     positions: &[[f64; 2]],
     headings: &[f64],
     wheel_radius: f64,
+    module_diameter: f64,
     level: EnergyCheckLevel,
     record: bool,
 ) -> Result<EnergyCheck, SimError> {
     let trajectory = reference();
+    let base = level_settings(level, wheel_radius, trajectory.default_duration());
     let settings = SimSettings {
         record,
-        ..level_settings(level, wheel_radius, trajectory.default_duration())
+        model: base.model.clone().with_module_diameter(module_diameter),
+        ..base
     };
     let structure = Structure::new(positions, headings, wheel_radius)?;
     let optimal = run_configuration(
@@ -148,7 +152,7 @@ mod tests {
         // Tangential wheels on a line are all perpendicular to it: rank 2.
         let pos = [[-0.15, 0.0], [-0.05, 0.0], [0.05, 0.0], [0.15, 0.0]];
         let th = [0.4, 1.6, 2.7, 0.9];
-        let c = run(&pos, &th, 0.028, EnergyCheckLevel::Quick, false).unwrap();
+        let c = run(&pos, &th, 0.028, 0.1, EnergyCheckLevel::Quick, false).unwrap();
         let b = c.baseline.unwrap();
         assert_ne!(b.configuration.name, "tangential");
         assert!(b.report.bound_holds && c.optimal.report.bound_holds);
@@ -173,7 +177,7 @@ mod tests {
             PI,
             2.0 * FRAC_PI_3,
         ];
-        let c = run(&pos, &th, 0.028, EnergyCheckLevel::Dynamic, false).unwrap();
+        let c = run(&pos, &th, 0.028, 0.1, EnergyCheckLevel::Dynamic, false).unwrap();
         assert_eq!(c.settings.model.name(), "dynamic");
         let (o, b) = (&c.optimal.report, &c.baseline.unwrap().report);
         let (xo, xb) = (o.extras.as_ref().unwrap(), b.extras.as_ref().unwrap());

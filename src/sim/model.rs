@@ -46,6 +46,19 @@ impl PlantModel {
         }))
     }
 
+    /// The same model for modules of diameter `module_diameter` (m): the dynamic model's bodies
+    /// and docks take the formation's size (its physics file's `module_diameter` is replaced);
+    /// the kinematic model has no size.
+    pub fn with_module_diameter(self, module_diameter: f64) -> PlantModel {
+        match self {
+            PlantModel::Kinematic => PlantModel::Kinematic,
+            PlantModel::Dynamic(mut d) => {
+                d.physics.module_diameter = module_diameter;
+                PlantModel::Dynamic(d)
+            }
+        }
+    }
+
     /// The name used on the command line and in reports: "kinematic" or "dynamic".
     pub fn name(&self) -> &'static str {
         match self {
