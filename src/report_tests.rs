@@ -15,6 +15,7 @@ fn quick_check() -> EnergyCheck {
         &f.positions(),
         &th,
         f.wheel_radius,
+        f.module_diameter,
         EnergyCheckLevel::Quick,
         false,
     )

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 use clap::ValueEnum;
 
 use super::Failure;
-use omniform::command::optimize::{self, OptimizeRequest, DEFAULT_ROS_NODE, DEFAULT_STARTS};
+use omniform::command::optimize::{
+    self, OptimizeRequest, DEFAULT_ROS_NODE, DEFAULT_STARTS, MAX_STARTS,
+};
 use omniform::optimize::{certify, SolverChoice, DEFAULT_SEED};
 use omniform::sim::energy_check::EnergyCheckLevel;
 
@@ -64,7 +66,7 @@ pub struct Args {
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
     /// Number of random starts.
-    #[arg(long, default_value_t = DEFAULT_STARTS as u64, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    #[arg(long, default_value_t = DEFAULT_STARTS as u64, value_parser = clap::value_parser!(u64).range(1..=MAX_STARTS as u64))]
     starts: u64,
     /// Global search solver(s) before the polish.
     #[arg(long, value_enum, default_value_t = Solver::Both)]

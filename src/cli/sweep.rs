@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use super::Failure;
+use omniform::command::optimize::MAX_STARTS;
 use omniform::command::sweep::{self, SweepProgress, SweepRequest, DEFAULT_STARTS};
 use omniform::optimize::DEFAULT_SEED;
 
@@ -68,7 +69,7 @@ pub struct Args {
     seed: u64,
     /// Random starts per formation (half of `optimize`'s 8: on all 1,895 polyhexes n = 3..8 and
     /// 763 sampled n = 10 ones, 4 starts found the same optimum as 8, to 1e-6).
-    #[arg(long, default_value_t = DEFAULT_STARTS as u64, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    #[arg(long, default_value_t = DEFAULT_STARTS as u64, value_parser = clap::value_parser!(u64).range(1..=MAX_STARTS as u64))]
     starts: u64,
     /// Worker threads (0, the default: every core; never changes the rows).
     #[arg(long, default_value_t = 0, value_parser = super::threads_parser())]

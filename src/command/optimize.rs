@@ -12,6 +12,20 @@ use crate::optimize::{self, OptimizeSettings, Solution, SolverChoice, DEFAULT_SE
 use crate::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
 use crate::{plot, report, Objective};
 
+/// Most random starts `optimize` and `sweep` accept.
+pub const MAX_STARTS: usize = 100_000;
+
+/// Checks a number of random starts: 1 ..= [`MAX_STARTS`].
+pub fn check_starts(starts: usize) -> Result<(), CommandError> {
+    if (1..=MAX_STARTS).contains(&starts) {
+        Ok(())
+    } else {
+        Err(bad(format!(
+            "--starts: {starts} is out of range (1 to {MAX_STARTS})"
+        )))
+    }
+}
+
 /// Default number of random starts of `optimize`.
 pub const DEFAULT_STARTS: usize = 8;
 
@@ -140,6 +154,7 @@ pub fn run_on(
     formation: &Formation,
 ) -> Result<OptimizeReport, CommandError> {
     let plot = req.plot.as_deref().map(FigureName::parse).transpose()?;
+    check_starts(req.starts)?;
     let settings = OptimizeSettings {
         solver: req.solver,
         starts: req.starts,
@@ -317,6 +332,20 @@ mod tests {
 
     fn triangle() -> PathBuf {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("formations/triangle.json")
+    }
+
+    #[test]
+    fn starts_out_of_range_are_bad_input() {
+        assert!(check_starts(1).is_ok() && check_starts(MAX_STARTS).is_ok());
+        for bad_starts in [0, MAX_STARTS + 1, usize::MAX] {
+            let req = OptimizeRequest {
+                starts: bad_starts,
+                ..OptimizeRequest::default()
+            };
+            let f = crate::formation::families::ring(3).unwrap();
+            let e = run_on(&req, &f).err().expect("refused").to_string();
+            assert!(e.contains("--starts") && e.contains("out of range"), "{e}");
+        }
     }
 
     #[test]

@@ -204,6 +204,7 @@ pub struct SweepRows {
 pub fn rows(req: &SweepRequest) -> Result<SweepRows, CommandError> {
     let shard = req.shard.as_deref().map(sweep_run::parse_shard);
     let shard = shard.transpose().map_err(super::other)?;
+    super::optimize::check_starts(req.starts)?;
     let threads = worker_threads(req.threads)?;
     let pool = thread_pool(threads)?;
     let (mut formations, mut failures) = (Vec::new(), Vec::new());
