@@ -343,7 +343,10 @@ mod tests {
                 ..OptimizeRequest::default()
             };
             let f = crate::formation::families::ring(3).unwrap();
-            let e = run_on(&req, &f).err().expect("refused").to_string();
+            let Err(e) = run_on(&req, &f) else {
+                panic!("{bad_starts} starts accepted");
+            };
+            let e = e.to_string();
             assert!(e.contains("--starts") && e.contains("out of range"), "{e}");
         }
     }
