@@ -135,7 +135,7 @@ impl TrackModuleReport {
         }
         out.insert(
             "units".into(),
-            json!({"x": "m", "y": "m", "theta": "rad", "t": "s", "speed": "m/s", "steering_rate": "rad/s"}),
+            json!({"x": "m", "y": "m", "heading": "rad", "theta": "rad", "t": "s", "speed": "m/s", "steering_rate": "rad/s"}),
         );
         out
     }
@@ -204,6 +204,25 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("circle trajectory only"));
+    }
+
+    #[test]
+    fn every_error_component_of_the_report_has_a_unit() {
+        let req = TrackModuleRequest {
+            trajectory: "circle:speed=0.04".into(),
+            duration: Some(2.0),
+            ..TrackModuleRequest::default()
+        };
+        let m = run(&req).unwrap().to_map();
+        let units = m["units"].as_object().unwrap();
+        for key in ["rms_error", "max_error", "final_error"] {
+            for component in m[key].as_object().unwrap().keys() {
+                assert!(
+                    units.contains_key(component),
+                    "{key}.{component} has no unit"
+                );
+            }
+        }
     }
 
     #[test]
