@@ -176,25 +176,21 @@ fn numbers_outside_the_physical_ranges_are_rejected_naming_file_and_field() {
 }
 
 #[test]
-fn energy_check_errors_inside_optimize_name_the_file() {
-    // The dynamic model is built for the paper's module (d = 0.1 m): a 0.2 m module is accepted
-    // by the file format but refused by the dynamic energy check, whose error names the file.
-    let s = Scratch::new("energy-check-names-file");
+fn the_dynamic_energy_check_builds_its_model_at_the_files_module_size() {
+    // A 0.2 m module is accepted by the file format; the dynamic energy check once built its
+    // bodies at the paper's 0.1 m, found no docks and failed. It must size them from the file.
+    let s = Scratch::new("energy-check-module-size");
     let file = s.write(
         "wide.json",
         &triangle_with(json!({"module_diameter": 0.2}), 0.2),
     );
     let run = s.run(&["optimize", &file, "--energy-check", "dynamic"]);
-    run.expect_code(2, "dynamic energy check of a 0.2 m module");
+    run.expect_code(0, "dynamic energy check of a 0.2 m module");
+    let check = &run.json("result")["energy_check"];
+    assert_eq!(check["mode"], "dynamic", "{check}");
     assert!(
-        run.stderr.contains("wide.json: energy check"),
-        "{}",
-        run.describe()
-    );
-    assert!(
-        !run.stderr.contains("no wheel headings"),
-        "{}",
-        run.describe()
+        check["electrical_energy_j"].as_f64().unwrap() > 0.0,
+        "{check}"
     );
 }
 

@@ -107,17 +107,20 @@ def objective(
 
 def sweep_table(rows: Iterable[Dict[str, Any]]) -> Dict[str, Union[np.ndarray, List[np.ndarray]]]:
     """Sweep rows as columns: one array per key (`name` as str, counts as int, the rest as float;
-    `headings` as a list of per-row arrays in rad, since n varies). No pandas needed."""
+    `headings` as a list of per-row arrays in rad, since n varies; with `certify=True` also
+    `certified_lower_bound` and `status` as str). No pandas needed."""
     rows = list(rows)
     keys = ["name", "n", "objective", "cond", "sigma_max", "sigma_min", "lower_bound", "gap",
             "rank", "headings", "evaluations", "elapsed_s"]
+    if rows and all("status" in r for r in rows):
+        keys += ["certified_lower_bound", "status"]
     ints = {"n", "rank", "evaluations"}
     table: Dict[str, Union[np.ndarray, List[np.ndarray]]] = {}
     for key in keys:
         values = [r[key] for r in rows]
         if key == "headings":
             table[key] = [np.asarray(v, dtype=np.float64) for v in values]
-        elif key == "name":
+        elif key in ("name", "status"):
             table[key] = np.array(values, dtype=str)
         elif key in ints:
             table[key] = np.array(values, dtype=np.int64)

@@ -110,6 +110,10 @@ class Result:
     @property
     def dual_certified(self) -> bool: ...
     @property
+    def certificate(self) -> Optional[Dict[str, Any]]:
+        """The branch-and-bound certificate (status, lower_bound, gap, tolerance, nodes,
+        elapsed_s), or None without certify=True."""
+    @property
     def elapsed_s(self) -> float:
         """Wall-clock time of the optimization, s."""
     @property
@@ -144,10 +148,15 @@ def optimize(
     solver: str = "both",
     threads: Optional[int] = None,
     energy_check: str = "quick",
+    certify: bool = False,
+    certify_tol: float = 1e-9,
+    certify_limit: Optional[int] = None,
 ) -> Result:
     """Optimizes the wheel headings (solver: both, nelder-mead or pso; energy_check: none,
     quick, full or dynamic); threads None or 0 uses every core, and the result is the same for
-    any thread count. GIL released."""
+    any thread count. certify=True proves global optimality by branch and bound to relative
+    tolerance certify_tol (at most certify_limit boxes, default 200,000): Result.certificate.
+    GIL released."""
 
 def check(
     formation: _FormationLike,
@@ -184,9 +193,14 @@ def sweep(
     starts: int = 4,
     threads: Optional[int] = None,
     seed: int = ...,
+    certify: bool = False,
+    certify_tol: float = 1e-9,
+    certify_limit: Optional[int] = None,
 ) -> Sweep:
     """Optimizes files, directories and family specs (e.g. "polyhex:n=3..8"); threads None or 0
-    uses every core (rows never depend on it); Ctrl-C stops it."""
+    uses every core (rows never depend on it); Ctrl-C stops it. certify=True adds the row keys
+    certified_lower_bound and status ("proven" or "open"; at most certify_limit boxes per
+    formation, default 20,000)."""
 
 def kinematic_matrix(
     positions: npt.ArrayLike, headings: npt.ArrayLike, wheel_radius: float = 0.028

@@ -14,8 +14,8 @@ use omniform::command::optimize::{self as command, OptimizeReport, OptimizeReque
 use omniform::optimize::DEFAULT_SEED;
 use omniform::report;
 
-/// The largest number of random starts `optimize` accepts (as the command line).
-const MAX_STARTS: usize = 100_000;
+use omniform::command::optimize::MAX_STARTS;
+use omniform::optimize::certify::{DEFAULT_NODE_LIMIT, DEFAULT_TOLERANCE};
 
 /// Optimal headings of a formation and how good they are; `to_dict()` is the CLI's result file.
 #[pyclass(name = "Result", module = "omniform", frozen)]
@@ -96,6 +96,16 @@ impl PyOptimizeResult {
         self.inner.solution.elapsed_s
     }
 
+    /// The branch-and-bound certificate as a dict (status, lower_bound, gap, tolerance, nodes,
+    /// elapsed_s), or None when `certify` was not asked for.
+    #[getter]
+    fn certificate<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(c) = &self.inner.solution.certificate else {
+            return Ok(None);
+        };
+        crate::value_to_py(py, &report::certificate_json(c)).map(Some)
+    }
+
     /// The result formation (the input with the optimal headings).
     #[getter(formation)]
     fn formation_py(&self) -> PyFormation {
@@ -147,10 +157,21 @@ pub fn starts_arg(starts: usize) -> PyResult<usize> {
     }
 }
 
+/// The `certify`, `certify_tol` and `certify_limit` keywords as a request's (tolerance, limit).
+pub fn certify_arg(
+    certify: bool,
+    tolerance: f64,
+    limit: Option<u64>,
+    default_limit: u64,
+) -> Option<(f64, u64)> {
+    certify.then(|| (tolerance, limit.unwrap_or(default_limit)))
+}
+
 /// Optimizes the wheel headings of `formation` (minimize cond(M) + σ_max(M)²), GIL released.
 #[pyfunction]
 #[pyo3(signature = (formation, *, seed = DEFAULT_SEED, starts = command::DEFAULT_STARTS, solver = "both", threads = None,
-    energy_check = "quick"))]
+    energy_check = "quick", certify = false, certify_tol = DEFAULT_TOLERANCE, certify_limit = None))]
+#[allow(clippy::too_many_arguments)]
 pub fn optimize(
     py: Python<'_>,
     formation: &Bound<'_, PyAny>,
@@ -159,6 +180,9 @@ pub fn optimize(
     solver: &str,
     threads: Option<usize>,
     energy_check: &str,
+    certify: bool,
+    certify_tol: f64,
+    certify_limit: Option<u64>,
 ) -> PyResult<PyOptimizeResult> {
     let f = formation_arg(formation)?;
     let input = |e| errors::command(e, Kind::Input);
@@ -168,6 +192,7 @@ pub fn optimize(
         seed,
         threads: threads.unwrap_or(0),
         energy_check: command::energy_check_level(energy_check).map_err(input)?,
+        certify: certify_arg(certify, certify_tol, certify_limit, DEFAULT_NODE_LIMIT),
         ..OptimizeRequest::new(&f.source)
     };
     let inner = py

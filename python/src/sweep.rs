@@ -12,6 +12,7 @@ use pyo3::types::{PyAny, PyDict};
 
 use crate::errors::{self, Kind};
 use omniform::command::sweep::{self as command, SweepRequest, SweepRows};
+use omniform::optimize::certify::DEFAULT_TOLERANCE;
 use omniform::optimize::DEFAULT_SEED;
 use omniform::sweep::row::{Format, SweepRow};
 
@@ -96,19 +97,26 @@ fn input_list(inputs: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
 /// Sweeps formation files, directories (`*.json`, recursive) and family specs (e.g.
 /// `"polyhex:n=3..8"`); returns an iterator of row dicts in input order, for any thread count.
 #[pyfunction]
-#[pyo3(signature = (specs_or_paths, *, starts = command::DEFAULT_STARTS, threads = None, seed = DEFAULT_SEED))]
+#[pyo3(signature = (specs_or_paths, *, starts = command::DEFAULT_STARTS, threads = None, seed = DEFAULT_SEED,
+    certify = false, certify_tol = DEFAULT_TOLERANCE, certify_limit = None))]
+#[allow(clippy::too_many_arguments)]
 pub fn sweep(
     py: Python<'_>,
     specs_or_paths: &Bound<'_, PyAny>,
     starts: usize,
     threads: Option<usize>,
     seed: u64,
+    certify: bool,
+    certify_tol: f64,
+    certify_limit: Option<u64>,
 ) -> PyResult<PySweep> {
+    let limit = omniform::optimize::certify::SWEEP_NODE_LIMIT;
     let req = SweepRequest {
         inputs: input_list(specs_or_paths)?,
         starts: crate::optimize::starts_arg(starts)?,
         threads: threads.unwrap_or(0),
         seed,
+        certify: crate::optimize::certify_arg(certify, certify_tol, certify_limit, limit),
         ..SweepRequest::default()
     };
     let rows = py

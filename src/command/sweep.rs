@@ -197,14 +197,16 @@ pub struct SweepRows {
     threads: usize,
     pool: rayon::ThreadPool,
     options: OptimizeSettings,
+    certify: Option<crate::optimize::certify::CertifySettings>,
 }
 
-/// Loads the inputs of `req` for [`SweepRows`]: `inputs`, `shard`, `seed`, `starts` and `threads`
-/// are used; the outputs, `resume` and `merge` are not.
+/// Loads the inputs of `req` for [`SweepRows`]: `inputs`, `shard`, `seed`, `starts`, `threads`
+/// and `certify` are used; the outputs, `resume` and `merge` are not.
 pub fn rows(req: &SweepRequest) -> Result<SweepRows, CommandError> {
     let shard = req.shard.as_deref().map(sweep_run::parse_shard);
     let shard = shard.transpose().map_err(super::other)?;
     super::optimize::check_starts(req.starts)?;
+    let certify = super::certify_settings(req.certify)?;
     let threads = worker_threads(req.threads)?;
     let pool = thread_pool(threads)?;
     let (mut formations, mut failures) = (Vec::new(), Vec::new());
@@ -221,6 +223,7 @@ pub fn rows(req: &SweepRequest) -> Result<SweepRows, CommandError> {
         threads,
         pool,
         options: req.optimize_settings(),
+        certify,
     })
 }
 
@@ -253,10 +256,14 @@ impl SweepRows {
     /// The rows of the next `count` formations, computed in parallel (a formation whose optimum
     /// has a non-finite figure has none, as `run` counts it a failure); empty when done.
     pub fn next_batch(&mut self, count: usize) -> Vec<SweepRow> {
-        let end = (self.next + count.max(1)).min(self.formations.len());
+        let end = self
+            .next
+            .saturating_add(count.max(1))
+            .min(self.formations.len());
         let todo: Vec<&Formation> = self.formations[self.next..end].iter().collect();
+        let certify = self.certify.as_ref();
         let outcomes =
-            sweep_run::optimize_batch(&self.pool, &todo, &self.options, None, None, &|| {});
+            sweep_run::optimize_batch(&self.pool, &todo, &self.options, certify, None, &|| {});
         self.next = end;
         outcomes.into_iter().filter_map(|o| o.row).collect()
     }
@@ -559,6 +566,37 @@ mod tests {
         assert_eq!(lines, written);
         assert!(rows.next_batch(3).is_empty());
         std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn streamed_rows_carry_the_certificate_when_asked() {
+        let d = dir("rows-certified");
+        let req = SweepRequest {
+            certify: Some((1e-9, 100)),
+            ..request(&d.join("r.csv"))
+        };
+        let mut rows = rows(&req).unwrap();
+        let batch = rows.next_batch(8);
+        assert_eq!(batch.len(), 4);
+        for r in &batch {
+            // Rings sit at the closed-form bound: proven with no box split.
+            let c = r.certificate.as_ref().expect("a certificate");
+            assert!(c.proven, "{}", r.line(Format::Jsonl));
+            assert!(r.line(Format::Jsonl).contains("\"status\":\"proven\""));
+        }
+        let plain = rows_of(&request(&d.join("r.csv")));
+        assert!(plain.iter().all(|r| r.certificate.is_none()));
+        let bad = SweepRequest {
+            certify: Some((-1.0, 100)),
+            ..request(&d.join("r.csv"))
+        };
+        assert!(super::rows(&bad).is_err());
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    fn rows_of(req: &SweepRequest) -> Vec<SweepRow> {
+        let mut r = rows(req).unwrap();
+        r.next_batch(usize::MAX)
     }
 
     #[test]

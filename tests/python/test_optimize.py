@@ -95,3 +95,18 @@ def test_check_errors_name_the_problem():
         omniform.check(tri, headings=[0.0, 1.0])
     with pytest.raises(ValueError, match="max_cond must be a number"):
         omniform.check(tri, headings=[0.0, 1.0, 2.0], max_cond=0.5)
+
+
+def test_certify_matches_the_cli(cli, tmp_path):
+    path = ROOT / "formations" / "line-4.json"
+    out = tmp_path / "line.result.json"
+    proc = cli("optimize", path, "--out", out, "--certify", "--certify-limit", "5000")
+    assert proc.returncode == 0, proc.stderr
+    want = json.loads(out.read_text())["optimization"]["certificate"]
+    got = omniform.optimize(str(path), certify=True, certify_limit=5000).certificate
+    for c in (want, got):
+        c.pop("elapsed_s")
+    assert got == want and got["status"] == "proven" and got["nodes"] > 0
+    assert omniform.optimize(str(path)).certificate is None
+    with pytest.raises(ValueError, match="certify"):
+        omniform.optimize(str(path), certify=True, certify_tol=-1.0)

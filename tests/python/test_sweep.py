@@ -92,3 +92,20 @@ def test_ctrl_c_interrupts_a_long_sweep():
     proc = subprocess.run([sys.executable, "-c", CTRL_C], capture_output=True, text=True)
     assert proc.returncode == 3, proc.stderr
     assert "interrupted with rows left" in proc.stderr
+
+
+def test_certified_rows_equal_cli_jsonl(cli, tmp_path):
+    inputs = ["ring:n=3..5", "line:n=3..4"]
+    out = tmp_path / "rows.jsonl"
+    args = ("--starts", "2", "--certify", "--certify-limit", "300")
+    proc = cli("sweep", *inputs, "--out", out, *args)
+    assert proc.returncode == 0, proc.stderr
+    want = [json.loads(line) for line in out.read_text().splitlines()]
+    rows = list(omniform.sweep(inputs, starts=2, certify=True, certify_limit=300))
+    assert [strip(r) for r in rows] == [strip(r) for r in want]
+    # Rings close on the closed-form bound; every row has the two certificate keys.
+    assert [r["status"] for r in rows[:3]] == ["proven"] * 3
+    assert all(r["certified_lower_bound"] <= r["objective"] for r in rows)
+    table = omniform.sweep_table(rows)
+    assert list(table["status"]) == [r["status"] for r in rows]
+    assert "status" not in next(iter(omniform.sweep("ring:n=3", starts=1)))
