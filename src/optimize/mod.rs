@@ -11,6 +11,7 @@
 //! Determinism: every start draws from its own RNG seeded by (seed, start index), results are
 //! reduced in start order, so the outcome is bit-identical for any thread count.
 
+pub mod budget;
 pub mod certify;
 pub mod floor;
 pub mod kink;
@@ -30,12 +31,20 @@ use rayon::prelude::*;
 
 use crate::kinematics::tangential_headings;
 use crate::objective::{Evaluation, Objective};
+use budget::{KINK_MAX_MODULES, LARGE_KINK_GAP};
 use floor::FloorProblem;
-use problem::HeadingCost;
+use problem::{BlockCost, HeadingCost};
 use sqp::Sqp;
 
+pub use budget::{Budget, SearchSummary, LARGE_FORMATION};
 pub use order::{canonical_order, optimize};
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Iteration limit of the minimum-norm Newton search for an isotropic floor point.
+const FEASIBLE_POINT_ITERATIONS: usize = 60;
+
+/// Relative constraint tolerance of that search (of the constraints' scale Σ_i ‖∂c/∂u_i‖∞).
+const FEASIBLE_POINT_TOL: f64 = 1e-15;
 
 /// Random floor-polish starts per requested start (they are cheap: O(n) per SQP iteration).
 const FLOOR_STARTS_PER_START: u64 = 2;
@@ -165,6 +174,8 @@ pub struct Solution {
     pub elapsed_s: f64,
     /// The branch-and-bound certificate, when one was asked for ([`certify_solution`]).
     pub certificate: Option<certify::Certificate>,
+    /// What the derivative-free searches did.
+    pub search: SearchSummary,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -185,6 +196,8 @@ struct Candidate {
     value: f64,
     origin: Origin,
     evaluations: u64,
+    /// Evaluations of the derivative-free search alone (NM/PSO; 0 for the other tasks).
+    search_evaluations: u64,
     polish_iterations: u64,
     dual_feasible: bool,
 }
@@ -194,22 +207,8 @@ struct Candidate {
 fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     let start = Instant::now();
     let floor = FloorProblem::new(&objective.positions());
-    let mut tasks = Vec::new();
-    if options.polish {
-        tasks.push(Task::Dual);
-        tasks.push(Task::Tangential);
-    }
-    let starts = options.starts.max(1) as u64;
-    if options.solver != SolverChoice::Pso {
-        tasks.extend((0..starts).map(Task::NelderMead));
-    }
-    if options.solver != SolverChoice::NelderMead {
-        tasks.extend((0..starts.div_ceil(8)).map(Task::Pso));
-    }
-    if options.polish {
-        tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
-        tasks.extend((0..KINK_STARTS_PER_START * starts).map(Task::KinkStart));
-    }
+    let budget = Budget::for_modules(objective.len());
+    let tasks = plan_tasks(options, &budget);
     let pool = if options.threads > 1 {
         rayon::ThreadPoolBuilder::new()
             .num_threads(options.threads)
@@ -219,8 +218,15 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
         None
     };
     let candidates: Vec<Candidate> = par_map(pool.as_ref(), &tasks, |task| {
-        run_task(objective, &floor, options, *task)
+        run_task(objective, &floor, options, &budget, *task)
     });
+    let mut search = SearchSummary::of_candidates(
+        candidates.iter().map(|c| {
+            let raw = c.raw.as_ref().map_or(c.value, |r| r.1);
+            (c.origin, c.search_evaluations, raw)
+        }),
+        budget,
+    );
     let mut evaluations: u64 = candidates.iter().map(|c| c.evaluations).sum();
     let polish_iterations: u64 = candidates.iter().map(|c| c.polish_iterations).sum();
     let dual_value = candidates
@@ -236,26 +242,10 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
         }
     }
     points.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let (mut theta, mut best_value, mut origin) = (points[0].0.to_vec(), points[0].1, points[0].2);
+    let mut best = (points[0].0.to_vec(), points[0].1, points[0].2);
     if options.polish {
-        // The optimum can sit on a kink just above the floor: kink-polish the distinct candidates
-        // near the best, and every raw Nelder-Mead/PSO end point (each stands for its own basin).
-        let mut picked: Vec<(&[f64], f64, Origin)> = Vec::new();
-        for &p in &points {
-            if picked.len() >= KINK_MAX_CANDIDATES || p.1 > best_value + KINK_MARGIN {
-                break;
-            }
-            if !picked.iter().any(|q| (q.1 - p.1).abs() <= 1e-9 * p.1.abs()) {
-                picked.push(p);
-            }
-        }
-        for c in &candidates {
-            if let Some((t, v)) = &c.raw {
-                if !picked.iter().any(|q| q.1 == *v) {
-                    picked.push((t.as_slice(), *v, c.origin));
-                }
-            }
-        }
+        let picked = kink_candidates(objective, &candidates, &points, &budget);
+        search.kink_polishes += picked.iter().filter(|p| p.2 != Origin::KinkStart).count() as u64;
         // Kink-start candidates are kink-polish results already: polishing them again
         // reproduces them (to rounding), so they are not polished twice.
         let polished = par_map(pool.as_ref(), &picked, |&(t0, v0, o)| {
@@ -267,13 +257,12 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
         });
         for ((t, v, evals), p) in polished.into_iter().zip(&picked) {
             evaluations += evals;
-            if v < best_value {
-                theta = t;
-                best_value = v;
-                origin = p.2;
+            if v < best.1 {
+                best = (t, v, p.2);
             }
         }
     }
+    let (mut theta, _, origin) = best;
     for t in theta.iter_mut() {
         *t = canonical(*t);
     }
@@ -295,7 +284,69 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
         polish_iterations,
         elapsed_s: start.elapsed().as_secs_f64(),
         certificate: None,
+        search,
     }
+}
+
+/// The search's tasks in their fixed order (the reduction order of the results).
+fn plan_tasks(options: &OptimizeSettings, budget: &Budget) -> Vec<Task> {
+    let mut tasks = Vec::new();
+    if options.polish {
+        tasks.push(Task::Dual);
+        tasks.push(Task::Tangential);
+    }
+    let starts = options.starts.max(1) as u64;
+    if options.solver != SolverChoice::Pso {
+        tasks.extend((0..starts).map(Task::NelderMead));
+    }
+    if options.solver != SolverChoice::NelderMead {
+        tasks.extend((0..starts.div_ceil(8)).map(Task::Pso));
+    }
+    if options.polish {
+        tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
+        if !budget.large {
+            tasks.extend((0..KINK_STARTS_PER_START * starts).map(Task::KinkStart));
+        }
+    }
+    tasks
+}
+
+/// The candidates the kink polish gets: an optimum can sit on a kink just above the floor, so in
+/// full the distinct candidates near the best and every raw Nelder-Mead/PSO end point (each stands
+/// for its own basin); in a large formation only the best, when its gap is open ([`Budget`]).
+fn kink_candidates<'a>(
+    objective: &Objective,
+    candidates: &'a [Candidate],
+    points: &[(&'a [f64], f64, Origin)],
+    budget: &Budget,
+) -> Vec<(&'a [f64], f64, Origin)> {
+    let best_value = points[0].1;
+    if budget.large {
+        let gap = best_value - objective.lower_bound();
+        let open = gap > LARGE_KINK_GAP * best_value.abs();
+        return if open && objective.len() <= KINK_MAX_MODULES {
+            vec![points[0]]
+        } else {
+            Vec::new()
+        };
+    }
+    let mut picked: Vec<(&[f64], f64, Origin)> = Vec::new();
+    for &p in points {
+        if picked.len() >= KINK_MAX_CANDIDATES || p.1 > best_value + KINK_MARGIN {
+            break;
+        }
+        if !picked.iter().any(|q| (q.1 - p.1).abs() <= 1e-9 * p.1.abs()) {
+            picked.push(p);
+        }
+    }
+    for c in candidates {
+        if let Some((t, v)) = &c.raw {
+            if !picked.iter().any(|q| q.1 == *v) {
+                picked.push((t.as_slice(), *v, c.origin));
+            }
+        }
+    }
+    picked
 }
 
 /// Runs the certificate's branch and bound on `solution` (found for `objective`) and records it.
@@ -385,6 +436,7 @@ fn run_task(
     objective: &Objective,
     floor: &FloorProblem,
     options: &OptimizeSettings,
+    budget: &Budget,
     task: Task,
 ) -> Candidate {
     let n = objective.len();
@@ -392,12 +444,22 @@ fn run_task(
         Task::NelderMead(k) => {
             let mut rng = StdRng::seed_from_u64(start_seed(options.seed, 1, k));
             let x0 = random_theta(&mut rng, n);
-            let (t, e) = nelder_mead(objective, &x0, 0.5, 15 * n as u64 + 30);
+            let (t, e) = if budget.nelder_mead_block < n {
+                let block = random_block(&mut rng, n, budget.nelder_mead_block);
+                nelder_mead_block(objective, &x0, &block, 0.5, budget.nelder_mead_iterations)
+            } else {
+                nelder_mead(objective, &x0, 0.5, budget.nelder_mead_iterations)
+            };
             (t, Origin::NelderMead, e)
         }
         Task::Pso(k) => {
             let rng = StdRng::seed_from_u64(start_seed(options.seed, 2, k));
-            let (t, e) = pso(objective, rng, 20 + n, 40);
+            let (t, e) = pso(
+                objective,
+                rng,
+                budget.swarm_particles,
+                budget.swarm_iterations,
+            );
             (t, Origin::Pso, e)
         }
         Task::FloorStart(k) => {
@@ -410,7 +472,15 @@ fn run_task(
             let theta = u
                 .map(|u| u.iter().map(|u| u / 2.0).collect())
                 .unwrap_or_else(|| tangential_headings(&objective.positions()));
-            let mut c = polish_candidate(objective, floor, theta, Origin::Dual, 0, options.polish);
+            let mut c = polish_candidate(
+                objective,
+                floor,
+                theta,
+                Origin::Dual,
+                0,
+                options.polish,
+                budget,
+            );
             c.polish_iterations += it;
             return c;
         }
@@ -432,12 +502,21 @@ fn run_task(
                 value,
                 origin: Origin::KinkStart,
                 evaluations: 2,
+                search_evaluations: 0,
                 polish_iterations: 0,
                 dual_feasible: false,
             };
         }
     };
-    polish_candidate(objective, floor, theta, origin, evaluations, options.polish)
+    polish_candidate(
+        objective,
+        floor,
+        theta,
+        origin,
+        evaluations,
+        options.polish,
+        budget,
+    )
 }
 
 /// Polishes θ on the floor when that helps; returns the better of the raw and polished points.
@@ -448,6 +527,7 @@ fn polish_candidate(
     origin: Origin,
     evaluations: u64,
     polish: bool,
+    budget: &Budget,
 ) -> Candidate {
     let raw_value = objective.penalized(&theta);
     let mut best = Candidate {
@@ -456,6 +536,7 @@ fn polish_candidate(
         value: raw_value,
         origin,
         evaluations: evaluations + 1,
+        search_evaluations: evaluations,
         polish_iterations: 0,
         dual_feasible: false,
     };
@@ -463,7 +544,7 @@ fn polish_candidate(
         return best;
     }
     let raw_theta = best.theta.clone();
-    if let Some((theta, value, iterations)) = floor_polish(objective, floor, &raw_theta) {
+    if let Some((theta, value, iterations)) = floor_polish(objective, floor, &raw_theta, budget) {
         best.polish_iterations += iterations;
         best.evaluations += 1;
         best.dual_feasible = origin == Origin::Dual;
@@ -483,6 +564,7 @@ fn floor_polish(
     objective: &Objective,
     floor: &FloorProblem,
     theta: &[f64],
+    budget: &Budget,
 ) -> Option<(Vec<f64>, f64, u64)> {
     let u0: Vec<f64> = theta.iter().map(|t| 2.0 * t).collect();
     let sqp = Sqp::default();
@@ -493,12 +575,22 @@ fn floor_polish(
     }
     let mut u = r.u;
     if floor.k_of(&u) > floor.isotropic_target() {
-        // Wide formation: K can reach n/2, which makes MᵀM isotropic and f = LB.
+        // Wide formation: K can reach n/2, which makes MᵀM isotropic and f = LB. The nearest such
+        // point by SQP; where that stalls (it does for hundreds of modules, so large formations
+        // skip it), any such point by minimum-norm Newton steps.
         let feas = floor.feasibility(&u);
-        let r2 = sqp.minimize(&feas, &u);
-        iterations += r2.iterations as u64;
-        if r2.violation <= 1e-9 {
-            u = r2.u;
+        let nearest = (!budget.large).then(|| sqp.minimize(&feas, &u));
+        iterations += nearest.as_ref().map_or(0, |r| r.iterations as u64);
+        match nearest {
+            Some(r) if r.violation <= 1e-9 => u = r.u,
+            _ => {
+                let r =
+                    sqp::feasible_point(&feas, &u, FEASIBLE_POINT_ITERATIONS, FEASIBLE_POINT_TOL);
+                iterations += r.iterations as u64;
+                if r.converged {
+                    u = r.u;
+                }
+            }
         }
     }
     let theta: Vec<f64> = u.iter().map(|u| 0.5 * u).collect();
@@ -510,6 +602,15 @@ fn floor_polish(
 fn nelder_mead(objective: &Objective, x0: &[f64], step: f64, max_iters: u64) -> (Vec<f64>, u64) {
     let counter = AtomicU64::new(0);
     let cost = HeadingCost::new(objective, &counter);
+    let best = run_nelder_mead(cost, x0, step, max_iters);
+    (best, counter.load(Ordering::Relaxed))
+}
+
+/// argmin's Nelder-Mead on `cost` from `x0` with an axis simplex of size `step`; its best point.
+fn run_nelder_mead<C>(cost: C, x0: &[f64], step: f64, max_iters: u64) -> Vec<f64>
+where
+    C: argmin::core::CostFunction<Param = Vec<f64>, Output = f64>,
+{
     let mut simplex = vec![x0.to_vec()];
     for i in 0..x0.len() {
         let mut p = x0.to_vec();
@@ -518,18 +619,49 @@ fn nelder_mead(objective: &Objective, x0: &[f64], step: f64, max_iters: u64) -> 
     }
     let solver = match NelderMead::new(simplex).with_sd_tolerance(1e-12) {
         Ok(s) => s,
-        Err(_) => return (x0.to_vec(), 0),
+        Err(_) => return x0.to_vec(),
     };
     // No timer: two clock reads per iteration, and the result never uses them.
     let result = Executor::new(cost, solver)
         .configure(|s| s.max_iters(max_iters))
         .timer(false)
         .run();
-    let best = result
+    result
         .ok()
         .and_then(|r| r.state().get_best_param().cloned())
-        .unwrap_or_else(|| x0.to_vec());
-    (best, counter.load(Ordering::Relaxed))
+        .unwrap_or_else(|| x0.to_vec())
+}
+
+/// `k` distinct module indices drawn from `rng` (a partial Fisher-Yates shuffle), ascending.
+fn random_block(rng: &mut StdRng, n: usize, k: usize) -> Vec<usize> {
+    let mut index: Vec<usize> = (0..n).collect();
+    for i in 0..k.min(n) {
+        let j = rng.random_range(i..n);
+        index.swap(i, j);
+    }
+    index.truncate(k.min(n));
+    index.sort_unstable();
+    index
+}
+
+/// One argmin Nelder-Mead run that moves only the headings `block` of `x0` (the others stay),
+/// with an axis simplex of size `step` radians: O(|block|²) memory instead of O(n²).
+fn nelder_mead_block(
+    objective: &Objective,
+    x0: &[f64],
+    block: &[usize],
+    step: f64,
+    max_iters: u64,
+) -> (Vec<f64>, u64) {
+    let counter = AtomicU64::new(0);
+    let cost = BlockCost::new(objective, x0, block, &counter);
+    let y0: Vec<f64> = block.iter().map(|&i| x0[i]).collect();
+    let best = run_nelder_mead(cost, &y0, step, max_iters);
+    let mut theta = x0.to_vec();
+    for (&i, &t) in block.iter().zip(&best) {
+        theta[i] = t;
+    }
+    (theta, counter.load(Ordering::Relaxed))
 }
 
 /// One argmin particle-swarm run over [0, π]ⁿ.
