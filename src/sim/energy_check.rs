@@ -231,10 +231,29 @@ mod tests {
         let pos = [[-0.1, 0.0], [0.1, 0.0], [0.0, 0.1]];
         let th = [0.3, 1.9, 3.4];
         for record in [false, true] {
-            let c = run(&pos, &th, 0.028, EnergyCheckLevel::Quick, record).unwrap();
+            let c = run(&pos, &th, 0.028, 0.1, EnergyCheckLevel::Quick, record).unwrap();
             assert_eq!(c.settings.record, record);
             assert_eq!(c.optimal.trace.is_some(), record);
             assert_eq!(c.baseline.unwrap().trace.is_some(), record);
         }
+    }
+
+    #[test]
+    fn the_dynamic_level_sizes_its_bodies_by_the_module_diameter() {
+        // Modules of 0.12 m side by side, 0.12 m apart (not the default 0.1 m).
+        let pos = [
+            [0.0, 0.0],
+            [0.12, 0.0],
+            [0.24, 0.0],
+            [0.0, 0.12],
+            [0.12, 0.12],
+        ];
+        let th = [2.1, 0.0, 1.0, 1.0, 3.1];
+        let c = run(&pos, &th, 0.028, 0.12, EnergyCheckLevel::Dynamic, false).unwrap();
+        let PlantModel::Dynamic(d) = &c.settings.model else {
+            panic!("{:?}", c.settings.model)
+        };
+        assert_eq!(d.physics.module_diameter, 0.12);
+        assert!(c.optimal.report.extras.is_some());
     }
 }
