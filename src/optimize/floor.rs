@@ -203,11 +203,56 @@ impl FloorProblem {
     }
 }
 
+/// The dual's answer: the primal point read off it and the lower bound it proves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DualSolution {
+    /// u = 2θ read off the dual point (w_i = −conj(g_i)/|g_i|).
+    pub u: Vec<f64>,
+    /// A rigorous lower bound of Re Σ a_i w_i over every floor point (m²; weak duality, with the
+    /// rounding of its sum subtracted), so K ≤ ½(Σ|p_i|² − bound) on the floor.
+    pub bound: f64,
+}
+
 /// Maximizes the concave Lagrangian dual of the max-K floor problem; returns u = 2θ read off it.
 ///
 /// Returns None when Newton's method meets a non-differentiable point (some g_i = 0), where the
 /// read-off is undefined. `iterations` counts Newton steps.
 pub fn dual_candidate(problem: &FloorProblem, iterations: &mut u64) -> Option<Vec<f64>> {
+    dual_solution(problem, iterations).map(|d| d.u)
+}
+
+impl FloorProblem {
+    /// The dual function's bound at y = (Re α, Im α, Re β, Im β): for every floor point
+    /// Re Σ a_i w_i ≥ −Σ|a_i + α + β p̄_i| − Re(β Σp_i), minus an allowance for the rounding of
+    /// the sum ((n + 4)·4ε times the sum of magnitudes).
+    fn dual_bound(&self, y: &[f64; 4]) -> f64 {
+        let re_beta_p = y[2] * self.sum_p.re - y[3] * self.sum_p.im;
+        let sum: f64 = (0..self.pc.len()).map(|i| self.dual_g(i, y).abs()).sum();
+        let magnitude = sum + (y[2] * self.sum_p.re).abs() + (y[3] * self.sum_p.im).abs();
+        let allowance = 4.0 * (self.pc.len() + 4) as f64 * f64::EPSILON * magnitude;
+        -sum - re_beta_p - allowance
+    }
+
+    /// Whether u = 2θ is a floor point (every floor equation within 1e-9 of its scale) whose
+    /// Re Σ a_i w_i is within 1e-9·scale of `bound` (a [`DualSolution::bound`]): then u maximizes
+    /// K over the floor, and the dual certifies it the best floor point.
+    pub fn certified_by(&self, u: &[f64], bound: f64) -> bool {
+        let scale = self.sum_rho2 + self.pc.len() as f64;
+        let tol = 1e-9 * scale;
+        let (phi, c) = self.with_mode(Mode::MaxK).values(u);
+        c[..4].iter().all(|c| c.abs() <= tol) && phi - bound <= tol
+    }
+
+    fn with_mode(&self, mode: Mode) -> FloorProblem {
+        FloorProblem {
+            mode,
+            ..self.clone()
+        }
+    }
+}
+
+/// [`dual_candidate`] with the bound the dual point proves.
+pub fn dual_solution(problem: &FloorProblem, iterations: &mut u64) -> Option<DualSolution> {
     let n = problem.pc.len();
     let scale = problem.sum_rho2 / n as f64;
     // y = (Re α, Im α, Re β, Im β); ∂g_i/∂y = (1, j, p̄_i, j p̄_i).
@@ -283,7 +328,10 @@ pub fn dual_candidate(problem: &FloorProblem, iterations: &mut u64) -> Option<Ve
             g.im.atan2(-g.re)
         })
         .collect();
-    Some(u)
+    Some(DualSolution {
+        u,
+        bound: problem.dual_bound(&y),
+    })
 }
 
 #[cfg(test)]

@@ -199,7 +199,8 @@ struct Candidate {
     /// Evaluations of the derivative-free search alone (NM/PSO; 0 for the other tasks).
     search_evaluations: u64,
     polish_iterations: u64,
-    dual_feasible: bool,
+    /// The floor dual's bound (the dual task only, when its Newton method succeeded).
+    dual_bound: Option<f64>,
 }
 
 /// The search in the modules' given order (see the module docs for the method); callers use
@@ -229,10 +230,7 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     );
     let mut evaluations: u64 = candidates.iter().map(|c| c.evaluations).sum();
     let polish_iterations: u64 = candidates.iter().map(|c| c.polish_iterations).sum();
-    let dual_value = candidates
-        .iter()
-        .find(|c| c.origin == Origin::Dual && c.dual_feasible)
-        .map(|c| c.value);
+    let dual_bound = candidates.iter().find_map(|c| c.dual_bound);
     // Every end point, polished and raw; a stable sort keeps task order among ties.
     let mut points: Vec<(&[f64], f64, Origin)> = Vec::new();
     for c in &candidates {
@@ -269,8 +267,8 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     let evaluation = objective.evaluate_svd(&theta);
     let lower_bound = objective.lower_bound();
     let objective_value = evaluation.objective.max(lower_bound);
-    let dual_certified =
-        dual_value.is_some_and(|v| (v - evaluation.objective).abs() <= 1e-9 * v.abs().max(1.0));
+    let u: Vec<f64> = theta.iter().map(|t| 2.0 * t).collect();
+    let dual_certified = dual_bound.is_some_and(|b| floor.certified_by(&u, b));
     Solution {
         headings: theta,
         evaluation,
@@ -468,9 +466,10 @@ fn run_task(
         }
         Task::Dual => {
             let mut it = 0;
-            let u = floor::dual_candidate(floor, &mut it);
-            let theta = u
-                .map(|u| u.iter().map(|u| u / 2.0).collect())
+            let dual = floor::dual_solution(floor, &mut it);
+            let theta = dual
+                .as_ref()
+                .map(|d| d.u.iter().map(|u| u / 2.0).collect())
                 .unwrap_or_else(|| tangential_headings(&objective.positions()));
             let mut c = polish_candidate(
                 objective,
@@ -482,6 +481,7 @@ fn run_task(
                 budget,
             );
             c.polish_iterations += it;
+            c.dual_bound = dual.map(|d| d.bound);
             return c;
         }
         Task::Tangential => (
@@ -504,7 +504,7 @@ fn run_task(
                 evaluations: 2,
                 search_evaluations: 0,
                 polish_iterations: 0,
-                dual_feasible: false,
+                dual_bound: None,
             };
         }
     };
@@ -538,7 +538,7 @@ fn polish_candidate(
         evaluations: evaluations + 1,
         search_evaluations: evaluations,
         polish_iterations: 0,
-        dual_feasible: false,
+        dual_bound: None,
     };
     if !polish {
         return best;
@@ -547,7 +547,6 @@ fn polish_candidate(
     if let Some((theta, value, iterations)) = floor_polish(objective, floor, &raw_theta, budget) {
         best.polish_iterations += iterations;
         best.evaluations += 1;
-        best.dual_feasible = origin == Origin::Dual;
         if value <= best.value {
             best.theta = theta;
             best.value = value;
@@ -714,6 +713,52 @@ mod tests {
         let s = solve(&families::grid(2, 3).unwrap());
         assert!((s.gap - 0.012).abs() < 0.001, "gap {}", s.gap);
         assert!(s.headings.iter().all(|&t| (0.0..PI).contains(&t)));
+    }
+
+    #[test]
+    fn the_dual_certifies_only_a_max_k_floor_point() {
+        // The rectangle's optimum is the best floor point (gap 0.012 > 0): certified by the dual.
+        let rect = solve(&families::grid(2, 3).unwrap());
+        assert!(rect.dual_certified && rect.gap > 1e-3);
+        // The triangle is wide: its optimum is an isotropic point, not the max-K point.
+        let tri = solve(&families::ring(3).unwrap());
+        assert!(!tri.dual_certified && tri.gap < 1e-9);
+        // Moving one heading of the rectangle's optimum off the floor loses the certificate.
+        let f = families::grid(2, 3).unwrap();
+        let floor = FloorProblem::new(&f.positions());
+        let dual = floor::dual_solution(&floor, &mut 0).unwrap();
+        let mut u: Vec<f64> = rect.headings.iter().map(|t| 2.0 * t).collect();
+        assert!(floor.certified_by(&u, dual.bound));
+        u[2] += 1e-3;
+        assert!(!floor.certified_by(&u, dual.bound));
+    }
+
+    #[test]
+    fn the_dual_bound_is_below_every_floor_point_found() {
+        // Weak duality: every floor point the SQP reaches from random starts has φ ≥ bound.
+        let pentomino = [[0.0, 0.0], [0.1, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, -0.1]];
+        let shapes = [
+            families::grid(2, 3),
+            families::grid(2, 5),
+            crate::Formation::from_centers("s", &pentomino),
+        ];
+        for f in shapes.map(Result::unwrap) {
+            let floor = FloorProblem::new(&f.positions());
+            let bound = floor::dual_solution(&floor, &mut 0).expect(&f.name).bound;
+            let mut rng = StdRng::seed_from_u64(5);
+            let mut reached = 0;
+            for _ in 0..20 {
+                let u0: Vec<f64> = (0..f.len())
+                    .map(|_| rng.random::<f64>() * 2.0 * PI)
+                    .collect();
+                let r = Sqp::default().minimize(&floor, &u0);
+                if r.violation < 1e-10 {
+                    reached += 1;
+                    assert!(r.phi >= bound, "{} < {bound}", r.phi);
+                }
+            }
+            assert!(reached >= 5, "{reached} of 20 starts reached the floor");
+        }
     }
 
     #[test]
