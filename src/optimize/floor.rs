@@ -532,4 +532,59 @@ mod tests {
         assert_eq!(dual_candidate(&p, &mut it), None);
         assert!(it > 0);
     }
+
+    #[test]
+    fn the_dual_bound_is_weak_duality_less_its_rounding_allowance() {
+        let grid = families::grid(2, 3).unwrap().positions();
+        let shifted: Vec<[f64; 2]> = grid.iter().map(|p| [p[0] + 0.03, p[1] - 0.02]).collect();
+        for pos in [grid, shifted] {
+            let p = FloorProblem::new(&pos);
+            let optimum = p.values(&dual_candidate(&p, &mut 0).unwrap()).0;
+            let n = pos.len();
+            let (px, py) = (
+                pos.iter().map(|r| r[0]).sum::<f64>(),
+                pos.iter().map(|r| r[1]).sum::<f64>(),
+            );
+            for y in [[0.01, -0.02, 0.3, 0.9], [-0.05, 0.04, -0.2, 0.6], [0.0; 4]] {
+                let b = p.dual_bound(&y);
+                // −Σ|a_i + α + β p̄_i| − Re(β Σp), with Re(β Σp) = y₂ Σx − y₃ Σy.
+                let g: f64 = (0..n).map(|i| p.dual_g(i, &y).abs()).sum();
+                let magnitude = g + (y[2] * px).abs() + (y[3] * py).abs();
+                let allowance = 4.0 * (n + 4) as f64 * f64::EPSILON * magnitude;
+                let want = -g - (y[2] * px - y[3] * py) - allowance;
+                assert!(
+                    (b - want).abs() <= 2.0 * f64::EPSILON * b.abs(),
+                    "{b} vs {want}"
+                );
+                assert!(b <= optimum, "weak duality: {b} > {optimum}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_floor_point_at_the_dual_bound_is_certified_and_nothing_else_is() {
+        let pos = families::grid(2, 3).unwrap().positions();
+        let p = FloorProblem::new(&pos);
+        let d = dual_solution(&p, &mut 0).unwrap();
+        let phi = p.values(&d.u).0;
+        assert!(
+            d.bound <= phi && phi - d.bound < 1e-12,
+            "gap {}",
+            phi - d.bound
+        );
+        // The tolerance is 1e-9·(Σ|p|² + n).
+        let tol = 1e-9 * (pos.iter().map(|r| r[0] * r[0] + r[1] * r[1]).sum::<f64>() + 6.0);
+        assert!(p.certified_by(&d.u, d.bound));
+        assert!(p.certified_by(&d.u, d.bound - 0.5 * tol));
+        assert!(!p.certified_by(&d.u, d.bound - 2.0 * tol));
+        // Whatever mode the problem was built in.
+        assert!(p.feasibility(&d.u).certified_by(&d.u, d.bound));
+        // The unconstrained minimum w_i = −ā_i/|a_i| lies below the bound but off the floor.
+        let free: Vec<f64> = pos
+            .iter()
+            .map(|r| (-2.0 * r[0] * r[1]).atan2(r[1] * r[1] - r[0] * r[0]))
+            .collect();
+        assert!(p.values(&free).0 < d.bound);
+        assert!(!p.certified_by(&free, d.bound));
+    }
 }
