@@ -14,6 +14,10 @@ const EPS: f64 = f64::EPSILON;
 /// Smallest angle step (radians) of the search over the top-pair density matrix.
 const MIN_PHASE_STEP: f64 = 1e-4;
 
+/// The level test runs only on boxes whose bound is within this fraction of the target
+/// (relative): farther boxes almost never close by it, and it costs as much as the other bounds.
+const LEVEL_GATE: f64 = 1e-8;
+
 /// Most evaluations of the box bound spent choosing the density matrix on one box.
 const MAX_DENSITY_EVALUATIONS: usize = 16;
 
@@ -101,7 +105,7 @@ impl Bounder {
     }
 
     /// The bound on the box [lo, hi] (radians) with Ĝ at its centre `gram`; at least `target`
-    /// when the level test proves f ≥ target on the box.
+    /// when the level test (tried on boxes within [`LEVEL_GATE`] of `target`) proves f ≥ target.
     pub(crate) fn bound(
         &self,
         lo: &[f64],
@@ -139,7 +143,8 @@ impl Bounder {
                 .unwrap_or(split);
         }
         let mut bound = self.global.max(simple).max(best);
-        if bound < target && self.level_test(&c, centre, lo, hi, &rho_b, target) {
+        let near = target - bound <= LEVEL_GATE * target.abs();
+        if bound < target && near && self.level_test(&c, centre, lo, hi, &rho_b, target) {
             bound = target;
         }
         BoxResult { bound, split }
