@@ -220,3 +220,34 @@ fn a_small_sigma_weight_moves_the_optimum_off_the_energy_floor() {
     assert!(light.evaluation.cond <= paper.evaluation.cond + 1e-9);
     assert!(light.objective <= obj.value(&paper.headings) + 1e-9);
 }
+
+#[test]
+fn symmetric_formations_reduced_at_the_root_are_never_beaten_anywhere_in_the_cube() {
+    // The flower (D6 fixes its centre module) and a mirror-symmetric T: the certificate searches
+    // a fundamental arc of one heading, but its bound must hold for every heading vector.
+    let mut centers = vec![[0.0, 0.0]];
+    centers.extend((0..6).map(|k| axial_to_xy([1, 0, -1, -1, 0, 1][k], [0, 1, 1, 0, -1, -1][k])));
+    let flower = Formation::from_centers("flower", &centers).unwrap();
+    let tee = Formation::from_centers("t", &[[0.0, 0.0], [0.1, 0.0], [0.2, 0.0], [0.1, 0.1]])
+        .unwrap();
+    let mut rng = StdRng::seed_from_u64(7);
+    for f in [&flower, &tee] {
+        let obj = objective_of(f);
+        let s = optimize(&obj, &OptimizeSettings::default());
+        let c = certify(&obj, s.objective, &settings(4_000)).certificate;
+        assert!(c.lower_bound <= s.objective && c.lower_bound >= obj.lower_bound() - 1e-12);
+        for j in 0..20_000 {
+            let theta: Vec<f64> = (0..obj.len())
+                .map(|i| {
+                    if j % 2 == 0 {
+                        rng.random::<f64>() * PI
+                    } else {
+                        s.headings[i] + 0.05 * (rng.random::<f64>() - 0.5)
+                    }
+                })
+                .collect();
+            let v = obj.evaluate_svd(&theta).objective;
+            assert!(v >= c.lower_bound, "{}: f {v} < {c:?}", f.name);
+        }
+    }
+}

@@ -44,6 +44,7 @@
 mod bound;
 mod level;
 mod node;
+mod symmetry;
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -220,7 +221,6 @@ pub fn certify(
     settings: &CertifySettings,
 ) -> CertifyOutcome {
     let start = Instant::now();
-    let n = objective.len();
     let tol = settings.tolerance.max(0.0);
     let mut s = Search {
         objective,
@@ -237,7 +237,8 @@ pub fn certify(
     };
     let mut heap = BinaryHeap::new();
     let t0 = target(&s);
-    if let Some(root) = s.visit(vec![0.0; n], vec![PI; n], f64::NEG_INFINITY, t0) {
+    let (lo, hi, allowance) = root(objective, &s.bounder, incumbent);
+    if let Some(root) = s.visit(lo, hi, f64::NEG_INFINITY, t0) {
         heap.push(root);
     }
     let mut nodes = 0u64;
@@ -260,14 +261,29 @@ pub fn certify(
         }
     }
     let open_min = heap.peek().map_or(f64::INFINITY, |b| b.bound);
-    let lower = open_min
-        .min(s.closed_min)
-        .min(incumbent)
-        .max(s.bounder.global.min(incumbent));
+    let searched = open_min.min(s.closed_min).min(incumbent);
+    let searched = searched - allowance - 4.0 * f64::EPSILON * searched.abs();
+    let lower = searched.max(s.bounder.global.min(incumbent));
     CertifyOutcome {
         certificate: Certificate::new(incumbent, lower, tol, nodes, start),
         better: s.best,
     }
+}
+
+/// The root box [0, π]ⁿ, reduced by the positions' symmetry where one fixes a module (see
+/// `symmetry.rs`), and the allowance to subtract from its bound for the positions' rounding.
+fn root(objective: &Objective, bounder: &Bounder, incumbent: f64) -> (Vec<f64>, Vec<f64>, f64) {
+    let n = objective.len();
+    let (mut lo, mut hi) = (vec![0.0; n], vec![PI; n]);
+    let budget = incumbent - bounder.c * bounder.half_n;
+    if let Some(r) = symmetry::reduce(&objective.positions()) {
+        if let Some(a) = symmetry::allowance(r.mismatch, bounder.c, n, budget) {
+            lo[r.module] = r.lo;
+            hi[r.module] = r.hi;
+            return (lo, hi, a);
+        }
+    }
+    (lo, hi, 0.0)
 }
 
 impl Certificate {
