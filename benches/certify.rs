@@ -1,11 +1,13 @@
 //! Figures of the branch-and-bound certificate (`optimize --certify`), printed as a table: status,
-//! certified gap, boxes and time for every shipped formation, and the share of free polyhexes and
+//! certified gap, boxes and time for the shipped formations, and the share of free polyhexes and
 //! polyominoes proven per n. Not criterion: each row is one deterministic run (the node counts are
 //! exact, the times are wall clock on one thread).
 //!
-//! `cargo bench --bench certify` (all rows); `-- --quick` stops at polyhexes n ≤ 5 and
-//! polyominoes n ≤ 5. Set `CERTIFY_NODES` to change the node limit (default 20,000 per shape in
-//! the families, the library default for the shipped formations).
+//! `cargo bench --bench certify` prints a small default set: the shipped formations of at most 7
+//! modules and the families up to n = 5 (about a minute). `CERTIFY_FULL=1` prints the full tables:
+//! every shipped formation, polyhexes n ≤ 8 and polyominoes n ≤ 7, where `CERTIFY_SAMPLE=k` (default
+//! 1: every shape) keeps only every k-th shape of n ≥ 7 (a deterministic sample). `CERTIFY_NODES`
+//! changes the node limit (default: the library's 200,000 boxes per formation).
 
 use std::time::Instant;
 
@@ -26,7 +28,7 @@ fn certified(f: &Formation, nodes: u64) -> (CertificateStatus, f64, u64, f64) {
     (c.status, c.gap, c.nodes, start.elapsed().as_secs_f64())
 }
 
-fn shipped(nodes: u64) {
+fn shipped(nodes: u64, max_n: usize) {
     println!("| shipped formation | n | status | certified gap | boxes | time (s) |");
     println!("|---|---|---|---|---|---|");
     let mut paths: Vec<_> = std::fs::read_dir("formations")
@@ -41,6 +43,9 @@ fn shipped(nodes: u64) {
         let name = name.unwrap_or_default();
         let f = Formation::from_json_str(&text, &p.display().to_string(), &name)
             .expect("shipped formations are valid");
+        if f.len() > max_n {
+            continue;
+        }
         let (status, gap, boxes, t) = certified(&f, nodes);
         println!(
             "| {name} | {} | {} | {gap:.2e} | {boxes} | {t:.2} |",
@@ -50,13 +55,22 @@ fn shipped(nodes: u64) {
     }
 }
 
-fn family(lattice: Lattice, label: &str, ns: std::ops::RangeInclusive<usize>, nodes: u64) {
-    println!("| {label} n | shapes | proven | time (s) |");
-    println!("|---|---|---|---|");
+/// One family's table; for n ≥ 7 only every `sample`-th shape (from the first) is certified.
+fn family(
+    lattice: Lattice,
+    label: &str,
+    ns: std::ops::RangeInclusive<usize>,
+    nodes: u64,
+    sample: usize,
+) {
+    println!("| {label} n | shapes | certified | proven | time (s) |");
+    println!("|---|---|---|---|---|");
     for n in ns {
         let start = Instant::now();
         let shapes = free_shapes(lattice, n);
-        let proven = shapes
+        let step = if n >= 7 { sample.max(1) } else { 1 };
+        let chosen: Vec<_> = shapes.iter().step_by(step).collect();
+        let proven = chosen
             .iter()
             .filter(|cells| {
                 let f = Formation::from_centers("shape", &centers(lattice, cells, 0.1))
@@ -65,18 +79,21 @@ fn family(lattice: Lattice, label: &str, ns: std::ops::RangeInclusive<usize>, no
             })
             .count();
         let t = start.elapsed().as_secs_f64();
-        println!("| {n} | {} | {proven} | {t:.1} |", shapes.len());
+        println!(
+            "| {n} | {} | {} | {proven} | {t:.1} |",
+            shapes.len(),
+            chosen.len()
+        );
     }
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
-    let env_nodes = std::env::var("CERTIFY_NODES")
-        .ok()
-        .and_then(|v| v.parse().ok());
-    shipped(env_nodes.unwrap_or(DEFAULT_NODE_LIMIT));
-    let nodes = env_nodes.unwrap_or(20_000);
-    let top = if quick { 5 } else { 8 };
-    family(Lattice::Triangular, "polyhex", 3..=top, nodes);
-    family(Lattice::Square, "polyomino", 3..=top.min(7), nodes);
+    let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
+    let full = var("CERTIFY_FULL").is_some_and(|v| v != 0);
+    let nodes = var("CERTIFY_NODES").unwrap_or(DEFAULT_NODE_LIMIT);
+    let sample = var("CERTIFY_SAMPLE").unwrap_or(1) as usize;
+    let (max_shipped, top) = if full { (usize::MAX, 8) } else { (7, 5) };
+    shipped(nodes, max_shipped);
+    family(Lattice::Triangular, "polyhex", 3..=top, nodes, sample);
+    family(Lattice::Square, "polyomino", 3..=top.min(7), nodes, sample);
 }

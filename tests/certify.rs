@@ -228,8 +228,8 @@ fn symmetric_formations_reduced_at_the_root_are_never_beaten_anywhere_in_the_cub
     let mut centers = vec![[0.0, 0.0]];
     centers.extend((0..6).map(|k| axial_to_xy([1, 0, -1, -1, 0, 1][k], [0, 1, 1, 0, -1, -1][k])));
     let flower = Formation::from_centers("flower", &centers).unwrap();
-    let tee = Formation::from_centers("t", &[[0.0, 0.0], [0.1, 0.0], [0.2, 0.0], [0.1, 0.1]])
-        .unwrap();
+    let tee =
+        Formation::from_centers("t", &[[0.0, 0.0], [0.1, 0.0], [0.2, 0.0], [0.1, 0.1]]).unwrap();
     let mut rng = StdRng::seed_from_u64(7);
     for f in [&flower, &tee] {
         let obj = objective_of(f);

@@ -230,14 +230,18 @@ pub fn certify(
         closed_min: f64::INFINITY,
         seq: 0,
     };
+    let (lo, hi, allowance) = root(objective, &s.bounder, incumbent);
+    // With a reduced root the final bound loses the allowance and a rounding: boxes close above
+    // the target by that much, so a proof still reaches it.
+    let pad = allowance.map_or(0.0, |a| a + 8.0 * f64::EPSILON * incumbent.abs());
     let target = |s: &Search| {
         s.incumbent
             .min(s.best.as_ref().map_or(f64::INFINITY, |b| b.1))
             * (1.0 - tol)
+            + pad
     };
     let mut heap = BinaryHeap::new();
     let t0 = target(&s);
-    let (lo, hi, allowance) = root(objective, &s.bounder, incumbent);
     if let Some(root) = s.visit(lo, hi, f64::NEG_INFINITY, t0) {
         heap.push(root);
     }
@@ -261,8 +265,10 @@ pub fn certify(
         }
     }
     let open_min = heap.peek().map_or(f64::INFINITY, |b| b.bound);
-    let searched = open_min.min(s.closed_min).min(incumbent);
-    let searched = searched - allowance - 4.0 * f64::EPSILON * searched.abs();
+    let mut searched = open_min.min(s.closed_min).min(incumbent);
+    if let Some(a) = allowance {
+        searched -= a + 4.0 * f64::EPSILON * searched.abs();
+    }
     let lower = searched.max(s.bounder.global.min(incumbent));
     CertifyOutcome {
         certificate: Certificate::new(incumbent, lower, tol, nodes, start),
@@ -271,8 +277,12 @@ pub fn certify(
 }
 
 /// The root box [0, π]ⁿ, reduced by the positions' symmetry where one fixes a module (see
-/// `symmetry.rs`), and the allowance to subtract from its bound for the positions' rounding.
-fn root(objective: &Objective, bounder: &Bounder, incumbent: f64) -> (Vec<f64>, Vec<f64>, f64) {
+/// `symmetry.rs`), and then the allowance to subtract from its bound for the positions' rounding.
+fn root(
+    objective: &Objective,
+    bounder: &Bounder,
+    incumbent: f64,
+) -> (Vec<f64>, Vec<f64>, Option<f64>) {
     let n = objective.len();
     let (mut lo, mut hi) = (vec![0.0; n], vec![PI; n]);
     let budget = incumbent - bounder.c * bounder.half_n;
@@ -280,10 +290,10 @@ fn root(objective: &Objective, bounder: &Bounder, incumbent: f64) -> (Vec<f64>, 
         if let Some(a) = symmetry::allowance(r.mismatch, bounder.c, n, budget) {
             lo[r.module] = r.lo;
             hi[r.module] = r.hi;
-            return (lo, hi, a);
+            return (lo, hi, Some(a));
         }
     }
-    (lo, hi, 0.0)
+    (lo, hi, None)
 }
 
 impl Certificate {

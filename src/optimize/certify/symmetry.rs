@@ -120,8 +120,7 @@ fn symmetries(positions: &[[f64; 2]], tol: f64) -> Vec<(Isometry, Vec<usize>, f6
 /// Whether the set with the identity is a group (closed under composition).
 fn closed(set: &[Isometry]) -> bool {
     let has = |g: Isometry| g == Isometry::Rotation(0) || set.contains(&g);
-    set.iter()
-        .all(|&a| set.iter().all(|&b| has(a.compose(b))))
+    set.iter().all(|&a| set.iter().all(|&b| has(a.compose(b))))
 }
 
 /// The fundamental arc of θ_j under the symmetries fixing module j: (lo, hi) radians. A rotation
@@ -146,7 +145,10 @@ fn arc(fixing: &[Isometry]) -> (f64, f64) {
 
 /// The best reduction of the root for these positions (metres), if any symmetry fixes a module.
 pub(crate) fn reduce(positions: &[[f64; 2]]) -> Option<Reduction> {
-    let radius = positions.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
+    let radius = positions
+        .iter()
+        .map(|p| p[0].hypot(p[1]))
+        .fold(0.0, f64::max);
     if !(radius.is_finite() && radius > 0.0) {
         return None;
     }
@@ -154,11 +156,7 @@ pub(crate) fn reduce(positions: &[[f64; 2]]) -> Option<Reduction> {
     let delta = syms.iter().map(|s| s.2).fold(0.0, f64::max) + 8.0 * EPS * radius;
     let mut best: Option<Reduction> = None;
     for j in 0..positions.len() {
-        let fixing: Vec<Isometry> = syms
-            .iter()
-            .filter(|s| s.1[j] == j)
-            .map(|s| s.0)
-            .collect();
+        let fixing: Vec<Isometry> = syms.iter().filter(|s| s.1[j] == j).map(|s| s.0).collect();
         if !closed(&fixing) {
             continue;
         }
