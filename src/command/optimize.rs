@@ -12,8 +12,25 @@ use crate::optimize::{self, OptimizeSettings, Solution, SolverChoice, DEFAULT_SE
 use crate::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
 use crate::{plot, report, Objective};
 
+/// Most random starts `optimize` and `sweep` accept.
+pub const MAX_STARTS: usize = 100_000;
+
+/// Checks a number of random starts: 1 ..= [`MAX_STARTS`].
+pub fn check_starts(starts: usize) -> Result<(), CommandError> {
+    if (1..=MAX_STARTS).contains(&starts) {
+        Ok(())
+    } else {
+        Err(bad(format!(
+            "--starts: {starts} is out of range (1 to {MAX_STARTS})"
+        )))
+    }
+}
+
 /// Default number of random starts of `optimize`.
 pub const DEFAULT_STARTS: usize = 8;
+
+/// Headings the human summary lists (a larger formation's are all in the result file).
+pub const SUMMARY_HEADINGS: usize = 24;
 /// Default node name of the ROS 2 parameter file.
 pub const DEFAULT_ROS_NODE: &str = "omniform_structure";
 
@@ -137,6 +154,7 @@ pub fn run_on(
     formation: &Formation,
 ) -> Result<OptimizeReport, CommandError> {
     let plot = req.plot.as_deref().map(FigureName::parse).transpose()?;
+    check_starts(req.starts)?;
     let settings = OptimizeSettings {
         solver: req.solver,
         starts: req.starts,
@@ -166,6 +184,7 @@ pub fn run_on(
                 &formation.positions(),
                 &solution.headings,
                 formation.wheel_radius,
+                formation.module_diameter,
                 level,
                 plot.is_some(),
             )
@@ -218,12 +237,16 @@ impl OptimizeReport {
     /// The human summary (stderr): the optimum, then the energy check's lines.
     pub fn summary(&self) -> String {
         let (s, e) = (&self.solution, &self.solution.evaluation);
-        let degs: Vec<String> = s
+        let mut degs: Vec<String> = s
             .headings
             .iter()
+            .take(SUMMARY_HEADINGS)
             .map(|t| format!("{:.2}", t.to_degrees()))
             .collect();
-        let certified = if s.gap <= 1e-9 {
+        if s.headings.len() > SUMMARY_HEADINGS {
+            degs.push(format!("… {} in all, in the result", s.headings.len()));
+        }
+        let certified = if s.gap <= 1e-9 * s.objective.abs().max(1.0) {
             " (certified global optimum)"
         } else if s.dual_certified {
             " (dual-certified on the floor)"
@@ -309,6 +332,23 @@ mod tests {
 
     fn triangle() -> PathBuf {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("formations/triangle.json")
+    }
+
+    #[test]
+    fn starts_out_of_range_are_bad_input() {
+        assert!(check_starts(1).is_ok() && check_starts(MAX_STARTS).is_ok());
+        for bad_starts in [0, MAX_STARTS + 1, usize::MAX] {
+            let req = OptimizeRequest {
+                starts: bad_starts,
+                ..OptimizeRequest::default()
+            };
+            let f = crate::formation::families::ring(3).unwrap();
+            let Err(e) = run_on(&req, &f) else {
+                panic!("{bad_starts} starts accepted");
+            };
+            let e = e.to_string();
+            assert!(e.contains("--starts") && e.contains("out of range"), "{e}");
+        }
     }
 
     #[test]
