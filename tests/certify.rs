@@ -106,24 +106,35 @@ fn dense_sampling_of_random_formations_never_goes_below_the_certified_bound() {
         let c = out.certificate;
         assert!(c.lower_bound >= obj.lower_bound() - 1e-12, "{c:?}");
         assert!(c.lower_bound <= s.objective, "{c:?} {}", s.objective);
-        let n = obj.len();
-        for j in 0..20_000 {
-            // Half uniform, half within 0.05 rad of the optimum (where the bound is tightest).
-            let theta: Vec<f64> = (0..n)
-                .map(|i| {
-                    if j % 2 == 0 {
-                        rng.random::<f64>() * PI
-                    } else {
-                        s.headings[i] + 0.05 * (rng.random::<f64>() - 0.5)
-                    }
-                })
-                .collect();
-            let v = obj.evaluate_svd(&theta).objective;
-            assert!(
-                v >= c.lower_bound,
-                "shape {k}: f {v} < bound {c:?} at {theta:?}"
-            );
-        }
+        assert_sampling_stays_above(&obj, &s.headings, &c, &mut rng, &format!("shape {k}"));
+    }
+}
+
+/// 20,000 samples of f, half uniform over [0, π)ⁿ, half within 0.05 rad of `optimum` (where the
+/// bound is tightest), are all at least the certified bound.
+fn assert_sampling_stays_above(
+    obj: &Objective,
+    optimum: &[f64],
+    c: &omniform::optimize::certify::Certificate,
+    rng: &mut StdRng,
+    label: &str,
+) {
+    for j in 0..20_000 {
+        let theta: Vec<f64> = optimum
+            .iter()
+            .map(|&t| {
+                if j % 2 == 0 {
+                    rng.random::<f64>() * PI
+                } else {
+                    t + 0.05 * (rng.random::<f64>() - 0.5)
+                }
+            })
+            .collect();
+        let v = obj.evaluate_svd(&theta).objective;
+        assert!(
+            v >= c.lower_bound,
+            "{label}: f {v} < bound {c:?} at {theta:?}"
+        );
     }
 }
 
@@ -236,18 +247,6 @@ fn symmetric_formations_reduced_at_the_root_are_never_beaten_anywhere_in_the_cub
         let s = optimize(&obj, &OptimizeSettings::default());
         let c = certify(&obj, s.objective, &settings(4_000)).certificate;
         assert!(c.lower_bound <= s.objective && c.lower_bound >= obj.lower_bound() - 1e-12);
-        for j in 0..20_000 {
-            let theta: Vec<f64> = (0..obj.len())
-                .map(|i| {
-                    if j % 2 == 0 {
-                        rng.random::<f64>() * PI
-                    } else {
-                        s.headings[i] + 0.05 * (rng.random::<f64>() - 0.5)
-                    }
-                })
-                .collect();
-            let v = obj.evaluate_svd(&theta).objective;
-            assert!(v >= c.lower_bound, "{}: f {v} < {c:?}", f.name);
-        }
+        assert_sampling_stays_above(&obj, &s.headings, &c, &mut rng, &f.name);
     }
 }
