@@ -130,10 +130,14 @@ impl Bounder {
                 .0
         };
         let start = self.stationary_density(&c, centre);
-        let (r, phi, best) = search_density(start, eval);
+        let (r, phi, best) = if self.global.max(simple) >= target {
+            (1.0, 0.0, f64::NEG_INFINITY)
+        } else {
+            search_density(start, eval, target)
+        };
         let mut per_module = vec![0.0; lo.len()];
         let mut split = widest(lo, hi);
-        if best.is_finite() {
+        if best.is_finite() && best < target {
             let (terms, rho_a) = top_density(&c, r, phi);
             let a0 = c.value(&terms);
             let pm = Some(per_module.as_mut_slice());
@@ -295,8 +299,9 @@ fn widest(lo: &[f64], hi: &[f64]) -> usize {
     best
 }
 
-/// Maximizes `eval(r, φ)` over r ∈ [0, 1], φ ∈ ℝ: a few fixed starts, then a compass search.
-fn search_density(start: (f64, f64), eval: impl Fn(f64, f64) -> f64) -> (f64, f64, f64) {
+/// Maximizes `eval(r, φ)` over r ∈ [0, 1], φ ∈ ℝ: a few fixed starts, then a compass search;
+/// stops as soon as a value reaches `stop` (the box closes: a larger bound would not matter).
+fn search_density(start: (f64, f64), eval: impl Fn(f64, f64) -> f64, stop: f64) -> (f64, f64, f64) {
     use std::f64::consts::FRAC_PI_4;
     let mut best = (start.0, start.1, eval(start.0, start.1));
     let mut count = 1;
@@ -306,6 +311,9 @@ fn search_density(start: (f64, f64), eval: impl Fn(f64, f64) -> f64) -> (f64, f6
         (1.0, 2.0 * FRAC_PI_4),
         (1.0, -2.0 * FRAC_PI_4),
     ] {
+        if best.2 >= stop {
+            return best;
+        }
         let v = eval(r, phi);
         count += 1;
         if v > best.2 {
@@ -313,7 +321,7 @@ fn search_density(start: (f64, f64), eval: impl Fn(f64, f64) -> f64) -> (f64, f6
         }
     }
     let (mut dr, mut dphi) = (0.0625, 0.125);
-    while dphi >= MIN_PHASE_STEP && count < MAX_DENSITY_EVALUATIONS {
+    while dphi >= MIN_PHASE_STEP && count < MAX_DENSITY_EVALUATIONS && best.2 < stop {
         let mut improved = false;
         for (sr, sp) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
             let r = (best.0 + sr * dr).clamp(0.0, 1.0);
