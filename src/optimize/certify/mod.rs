@@ -28,7 +28,11 @@
 //!    bound maximizes over those mixtures (a 2-parameter compass search: any choice is valid,
 //!    the search only tightens it). The linearization point (a₀, b₀) is the box centre's.
 //! 3. The box bound is the largest of LB, the simple and the joint bound, and of the parent box's
-//!    bound (a bound on a box holds on every sub-box).
+//!    bound (a bound on a box holds on every sub-box). The level test (`level.rs`) runs only on
+//!    boxes within 1e-8 of the target, and the density search stops once the box closes.
+//! 4. Where a rotation or reflection maps the positions onto themselves and fixes a module, the
+//!    root box restricts that module's heading to a fundamental arc (`symmetry.rs`, with the
+//!    proof and the allowance subtracted for the positions' rounding).
 //!
 //! Floating point: the forms are kept as their terms (γ_k, v_k) with the normalizations rounded
 //! the safe way, so they are exactly valid ρ; every sum subtracts an explicit allowance for its
