@@ -19,7 +19,7 @@
 //! ## Floating-point positions
 //!
 //! The stored positions are symmetric only to rounding: g·p_i = p_σ(i) + e_i with |e_i| ≤ δ
-//! (δ measured, plus 8ε·max|p| for the rounding of g·p). Then f at θ equals f of the positions
+//! (δ measured, plus 16ε·max|p| for the rounding of g·p). Then f at θ equals f of the positions
 //! p + e at θ', and Ĝ changes by at most ε_G = Σ_i |e_i|(2√(1 + |p_i|²) + |e_i|) in spectral norm
 //! (only the third entry of each unit row moves, by ≤ |e_i|), so λ̂₁ and λ̂₃ move by ≤ ε_G
 //! (Weyl). The certificate subtracts the resulting change of f (`allowance`), ~1e-12 here.
@@ -153,7 +153,7 @@ pub(crate) fn reduce(positions: &[[f64; 2]]) -> Option<Reduction> {
         return None;
     }
     let syms = symmetries(positions, MATCH_TOLERANCE * radius);
-    let delta = syms.iter().map(|s| s.2).fold(0.0, f64::max) + 8.0 * EPS * radius;
+    let delta = syms.iter().map(|s| s.2).fold(0.0, f64::max) + 16.0 * EPS * radius;
     let mut best: Option<Reduction> = None;
     for j in 0..positions.len() {
         let fixing: Vec<Isometry> = syms.iter().filter(|s| s.1[j] == j).map(|s| s.0).collect();
