@@ -192,6 +192,14 @@ struct Search<'a> {
 }
 
 impl Search<'_> {
+    /// The level a box must reach to close: the best value known times (1 − tol), plus `pad`.
+    fn target(&self, tol: f64, pad: f64) -> f64 {
+        self.incumbent
+            .min(self.best.as_ref().map_or(f64::INFINITY, |b| b.1))
+            * (1.0 - tol)
+            + pad
+    }
+
     /// Bounds the box (at least `parent`), tries its centre, and returns it if still open.
     fn visit(&mut self, lo: Vec<f64>, hi: Vec<f64>, parent: f64, target: f64) -> Option<OpenBox> {
         let centre: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
@@ -234,21 +242,12 @@ pub fn certify(
         closed_min: f64::INFINITY,
         seq: 0,
     };
-    let (lo, hi, allowance) = root(objective, &s.bounder, incumbent);
+    let mut heap = BinaryHeap::new();
+    let allowance = seed(&mut s, &mut heap, tol);
     // With a reduced root the final bound loses the allowance and a rounding: boxes close above
     // the target by that much, so a proof still reaches it.
     let pad = allowance.map_or(0.0, |a| a + 8.0 * f64::EPSILON * incumbent.abs());
-    let target = |s: &Search| {
-        s.incumbent
-            .min(s.best.as_ref().map_or(f64::INFINITY, |b| b.1))
-            * (1.0 - tol)
-            + pad
-    };
-    let mut heap = BinaryHeap::new();
-    let t0 = target(&s);
-    if let Some(root) = s.visit(lo, hi, f64::NEG_INFINITY, t0) {
-        heap.push(root);
-    }
+    let target = |s: &Search| s.target(tol, pad);
     let mut nodes = 0u64;
     while let Some(b) = heap.peek() {
         let t = target(&s);
@@ -280,24 +279,38 @@ pub fn certify(
     }
 }
 
-/// The root box [0, π]ⁿ, reduced by the positions' symmetry where one fixes a module (see
-/// `symmetry.rs`), and then the allowance to subtract from its bound for the positions' rounding.
-fn root(
-    objective: &Objective,
-    bounder: &Bounder,
-    incumbent: f64,
-) -> (Vec<f64>, Vec<f64>, Option<f64>) {
-    let n = objective.len();
+/// Above this many modules the root is not reduced (the symmetry search is O(n²), and such
+/// formations are only ever proven by the root's bound).
+const MAX_SYMMETRY_MODULES: usize = 1024;
+
+/// Bounds the root [0, π]ⁿ; when it stays open and a symmetry of the positions fixes a module,
+/// pushes the reduced root instead (`symmetry.rs`) and returns the allowance to subtract from
+/// its bound for the positions' rounding.
+fn seed(s: &mut Search, heap: &mut BinaryHeap<OpenBox>, tol: f64) -> Option<f64> {
+    let n = s.objective.len();
+    let full = s.visit(
+        vec![0.0; n],
+        vec![PI; n],
+        f64::NEG_INFINITY,
+        s.target(tol, 0.0),
+    )?;
+    let budget = s.incumbent - s.bounder.c * s.bounder.half_n;
+    let reduced = (n <= MAX_SYMMETRY_MODULES)
+        .then(|| symmetry::reduce(&s.objective.positions()))
+        .flatten()
+        .and_then(|r| symmetry::allowance(r.mismatch, s.bounder.c, n, budget).map(|a| (r, a)));
+    let Some((r, a)) = reduced else {
+        heap.push(full);
+        return None;
+    };
     let (mut lo, mut hi) = (vec![0.0; n], vec![PI; n]);
-    let budget = incumbent - bounder.c * bounder.half_n;
-    if let Some(r) = symmetry::reduce(&objective.positions()) {
-        if let Some(a) = symmetry::allowance(r.mismatch, bounder.c, n, budget) {
-            lo[r.module] = r.lo;
-            hi[r.module] = r.hi;
-            return (lo, hi, Some(a));
-        }
+    lo[r.module] = r.lo;
+    hi[r.module] = r.hi;
+    let t = s.target(tol, a + 8.0 * f64::EPSILON * s.incumbent.abs());
+    if let Some(root) = s.visit(lo, hi, full.bound, t) {
+        heap.push(root);
     }
-    (lo, hi, None)
+    Some(a)
 }
 
 impl Certificate {
