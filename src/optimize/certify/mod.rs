@@ -28,7 +28,11 @@
 //!    bound maximizes over those mixtures (a 2-parameter compass search: any choice is valid,
 //!    the search only tightens it). The linearization point (a₀, b₀) is the box centre's.
 //! 3. The box bound is the largest of LB, the simple and the joint bound, and of the parent box's
-//!    bound (a bound on a box holds on every sub-box).
+//!    bound (a bound on a box holds on every sub-box). The level test (`level.rs`) runs only on
+//!    boxes within 1e-8 of the target, and the density search stops once the box closes.
+//! 4. Where a rotation or reflection maps the positions onto themselves and fixes a module, the
+//!    root box restricts that module's heading to a fundamental arc (`symmetry.rs`, with the
+//!    proof and the allowance subtracted for the positions' rounding).
 //!
 //! Floating point: the forms are kept as their terms (γ_k, v_k) with the normalizations rounded
 //! the safe way, so they are exactly valid ρ; every sum subtracts an explicit allowance for its
@@ -44,6 +48,7 @@
 mod bound;
 mod level;
 mod node;
+mod symmetry;
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -187,6 +192,14 @@ struct Search<'a> {
 }
 
 impl Search<'_> {
+    /// The level a box must reach to close: the best value known times (1 − tol), plus `pad`.
+    fn target(&self, tol: f64, pad: f64) -> f64 {
+        self.incumbent
+            .min(self.best.as_ref().map_or(f64::INFINITY, |b| b.1))
+            * (1.0 - tol)
+            + pad
+    }
+
     /// Bounds the box (at least `parent`), tries its centre, and returns it if still open.
     fn visit(&mut self, lo: Vec<f64>, hi: Vec<f64>, parent: f64, target: f64) -> Option<OpenBox> {
         let centre: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
@@ -220,7 +233,6 @@ pub fn certify(
     settings: &CertifySettings,
 ) -> CertifyOutcome {
     let start = Instant::now();
-    let n = objective.len();
     let tol = settings.tolerance.max(0.0);
     let mut s = Search {
         objective,
@@ -230,16 +242,12 @@ pub fn certify(
         closed_min: f64::INFINITY,
         seq: 0,
     };
-    let target = |s: &Search| {
-        s.incumbent
-            .min(s.best.as_ref().map_or(f64::INFINITY, |b| b.1))
-            * (1.0 - tol)
-    };
     let mut heap = BinaryHeap::new();
-    let t0 = target(&s);
-    if let Some(root) = s.visit(vec![0.0; n], vec![PI; n], f64::NEG_INFINITY, t0) {
-        heap.push(root);
-    }
+    let allowance = seed(&mut s, &mut heap, tol);
+    // With a reduced root the final bound loses the allowance and a rounding: boxes close above
+    // the target by that much, so a proof still reaches it.
+    let pad = allowance.map_or(0.0, |a| a + 8.0 * f64::EPSILON * incumbent.abs());
+    let target = |s: &Search| s.target(tol, pad);
     let mut nodes = 0u64;
     while let Some(b) = heap.peek() {
         let t = target(&s);
@@ -260,14 +268,49 @@ pub fn certify(
         }
     }
     let open_min = heap.peek().map_or(f64::INFINITY, |b| b.bound);
-    let lower = open_min
-        .min(s.closed_min)
-        .min(incumbent)
-        .max(s.bounder.global.min(incumbent));
+    let mut searched = open_min.min(s.closed_min).min(incumbent);
+    if let Some(a) = allowance {
+        searched -= a + 4.0 * f64::EPSILON * searched.abs();
+    }
+    let lower = searched.max(s.bounder.global.min(incumbent));
     CertifyOutcome {
         certificate: Certificate::new(incumbent, lower, tol, nodes, start),
         better: s.best,
     }
+}
+
+/// Above this many modules the root is not reduced (the symmetry search is O(n²), and such
+/// formations are only ever proven by the root's bound).
+const MAX_SYMMETRY_MODULES: usize = 1024;
+
+/// Bounds the root [0, π]ⁿ; when it stays open and a symmetry of the positions fixes a module,
+/// pushes the reduced root instead (`symmetry.rs`) and returns the allowance to subtract from
+/// its bound for the positions' rounding.
+fn seed(s: &mut Search, heap: &mut BinaryHeap<OpenBox>, tol: f64) -> Option<f64> {
+    let n = s.objective.len();
+    let full = s.visit(
+        vec![0.0; n],
+        vec![PI; n],
+        f64::NEG_INFINITY,
+        s.target(tol, 0.0),
+    )?;
+    let budget = s.incumbent - s.bounder.c * s.bounder.half_n;
+    let reduced = (n <= MAX_SYMMETRY_MODULES)
+        .then(|| symmetry::reduce(&s.objective.positions()))
+        .flatten()
+        .and_then(|r| symmetry::allowance(r.mismatch, s.bounder.c, n, budget).map(|a| (r, a)));
+    let Some((r, a)) = reduced else {
+        heap.push(full);
+        return None;
+    };
+    let (mut lo, mut hi) = (vec![0.0; n], vec![PI; n]);
+    lo[r.module] = r.lo;
+    hi[r.module] = r.hi;
+    let t = s.target(tol, a + 8.0 * f64::EPSILON * s.incumbent.abs());
+    if let Some(root) = s.visit(lo, hi, full.bound, t) {
+        heap.push(root);
+    }
+    Some(a)
 }
 
 impl Certificate {
