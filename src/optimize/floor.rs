@@ -226,11 +226,17 @@ impl FloorProblem {
     /// Re Σ a_i w_i ≥ −Σ|a_i + α + β p̄_i| − Re(β Σp_i), minus an allowance for the rounding of
     /// the sum ((n + 4)·4ε times the sum of magnitudes).
     fn dual_bound(&self, y: &[f64; 4]) -> f64 {
-        let re_beta_p = y[2] * self.sum_p.re - y[3] * self.sum_p.im;
-        let sum: f64 = (0..self.pc.len()).map(|i| self.dual_g(i, y).abs()).sum();
+        let (sum, re_beta_p) = self.dual_terms(y);
         let magnitude = sum + (y[2] * self.sum_p.re).abs() + (y[3] * self.sum_p.im).abs();
         let allowance = 4.0 * (self.pc.len() + 4) as f64 * f64::EPSILON * magnitude;
         -sum - re_beta_p - allowance
+    }
+
+    /// (Σ|g_i|, Re(β Σp_i)) at y: their sum is the negated dual function (to be minimized).
+    fn dual_terms(&self, y: &[f64; 4]) -> (f64, f64) {
+        let re_beta_p = y[2] * self.sum_p.re - y[3] * self.sum_p.im;
+        let sum = (0..self.pc.len()).map(|i| self.dual_g(i, y).abs()).sum();
+        (sum, re_beta_p)
     }
 
     /// Whether u = 2θ is a floor point (every floor equation within 1e-9 of its scale) whose
@@ -259,8 +265,8 @@ pub fn dual_solution(problem: &FloorProblem, iterations: &mut u64) -> Option<Dua
     let mut y = [0.0137 * scale, 0.0071 * scale, 0.0, 0.0];
     // D(y) = Σ|g_i| + Re(βP), to be minimized (the negated dual function).
     let dual = |y: &[f64; 4]| -> f64 {
-        let re_beta_p = y[2] * problem.sum_p.re - y[3] * problem.sum_p.im;
-        re_beta_p + (0..n).map(|i| problem.dual_g(i, y).abs()).sum::<f64>()
+        let (sum, re_beta_p) = problem.dual_terms(y);
+        re_beta_p + sum
     };
     let mut value = dual(&y);
     for _ in 0..100 {

@@ -102,7 +102,7 @@ pub fn run(
     let base = level_settings(level, wheel_radius, trajectory.default_duration());
     let settings = SimSettings {
         record,
-        model: base.model.clone().with_module_diameter(module_diameter),
+        model: base.model.with_module_diameter(module_diameter),
         ..base
     };
     let structure = Structure::new(positions, headings, wheel_radius)?;
