@@ -18,11 +18,13 @@
 //! parser of `name:key=value` command-line specs. SI units throughout: metres, radians, seconds.
 //! [`command`] holds one request type and one run function per subcommand (what the command line
 //! and the Python package call) and [`io`] the all-or-nothing output sets they write through.
+//! [`export`] writes a structure as MJCF (MuJoCo) or URDF (ROS 2, Gazebo, Isaac Sim, PyBullet).
 //! The design notes are in docs/design.md.
 
 pub mod aggregate;
 pub mod command;
 pub mod control;
+pub mod export;
 pub mod formation;
 pub mod io;
 pub mod kinematics;

@@ -5,6 +5,7 @@
 mod aggregate;
 mod check;
 mod compare;
+mod export;
 mod optimize;
 mod plot;
 mod reproduce;
@@ -63,6 +64,7 @@ Examples:
   omniform plot rect.result.json --out rect.svg
   omniform simulate rect.result.json --trajectory figure8 --plot rect-fig8.png --csv rect-fig8.csv
   omniform compare rect.result.json --trajectory figure8 --plot compare.png
+  omniform export rect.result.json --format mjcf --out rect.xml
   omniform sweep polyhex:n=3..8 --out polyhex.csv --summary polyhex.summary.json
   omniform track-module --trajectory circle --radius 0.25 --plot case1.png
   omniform aggregate formations/hexagon-cage.json --object cylinder:radius=0.045 --trajectory figure8 --out run
@@ -109,6 +111,7 @@ enum Command {
     Sweep(sweep::Args),
     Simulate(simulate::Args),
     Compare(compare::Args),
+    Export(export::Args),
     Reproduce(reproduce::Args),
     TrackModule(track_module::Args),
     Aggregate(aggregate::Args),
@@ -151,6 +154,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(a) => sweep::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Export(a) => export::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::TrackModule(a) => track_module::run(a),
         Command::Aggregate(a) => aggregate::run(a),

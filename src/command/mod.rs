@@ -13,6 +13,7 @@
 pub mod aggregate;
 pub mod check;
 pub mod compare;
+pub mod export;
 pub mod optimize;
 pub mod plot;
 pub mod reproduce;

@@ -1,0 +1,353 @@
+//! MJCF for MuJoCo: a scene with a floor and the structure on a free joint.
+//!
+//! - `<option>`: timestep [`super::timestep`] (two physics steps per 500 Hz motor period), the
+//!   settings' gravity, implicit-fast integration (stable under the velocity servo's gain and the
+//!   motor's back-EMF damping) and elliptic friction cones (Coulomb's circle, not a pyramid).
+//! - Collision filter: rollers (contype 2) touch only the floor, module cylinders (contype 4) the
+//!   floor and anything a user adds with MuJoCo's default contype 1, never each other or their
+//!   own wheel; the floor accepts all three (conaffinity 7).
+//! - Contacts are stiff (solref 4 ms, twice the timestep pair) so a wheel sinks by a fraction of a
+//!   millimetre instead of the default's millimetres, which would shrink the rolling radius.
+//! - Wheel joint `ID_wheel`: hinge about the wheel frame's y (the axle a_i), with the rotor's
+//!   inertia reflected through the gearbox as its `armature`. Actuator `ID_wheel`: a `velocity`
+//!   servo (command: wheel speed, rad/s; torque limited to the stall torque) or, with
+//!   [`Actuator::Motor`], a `motor` whose command is the armature voltage (V, limited to the
+//!   supply): torque = (η G k_t / R_a)·U, with the back-EMF η G² k_t k_e / R_a plus the axle's
+//!   viscous friction as the joint's damping — the DC motor of the dynamic model, exactly.
+//! - Roller joints `ID_roller_K_joint`: passive hinges whose `frictionloss` is the rolling
+//!   resistance c_rr·N·r of a roller carrying the wheel's static load N.
+//! - Sensors `ID_wheel_speed`: the wheel joints' velocities, rad/s. `<custom>` numerics
+//!   `ID_heading` hold θ_i (rad) and `ID_position` hold (x_i, y_i) (m), so scripts read them back.
+
+use super::xml::{num, nums, Xml};
+use super::{roller_name, Actuator, StructureModel, MODULE_HEIGHT};
+
+/// Contact time constant of the wheels on the floor, s.
+const CONTACT_TIMECONST: f64 = 0.004;
+
+/// The MJCF text of `model`.
+pub fn render(model: &StructureModel) -> String {
+    let mut x = Xml::new();
+    header(&mut x, model);
+    x.open("mujoco", &[("model", model.name.clone())]);
+    x.empty(
+        "compiler",
+        &[("angle", "radian".into()), ("autolimits", "true".into())],
+    );
+    x.empty(
+        "option",
+        &[
+            ("timestep", num(model.timestep)),
+            ("gravity", nums(&[0.0, 0.0, -model.gravity])),
+            ("integrator", "implicitfast".into()),
+            ("cone", "elliptic".into()),
+        ],
+    );
+    custom(&mut x, model);
+    x.open("worldbody", &[]);
+    x.empty(
+        "light",
+        &[
+            ("pos", "0 0 3".into()),
+            ("dir", "0 0 -1".into()),
+            ("directional", "true".into()),
+        ],
+    );
+    x.empty(
+        "geom",
+        &[
+            ("name", "floor".into()),
+            ("type", "plane".into()),
+            ("size", "0 0 0.05".into()),
+            ("friction", friction(model.friction)),
+            ("solref", solref()),
+            ("contype", "1".into()),
+            ("conaffinity", "7".into()),
+            ("rgba", "0.85 0.85 0.85 1".into()),
+        ],
+    );
+    x.comment("The structure: its frame is the structure origin (the centroid unless the file gives one) on the floor, x along the formation's x.");
+    x.open(
+        "body",
+        &[("name", "chassis".into()), ("pos", "0 0 0".into())],
+    );
+    x.empty("freejoint", &[("name", "chassis".into())]);
+    x.empty(
+        "site",
+        &[("name", "chassis".into()), ("size", "0.005".into())],
+    );
+    for m in 0..model.modules.len() {
+        module(&mut x, model, m);
+    }
+    x.close("body");
+    x.close("worldbody");
+    actuators(&mut x, model);
+    x.open("sensor", &[]);
+    for m in &model.modules {
+        x.empty(
+            "jointvel",
+            &[
+                ("name", format!("{}_wheel_speed", m.id)),
+                ("joint", format!("{}_wheel", m.id)),
+            ],
+        );
+    }
+    x.close("sensor");
+    x.close("mujoco");
+    x.finish()
+}
+
+/// The file's opening comments: what it is and the conventions scripts rely on.
+fn header(x: &mut Xml, model: &StructureModel) {
+    x.comment(&format!(
+        "omniform {} export (MJCF): formation \"{}\", {} modules, total mass {} kg. SI units.",
+        env!("CARGO_PKG_VERSION"),
+        model.name,
+        model.modules.len(),
+        num(model.total_mass())
+    ));
+    x.comment("Conventions: joint and actuator ID_wheel drive module ID's omni-wheel; a positive command or joint speed rolls it along +e_i = (cos θ_i, sin θ_i) of the structure frame, as in Ω = M V. Sensors ID_wheel_speed read the wheel speeds (rad/s); custom numerics ID_heading and ID_position hold θ_i (rad) and (x_i, y_i) (m).");
+    let what = match model.actuator {
+        Actuator::Velocity => format!(
+            "Actuators: velocity servos, command = wheel speed (rad/s), torque limited to ±{} N·m.",
+            num(model.stall_torque)
+        ),
+        Actuator::Motor => format!(
+            "Actuators: DC gear motors, command = armature voltage (V, ±{}); torque = {} N·m/V · U minus the joint damping {} N·m·s/rad (back-EMF and axle friction).",
+            num(model.supply_voltage),
+            num(model.motor.torque_per_volt()),
+            num(model.motor.damping())
+        ),
+    };
+    x.comment(&what);
+    x.comment("Omni-wheels: 24 passive spherical rollers on each rim (explicit roller joints), so the wheel rolls freely across its drive direction over any number of revolutions.");
+}
+
+/// The `<custom>` numerics that carry the module ids, positions and headings.
+fn custom(x: &mut Xml, model: &StructureModel) {
+    x.open("custom", &[]);
+    x.empty(
+        "text",
+        &[
+            ("name", "omniform_formation".into()),
+            ("data", model.name.clone()),
+        ],
+    );
+    for m in &model.modules {
+        x.empty(
+            "numeric",
+            &[
+                ("name", format!("{}_heading", m.id)),
+                ("data", num(m.heading)),
+            ],
+        );
+        x.empty(
+            "numeric",
+            &[
+                ("name", format!("{}_position", m.id)),
+                ("data", nums(&m.position)),
+            ],
+        );
+    }
+    x.close("custom");
+}
+
+/// MuJoCo's friction triple: sliding μ, torsional and rolling (the last two unused at condim 3).
+fn friction(mu: f64) -> String {
+    nums(&[mu, 0.005, 0.0001])
+}
+
+fn solref() -> String {
+    nums(&[CONTACT_TIMECONST, 1.0])
+}
+
+/// Module `i`'s body, its wheel and the wheel's rollers.
+fn module(x: &mut Xml, model: &StructureModel, i: usize) {
+    let m = &model.modules[i];
+    let w = &model.wheel;
+    x.comment(&format!(
+        "module {}: centre ({}, {}) m in the structure frame, wheel heading θ = {} rad ({:.6} deg)",
+        m.id,
+        num(m.position[0]),
+        num(m.position[1]),
+        num(m.heading),
+        m.heading.to_degrees()
+    ));
+    x.open(
+        "body",
+        &[
+            ("name", m.id.clone()),
+            ("pos", nums(&[m.position[0], m.position[1], 0.0])),
+        ],
+    );
+    let radius = 0.5 * model.module_diameter;
+    let zc = body_center_height(model);
+    let (ir, iz) = cylinder_inertia(model.body_mass, radius, MODULE_HEIGHT);
+    x.empty(
+        "inertial",
+        &[
+            ("pos", nums(&[0.0, 0.0, zc])),
+            ("mass", num(model.body_mass)),
+            ("diaginertia", nums(&[ir, ir, iz])),
+        ],
+    );
+    x.empty(
+        "geom",
+        &[
+            ("name", m.id.clone()),
+            ("type", "cylinder".into()),
+            ("size", nums(&[radius, 0.5 * MODULE_HEIGHT])),
+            ("pos", nums(&[0.0, 0.0, zc])),
+            ("contype", "4".into()),
+            ("conaffinity", "1".into()),
+            ("rgba", "0.3 0.5 0.8 0.6".into()),
+        ],
+    );
+    x.open(
+        "body",
+        &[
+            ("name", format!("{}_wheel_link", m.id)),
+            ("pos", nums(&[0.0, 0.0, w.radius])),
+            ("axisangle", nums(&[0.0, 0.0, 1.0, m.heading])),
+        ],
+    );
+    let (damping, armature) = match model.actuator {
+        Actuator::Velocity => (0.0, model.reflected_rotor_inertia),
+        Actuator::Motor => (model.motor.damping(), model.reflected_rotor_inertia),
+    };
+    x.empty(
+        "joint",
+        &[
+            ("name", format!("{}_wheel", m.id)),
+            ("type", "hinge".into()),
+            ("axis", "0 1 0".into()),
+            ("damping", num(damping)),
+            ("armature", num(armature)),
+        ],
+    );
+    x.empty(
+        "inertial",
+        &[
+            ("pos", "0 0 0".into()),
+            ("mass", num(w.hub_mass)),
+            (
+                "diaginertia",
+                nums(&[
+                    w.hub_radial_inertia,
+                    w.hub_axial_inertia,
+                    w.hub_radial_inertia,
+                ]),
+            ),
+        ],
+    );
+    x.empty(
+        "geom",
+        &[
+            ("type", "cylinder".into()),
+            ("size", nums(&[w.roller_orbit, 0.5 * w.roller_radius])),
+            ("zaxis", "0 1 0".into()),
+            ("contype", "0".into()),
+            ("conaffinity", "0".into()),
+            ("rgba", "0.2 0.2 0.2 1".into()),
+        ],
+    );
+    let frictionloss = rolling_frictionloss(model);
+    let ri = w.roller_inertia();
+    for (k, ro) in w.rollers.iter().enumerate() {
+        let name = roller_name(&m.id, k);
+        x.open(
+            "body",
+            &[
+                ("name", name.clone()),
+                ("pos", nums(&ro.center)),
+                ("zaxis", nums(&ro.axis)),
+            ],
+        );
+        x.empty(
+            "joint",
+            &[
+                ("name", format!("{name}_joint")),
+                ("type", "hinge".into()),
+                ("axis", "0 0 1".into()),
+                ("frictionloss", num(frictionloss)),
+            ],
+        );
+        x.empty(
+            "inertial",
+            &[
+                ("pos", "0 0 0".into()),
+                ("mass", num(w.roller_mass)),
+                ("diaginertia", nums(&[ri, ri, ri])),
+            ],
+        );
+        x.empty(
+            "geom",
+            &[
+                ("type", "sphere".into()),
+                ("size", num(w.roller_radius)),
+                ("friction", friction(model.friction)),
+                ("solref", solref()),
+                ("condim", "3".into()),
+                ("contype", "2".into()),
+                ("conaffinity", "0".into()),
+                ("rgba", "0.1 0.1 0.1 1".into()),
+            ],
+        );
+        x.close("body");
+    }
+    x.close("body");
+    x.close("body");
+}
+
+/// One actuator per wheel, named like its joint.
+fn actuators(x: &mut Xml, model: &StructureModel) {
+    x.open("actuator", &[]);
+    for m in &model.modules {
+        let name = format!("{}_wheel", m.id);
+        match model.actuator {
+            Actuator::Velocity => x.empty(
+                "velocity",
+                &[
+                    ("name", name.clone()),
+                    ("joint", name),
+                    ("kv", num(model.servo_gain)),
+                    (
+                        "forcerange",
+                        nums(&[-model.stall_torque, model.stall_torque]),
+                    ),
+                ],
+            ),
+            Actuator::Motor => x.empty(
+                "motor",
+                &[
+                    ("name", name.clone()),
+                    ("joint", name),
+                    ("gear", num(model.motor.torque_per_volt())),
+                    (
+                        "ctrlrange",
+                        nums(&[-model.supply_voltage, model.supply_voltage]),
+                    ),
+                ],
+            ),
+        }
+    }
+    x.close("actuator");
+}
+
+/// Height of a module body's centre above the floor, m: the body spans [R/2, R/2 + height].
+pub(crate) fn body_center_height(model: &StructureModel) -> f64 {
+    0.5 * model.wheel.radius + 0.5 * MODULE_HEIGHT
+}
+
+/// (about a diameter, about the axis) of a solid cylinder of `mass` kg, `radius` and `height` m.
+pub(crate) fn cylinder_inertia(mass: f64, radius: f64, height: f64) -> (f64, f64) {
+    (
+        mass * (3.0 * radius * radius + height * height) / 12.0,
+        0.5 * mass * radius * radius,
+    )
+}
+
+/// A roller's axle friction torque, N·m: rolling resistance c_rr·N at its contact radius r.
+pub(crate) fn rolling_frictionloss(model: &StructureModel) -> f64 {
+    model.rolling_resistance * model.wheel_load() * model.wheel.roller_radius
+}
