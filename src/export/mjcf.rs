@@ -99,13 +99,7 @@ pub fn render(model: &StructureModel) -> String {
 
 /// The file's opening comments: what it is and the conventions scripts rely on.
 fn header(x: &mut Xml, model: &StructureModel) {
-    x.comment(&format!(
-        "omniform {} export (MJCF): formation \"{}\", {} modules, total mass {} kg. SI units.",
-        env!("CARGO_PKG_VERSION"),
-        model.name,
-        model.modules.len(),
-        num(model.total_mass())
-    ));
+    x.comment(&model.title());
     x.comment("Conventions: joint and actuator ID_wheel drive module ID's omni-wheel; a positive command or joint speed rolls it along +e_i = (cos θ_i, sin θ_i) of the structure frame, as in Ω = M V. Sensors ID_wheel_speed read the wheel speeds (rad/s); custom numerics ID_heading and ID_position hold θ_i (rad) and (x_i, y_i) (m).");
     let what = match model.actuator {
         Actuator::Velocity => format!(
@@ -165,14 +159,7 @@ fn solref() -> String {
 fn module(x: &mut Xml, model: &StructureModel, i: usize) {
     let m = &model.modules[i];
     let w = &model.wheel;
-    x.comment(&format!(
-        "module {}: centre ({}, {}) m in the structure frame, wheel heading θ = {} rad ({:.6} deg)",
-        m.id,
-        num(m.position[0]),
-        num(m.position[1]),
-        num(m.heading),
-        m.heading.to_degrees()
-    ));
+    x.comment(&m.describe());
     x.open(
         "body",
         &[

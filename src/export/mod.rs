@@ -170,6 +170,18 @@ impl ExportModule {
         [self.heading.cos(), self.heading.sin()]
     }
 
+    /// The comment that names the module, its centre and heading (rad, and degrees labelled).
+    pub fn describe(&self) -> String {
+        format!(
+            "module {}: centre ({}, {}) m in the structure frame, wheel heading θ = {} rad ({:.6} deg)",
+            self.id,
+            xml::num(self.position[0]),
+            xml::num(self.position[1]),
+            xml::num(self.heading),
+            self.heading.to_degrees()
+        )
+    }
+
     /// Axle direction a_i = (−sin θ_i, cos θ_i): a positive rotation about it rolls along +e_i.
     pub fn axle(&self) -> [f64; 2] {
         [-self.heading.sin(), self.heading.cos()]
@@ -271,6 +283,18 @@ impl StructureModel {
             timestep: timestep(settings),
             matrix,
         })
+    }
+
+    /// The file's first comment: tool, format, formation, size and mass.
+    pub fn title(&self) -> String {
+        format!(
+            "omniform {} export ({}): formation \"{}\", {} modules, total mass {} kg. SI units.",
+            env!("CARGO_PKG_VERSION"),
+            self.format.name().to_uppercase(),
+            self.name,
+            self.modules.len(),
+            xml::num(self.total_mass())
+        )
     }
 
     /// Total mass of the structure, kg (n·module_mass).

@@ -26,13 +26,7 @@ use super::{roller_name, StructureModel, BASE_LINK_MASS, MODULE_HEIGHT};
 /// The URDF text of `model`.
 pub fn render(model: &StructureModel) -> String {
     let mut x = Xml::new();
-    x.comment(&format!(
-        "omniform {} export (URDF): formation \"{}\", {} modules, total mass {} kg. SI units.",
-        env!("CARGO_PKG_VERSION"),
-        model.name,
-        model.modules.len(),
-        num(model.total_mass())
-    ));
+    x.comment(&model.title());
     x.comment("Conventions: the continuous joint ID_wheel drives module ID's omni-wheel; a positive joint speed rolls it along +e_i = (cos θ_i, sin θ_i) of the structure frame (base_link), as in Ω = M V. The roller joints ID_roller_K_joint are passive: in PyBullet switch off their default motors (VELOCITY_CONTROL, force=0).");
     x.open("robot", &[("name", model.name.clone())]);
     let zc = body_center_height(model);
@@ -45,14 +39,7 @@ pub fn render(model: &StructureModel) -> String {
     let w = &model.wheel;
     let ri = w.roller_inertia();
     for m in &model.modules {
-        x.comment(&format!(
-            "module {}: centre ({}, {}) m in the structure frame, wheel heading θ = {} rad ({:.6} deg)",
-            m.id,
-            num(m.position[0]),
-            num(m.position[1]),
-            num(m.heading),
-            m.heading.to_degrees()
-        ));
+        x.comment(&m.describe());
         x.open("link", &[("name", m.id.clone())]);
         inertial(&mut x, [0.0, 0.0, zc], body_mass, [ir, ir, iz]);
         for tag in ["visual", "collision"] {
