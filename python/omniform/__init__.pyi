@@ -128,6 +128,17 @@ class Result:
         """The result file's text, as `omniform optimize --out` writes it."""
     def save(self, path: _Path) -> None:
         """Writes the result file (atomically)."""
+    def export(
+        self,
+        format: str,
+        path: Optional[_Path] = None,
+        *,
+        physics: Union[None, Dict[str, Any], _Path] = None,
+        actuator: str = "velocity",
+    ) -> str:
+        """The structure as "mjcf" (MuJoCo) or "urdf" (ROS 2, Gazebo, Isaac Sim, PyBullet), as
+        `omniform export` writes it; written to `path` (atomically) when given. `physics` sets the
+        dynamic model's constants; `actuator` "velocity" (rad/s) or "motor" (V)."""
 
 class Sweep(Iterator[Dict[str, Any]]):
     """Sweep rows in input order: name, n, objective, cond, sigma_max, sigma_min, lower_bound,

@@ -10,6 +10,7 @@ use pyo3::types::PyAny;
 use crate::errors::{self, Kind};
 use crate::formation::{formation_arg, save_text, PyFormation};
 use omniform::command::check::check_formation;
+use omniform::command::export::{self, ExportRequest};
 use omniform::command::optimize::{self as command, OptimizeReport, OptimizeRequest};
 use omniform::optimize::DEFAULT_SEED;
 use omniform::report;
@@ -135,6 +136,35 @@ impl PyOptimizeResult {
     /// Writes the result file to `path` (atomically).
     fn save(&self, path: PathBuf) -> PyResult<()> {
         save_text(path, &self.inner.result.to_json_string())
+    }
+
+    /// The structure as `format` ("mjcf" for MuJoCo, "urdf" for ROS 2, Gazebo, Isaac Sim and
+    /// PyBullet), as `omniform export` writes it: returns the file's text and writes it to `path`
+    /// (atomically) when given. `physics` (a dict or a JSON file's path) sets masses, friction,
+    /// wheel and motor constants as for `simulate(model="dynamic")`; `actuator` is "velocity"
+    /// (command: wheel speed, rad/s) or "motor" (command: motor voltage, V).
+    #[pyo3(signature = (format, path = None, *, physics = None, actuator = "velocity"))]
+    fn export(
+        &self,
+        format: &str,
+        path: Option<PathBuf>,
+        physics: Option<&Bound<'_, PyAny>>,
+        actuator: &str,
+    ) -> PyResult<String> {
+        let (settings, physics_file) = crate::simulate::physics_arg(physics)?;
+        let req = ExportRequest {
+            format: Some(format.to_string()),
+            physics: physics_file,
+            settings,
+            actuator: Some(actuator.to_string()),
+            ..ExportRequest::default()
+        };
+        let report = export::run_formation(&self.inner.result, &self.source, &req)
+            .map_err(|e| errors::command(e, Kind::Input))?;
+        if let Some(p) = path {
+            save_text(p, &report.text)?;
+        }
+        Ok(report.text)
     }
 
     fn __repr__(&self) -> String {

@@ -25,7 +25,7 @@ fn gains(name: &str, value: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 
 }
 
 /// Physics settings given as a dict (parsed here) or a JSON file's path (read by the command).
-fn physics_arg(
+pub(crate) fn physics_arg(
     physics: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(Option<PhysicsSettings>, Option<PathBuf>)> {
     match physics {

@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::{bad, read_formation, CommandError, Context, Verdict};
 use crate::export::{self, Actuator, Format, StructureModel};
+use crate::formation::Formation;
 use crate::io::OutputSet;
 use crate::physics::PhysicsSettings;
 
@@ -62,6 +63,17 @@ fn format_of(req: &ExportRequest) -> Result<Format, CommandError> {
 
 /// Reads the file and settings and renders the export.
 pub fn run(req: &ExportRequest) -> Result<ExportReport, CommandError> {
+    format_of(req)?;
+    let formation = read_formation(&req.file)?;
+    run_formation(&formation, &display_name(&req.file), req)
+}
+
+/// Renders the export of `formation` (read from `file`, which errors name); `req.file` is unused.
+pub fn run_formation(
+    formation: &Formation,
+    file: &str,
+    req: &ExportRequest,
+) -> Result<ExportReport, CommandError> {
     let format = format_of(req)?;
     let actuator = match &req.actuator {
         Some(a) => Actuator::parse(a).map_err(|e| bad(format!("--actuator: {e}")))?,
@@ -72,9 +84,7 @@ pub fn run(req: &ExportRequest) -> Result<ExportReport, CommandError> {
         None => req.settings.clone().unwrap_or_default(),
     };
     settings.validate().ctx(|| "physics settings".to_string())?;
-    let formation = read_formation(&req.file)?;
-    let file = display_name(&req.file);
-    let model = StructureModel::new(&formation, &settings, actuator, format)
+    let model = StructureModel::new(formation, &settings, actuator, format)
         .map_err(|e| bad(format!("{file}: {e}")))?;
     Ok(ExportReport {
         name: model.name.clone(),

@@ -11,8 +11,8 @@
 //! - The free roll across e_i: 8 links `ID_roller_K` per wheel (the ball design of
 //!   [`super::WheelDesign`], which fits PyBullet's 128 degrees of freedom up to 13 modules) on
 //!   `continuous` joints `ID_roller_K_joint` about the rim's tangent, each a sphere that is the
-//!   only collision geometry touching the floor. PyBullet reads their friction μ from the
-//!   `<contact>` extension; PyBullet also puts a velocity motor on every joint by default, which
+//!   only collision geometry touching the floor. PyBullet reads their friction μ and a contact
+//!   compliance ([`CONTACT_STIFFNESS`]) from its `<contact>` extension; PyBullet also puts a velocity motor on every joint by default, which
 //!   must be switched off for the rollers (`setJointMotorControl2(..., VELOCITY_CONTROL, force=0)`).
 //! - `<ros2_control>`: one velocity command interface (and position and velocity states) per wheel
 //!   joint, on `mock_components/GenericSystem`; swap the plugin for your hardware or simulator.
@@ -22,6 +22,17 @@ use std::f64::consts::FRAC_PI_2;
 use super::mjcf::{body_center_height, cylinder_inertia};
 use super::xml::{num, nums, Xml};
 use super::{roller_name, StructureModel, BASE_LINK_MASS, MODULE_HEIGHT};
+
+/// Vertical stiffness of a wheel's contact with the floor, N/m (ours: a 2.5 N wheel load sinks
+/// 0.12 mm). PyBullet's contacts are rigid by default, so of the wheels on a plane three carry
+/// the whole weight and the rest spin unloaded; this compliance shares the load among all wheels
+/// like equal springs under a rigid structure, as the dynamic model's wheels are loaded.
+pub const CONTACT_STIFFNESS: f64 = 2.0e4;
+
+/// Contact damping, N·s/m: damping ratio 0.7 for one module's mass on [`CONTACT_STIFFNESS`].
+fn contact_damping(model: &StructureModel) -> f64 {
+    2.0 * 0.7 * (CONTACT_STIFFNESS * (model.body_mass + model.wheel.mass())).sqrt()
+}
 
 /// The URDF text of `model`.
 pub fn render(model: &StructureModel) -> String {
@@ -129,6 +140,8 @@ pub fn render(model: &StructureModel) -> String {
             }
             x.open("contact", &[]);
             x.empty("lateral_friction", &[("value", num(model.friction))]);
+            x.empty("stiffness", &[("value", num(CONTACT_STIFFNESS))]);
+            x.empty("damping", &[("value", num(contact_damping(model)))]);
             x.close("contact");
             x.close("link");
             x.open(
