@@ -1,0 +1,136 @@
+"""Sim-to-sim: the 2×3 rectangle on the 60 s figure-eight, closed loop with omniform's structure
+controller (same delay, gains and motor loop, see sim2sim.py), in MuJoCo on the exported MJCF
+(motor actuators) against `omniform simulate --model dynamic` with the same physics settings.
+
+Figures measured with these tests are in docs/export.md ("Cross-validation against MuJoCo")."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, cli_path
+from engines import engine
+from sim2sim import DT, figure8, run_closed_loop
+
+DURATION = 60.0
+# After the start (the reference sets off at 31 mm/s from rest) the engines agree more closely.
+START_S = 1.0
+
+
+def cli(*args):
+    out = subprocess.run([str(cli_path()), *map(str, args)], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    return out
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    engine("mujoco")
+    tmp = tmp_path_factory.mktemp("sim2sim")
+    result = tmp / "rect.result.json"
+    cli("optimize", ROOT / "formations/rectangle-2x3.json", "--out", result, "--energy-check", "none")
+    return tmp, result
+
+
+def formation_with(tmp, result, name, headings):
+    """A formation file: the result's modules with other headings."""
+    doc = json.loads(result.read_text())
+    doc.pop("optimization", None)
+    doc.pop("energy_check", None)
+    for m, h in zip(doc["modules"], headings):
+        m["heading"] = h
+    path = tmp / f"{name}.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def both_engines(tmp, formation, friction):
+    """(omniform's report and CSV columns, MuJoCo's run) for `formation` at wheel friction μ."""
+    physics = tmp / f"mu-{friction}.json"
+    physics.write_text(json.dumps({"wheel_friction": friction}))
+    stem = f"{formation.stem}-{friction}"
+    report, series = tmp / f"{stem}.json", tmp / f"{stem}.csv"
+    cli("simulate", formation, "--trajectory", "figure8", "--model", "dynamic",
+        "--physics", physics, "--out", report, "--csv", series)
+    mjcf = tmp / f"{stem}.xml"
+    cli("export", formation, "--format", "mjcf", "--actuator", "motor", "--physics", physics,
+        "--out", mjcf)
+    doc = json.loads(formation.read_text())
+    ids = [m["id"] for m in doc["modules"]]
+    import omniform
+
+    f = omniform.Formation.load(str(formation))
+    matrix = omniform.kinematic_matrix(f.positions, f.headings, f.wheel_radius)
+    run = run_closed_loop(str(mjcf), ids, matrix, DURATION)
+    return json.loads(report.read_text()), read_csv(series), run
+
+
+@pytest.fixture(scope="module")
+def grippy(work):
+    tmp, result = work
+    return both_engines(tmp, result, 0.8)
+
+
+def test_the_reference_is_omniforms_figure_eight(grippy):
+    _, series, _ = grippy
+    for k in range(0, len(series["t"]), 97):
+        pose, _ = figure8(series["t"][k])
+        ref = [series["x_ref"][k], series["y_ref"][k], series["psi_ref"][k]]
+        np.testing.assert_allclose(pose, ref, rtol=0, atol=1e-15)
+
+
+def rms_xy(series):
+    return float(np.sqrt(np.mean(series["e_x"] ** 2 + series["e_y"] ** 2)))
+
+
+def test_mujoco_follows_omniform_at_grippy_friction(grippy):
+    report, series, run = grippy
+    mj = np.array(run.poses)
+    om = np.c_[series["x"], series["y"]]
+    gap = np.hypot(*(mj[:, :2] - om).T)
+    after = series["t"] >= START_S
+    assert gap[after].max() < 0.2e-3, f"max gap after {START_S} s: {gap[after].max() * 1e3:.3f} mm"
+    assert gap.max() < 0.4e-3, f"max gap: {gap.max() * 1e3:.3f} mm"
+    assert abs(run.rms_xy() - rms_xy(series)) < 0.2e-3
+    assert abs(run.energy / report["energy"] - 1.0) < 0.01, (run.energy, report["energy"])
+
+
+def test_mujoco_and_omniform_agree_where_wheels_can_slip(work):
+    tmp, result = work
+    report, series, run = both_engines(tmp, result, 0.05)
+    assert abs(run.rms_xy() - rms_xy(series)) < 0.2e-3, (run.rms_xy(), rms_xy(series))
+    assert abs(run.energy / report["energy"] - 1.0) < 0.01, (run.energy, report["energy"])
+
+
+def test_the_fig4_ranking_is_the_same_in_both_engines(work, grippy):
+    tmp, result = work
+    cmp = tmp / "compare.json"
+    cli("compare", result, "--trajectory", "figure8", "--model", "dynamic", "--out", cmp)
+    configs = {c["configuration"]: c for c in json.loads(cmp.read_text())["configurations"]}
+    runs = {"optimized": grippy}
+    for name in ("random", "alternating"):
+        path = formation_with(tmp, result, name, configs[name]["headings"])
+        runs[name] = both_engines(tmp, path, 0.8)
+    names = sorted(runs)
+    for metric, omni, mujoco in (
+        ("Σω²", lambda r: r[0]["energy"], lambda r: r[2].energy),
+        ("electrical", lambda r: r[0]["electrical_energy_j"], lambda r: r[2].electrical_j),
+    ):
+        a = sorted(names, key=lambda n: omni(runs[n]))
+        b = sorted(names, key=lambda n: mujoco(runs[n]))
+        figures = {n: (omni(runs[n]), mujoco(runs[n])) for n in names}
+        assert a == b, f"{metric}: omniform {a}, MuJoCo {b}: {figures}"
+    # The omniform side of this test is the `compare` report itself.
+    for name in names:
+        assert runs[name][0]["energy"] == pytest.approx(configs[name]["energy"], rel=1e-12)
