@@ -171,3 +171,18 @@ def test_the_result_file_and_the_mjcf_agree_on_every_module(exported):
     for m in doc["modules"]:
         assert f'name="{m["id"]}_wheel"' in text
     assert json.loads(result.to_json()) == doc
+
+
+def test_the_readme_snippet_runs_and_moves_the_structure(tmp_path, monkeypatch):
+    """README's "Use the structure in your simulator" Python block, run as written."""
+    engine("mujoco")
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Use the structure in your simulator") :]
+    code = section[section.index("```python\n") + 10 :]
+    code = code[: code.index("```")]
+    (tmp_path / "formations").symlink_to(ROOT / "formations")
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(compile(code, "README.md", "exec"), ns)
+    moved = ns["data"].qpos[:2]
+    assert abs(moved[0] - 0.1) < 0.005 and abs(moved[1]) < 0.005, moved
