@@ -14,13 +14,15 @@
 //!   [`Actuator::Motor`], a `motor` whose command is the armature voltage (V, limited to the
 //!   supply): torque = (η G k_t / R_a)·U, with the back-EMF η G² k_t k_e / R_a plus the axle's
 //!   viscous friction as the joint's damping — the DC motor of the dynamic model, exactly.
+//! - Casters `ID_caster_K`: frictionless (condim 1, priority over the floor) balls 1 mm above
+//!   the floor that only catch a structure that tips ([`super::CASTERS`]).
 //! - Roller joints `ID_roller_K_joint`: passive hinges whose `frictionloss` is the rolling
 //!   resistance c_rr·N·r of a roller carrying the wheel's static load N.
 //! - Sensors `ID_wheel_speed`: the wheel joints' velocities, rad/s. `<custom>` numerics
 //!   `ID_heading` hold θ_i (rad) and `ID_position` hold (x_i, y_i) (m), so scripts read them back.
 
 use super::xml::{num, nums, Xml};
-use super::{roller_name, Actuator, StructureModel, MODULE_HEIGHT};
+use super::{caster_centers, roller_name, Actuator, StructureModel, CASTER_RADIUS, MODULE_HEIGHT};
 
 /// Contact time constant of the wheels on the floor, s.
 const CONTACT_TIMECONST: f64 = 0.004;
@@ -190,6 +192,23 @@ fn module(x: &mut Xml, model: &StructureModel, i: usize) {
             ("rgba", "0.3 0.5 0.8 0.6".into()),
         ],
     );
+    for (k, c) in caster_centers(model.module_diameter).iter().enumerate() {
+        x.empty(
+            "geom",
+            &[
+                ("name", format!("{}_caster_{k}", m.id)),
+                ("type", "sphere".into()),
+                ("size", num(CASTER_RADIUS)),
+                ("pos", nums(c)),
+                ("condim", "1".into()),
+                ("priority", "1".into()),
+                ("contype", "2".into()),
+                ("conaffinity", "0".into()),
+                ("mass", "0".into()),
+                ("rgba", "0.6 0.6 0.6 1".into()),
+            ],
+        );
+    }
     x.open(
         "body",
         &[

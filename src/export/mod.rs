@@ -141,6 +141,32 @@ pub enum ExportError {
     Settings(String),
 }
 
+/// Anti-tip casters per module: frictionless balls under the module body that hang
+/// [`CASTER_CLEARANCE`] above the floor, so the wheels carry the weight (as in the dynamic
+/// model) and the balls only catch a structure that tips, like the support balls of a
+/// single-wheeled robot. A line of modules has all its wheels on one line and would fall over
+/// without them.
+pub const CASTERS: usize = 3;
+/// Radius of a caster ball, m.
+pub const CASTER_RADIUS: f64 = 0.005;
+/// Gap between a caster ball and the floor while the structure stands level, m.
+pub const CASTER_CLEARANCE: f64 = 0.0005;
+/// Distance of the casters from the module centre, as a share of the module diameter.
+pub const CASTER_REACH: f64 = 0.35;
+
+/// Centres of a module's caster balls relative to the module centre on the floor, m: on a
+/// circle of [`CASTER_REACH`]·d at 90°, 210° and 330°, [`CASTER_CLEARANCE`] + radius up.
+pub fn caster_centers(module_diameter: f64) -> Vec<[f64; 3]> {
+    (0..CASTERS)
+        .map(|k| {
+            let a = std::f64::consts::FRAC_PI_2
+                + 2.0 * std::f64::consts::PI * k as f64 / CASTERS as f64;
+            let r = CASTER_REACH * module_diameter;
+            [r * a.cos(), r * a.sin(), CASTER_CLEARANCE + CASTER_RADIUS]
+        })
+        .collect()
+}
+
 /// Height of a module's body, m (ours: the paper's modules are about 5 cm tall).
 pub const MODULE_HEIGHT: f64 = 0.04;
 
@@ -342,6 +368,7 @@ fn names_of(id: &str) -> Vec<String> {
         format!("{id}_wheel_speed"),
     ];
     v.extend((0..WheelModel::ROLLERS).map(|k| roller_name(id, k)));
+    v.extend((0..CASTERS).map(|k| format!("{id}_caster_{k}")));
     v
 }
 

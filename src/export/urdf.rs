@@ -14,6 +14,9 @@
 //!   only collision geometry touching the floor. PyBullet reads their friction μ and a contact
 //!   compliance ([`CONTACT_STIFFNESS`]) from its `<contact>` extension; PyBullet also puts a velocity motor on every joint by default, which
 //!   must be switched off for the rollers (`setJointMotorControl2(..., VELOCITY_CONTROL, force=0)`).
+//! - Casters: three frictionless collision balls per module link, 1 mm above the floor, that
+//!   only catch a structure that tips ([`super::CASTERS`]; the module link's `<contact>` sets
+//!   PyBullet's friction 0 for them, and the cylinder never touches the floor).
 //! - `<ros2_control>`: one velocity command interface (and position and velocity states) per wheel
 //!   joint, on `mock_components/GenericSystem`; swap the plugin for your hardware or simulator.
 
@@ -21,7 +24,9 @@ use std::f64::consts::FRAC_PI_2;
 
 use super::mjcf::{body_center_height, cylinder_inertia};
 use super::xml::{num, nums, Xml};
-use super::{roller_name, StructureModel, BASE_LINK_MASS, MODULE_HEIGHT};
+use super::{
+    caster_centers, roller_name, StructureModel, BASE_LINK_MASS, CASTER_RADIUS, MODULE_HEIGHT,
+};
 
 /// Vertical stiffness of a wheel's contact with the floor, N/m (ours: a 2.5 N wheel load sinks
 /// 0.12 mm). PyBullet's contacts are rigid by default, so of the wheels on a plane three carry
@@ -64,6 +69,17 @@ pub fn render(model: &StructureModel) -> String {
             x.close("geometry");
             x.close(tag);
         }
+        for (k, c) in caster_centers(model.module_diameter).iter().enumerate() {
+            x.open("collision", &[("name", format!("{}_caster_{k}", m.id))]);
+            origin(&mut x, *c, [0.0; 3]);
+            x.open("geometry", &[]);
+            x.empty("sphere", &[("radius", num(CASTER_RADIUS))]);
+            x.close("geometry");
+            x.close("collision");
+        }
+        x.open("contact", &[]);
+        x.empty("lateral_friction", &[("value", "0".into())]);
+        x.close("contact");
         x.close("link");
         joint(
             &mut x,

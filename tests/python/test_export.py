@@ -90,12 +90,15 @@ def test_mjcf_loads_steps_and_moves_as_commanded_in_mujoco(exported, name):
     assert run.finite()
     errors = kinematic_errors(moves)
     assert max(errors) < TOLERANCE, f"{name}: relative errors {errors} for {TWISTS}: {moves}"
-    # The sensors read the wheel speeds: spin the first wheel alone and read it back.
-    command(np.eye(n)[0] * 1.0)
-    run.step(0.2)
-    sensor = run.data.sensor(f"{ids[0]}_wheel_speed").data[0]
-    assert abs(sensor - 1.0) < 0.05
-    assert abs(sensor - run.joint_speed(f"{ids[0]}_wheel")) < 1e-3
+    # The sensors read the wheel speeds the servos reach.
+    speeds = matrix @ np.array(TWISTS[0])
+    command(speeds)
+    run.step(0.5)
+    run.mj.mj_forward(run.model, run.data)
+    for i, want in zip(ids, speeds):
+        sensor = run.data.sensor(f"{i}_wheel_speed").data[0]
+        assert sensor == run.joint_speed(f"{i}_wheel")
+        assert abs(sensor - want) < 0.02 * np.abs(speeds).max(), (i, sensor, want)
 
 
 @pytest.mark.parametrize("name", [p.stem for p in FORMATIONS])
