@@ -127,7 +127,12 @@ fn mjcf_has_one_wheel_joint_actuator_sensor_and_24_rollers_per_module() {
             .into_iter()
             .filter(|g| g.attribute("type") == Some("sphere"))
             .count();
-        assert_eq!(spheres, 6 * WheelDesign::Rim.rollers());
+        assert_eq!(spheres, 6 * (WheelDesign::Rim.rollers() + CASTERS));
+        let frictionless = elements(&doc, "geom")
+            .into_iter()
+            .filter(|g| g.attribute("condim") == Some("1"))
+            .count();
+        assert_eq!(frictionless, 6 * CASTERS, "the casters");
         // The headings read back exactly from the custom numerics.
         let h = elements(&doc, "numeric")
             .into_iter()
@@ -248,6 +253,18 @@ fn odd_module_ids_are_escaped_in_both_formats() {
         assert!(doc
             .descendants()
             .any(|n| n.attribute("name") == Some("a<&\"'>_wheel")));
+    }
+}
+
+#[test]
+fn casters_hang_above_the_floor_inside_the_module() {
+    for c in caster_centers(0.1) {
+        assert!((c[2] - CASTER_RADIUS - CASTER_CLEARANCE).abs() < 1e-15);
+        assert!(
+            c[0].hypot(c[1]) + CASTER_RADIUS < 0.05,
+            "inside the module's disk"
+        );
+        assert!(c[0].hypot(c[1]) > 0.028, "clear of the wheel");
     }
 }
 
