@@ -5,6 +5,7 @@ use serde_json::{json, Map, Value};
 use crate::formation::Formation;
 use crate::objective::{Evaluation, Objective};
 use crate::optimize::{OptimizeSettings, Solution};
+use crate::physics::ledger::destinations;
 use crate::sim::compare::ConfigurationRow;
 use crate::sim::energy::{DirectionSweep, ExtrasTotals};
 use crate::sim::energy_check::EnergyCheck;
@@ -46,30 +47,31 @@ pub fn simulation_json(report: &SimReport) -> Map<String, Value> {
     m
 }
 
-/// The dynamic model's run totals: electrical energy and copper loss (J), peak current (A),
-/// largest slip speed (m/s), share of sliding wheel-substeps and failed docks.
+/// The dynamic model's run totals: electrical energy and where it went (J: copper, drivetrain,
+/// rim work split into slip, rolling and structure work, the change of stored wheel energy and
+/// the integrator's loss), peak current (A), largest slip speed (m/s), share of sliding
+/// wheel-substeps and failed docks.
 pub fn dynamic_json(x: &ExtrasTotals) -> Map<String, Value> {
-    object(json!({
-        "model": "dynamic",
-        "electrical_energy_j": x.electrical_energy,
-        "copper_loss_j": x.copper_loss_energy,
+    let mut m = object(json!({"model": "dynamic"}));
+    for (key, value) in destinations(x.electrical_energy, x.copper_loss_energy, &x.ledger) {
+        m.insert(key.into(), json!(value));
+    }
+    m.extend(object(json!({
         "max_current_a": x.peak_current,
         "max_slip_speed": x.max_slip_speed,
         "slip_fraction": x.slip_fraction(),
         "dock_failures": x.dock_failures,
-    }))
+    })));
+    m
 }
 
-/// The keys [`dynamic_json`] writes.
-pub const DYNAMIC_KEYS: [&str; 7] = [
-    "model",
-    "electrical_energy_j",
-    "copper_loss_j",
-    "max_current_a",
-    "max_slip_speed",
-    "slip_fraction",
-    "dock_failures",
-];
+/// The keys [`dynamic_json`] writes, in order.
+pub fn dynamic_keys() -> Vec<String> {
+    dynamic_json(&ExtrasTotals::default())
+        .into_iter()
+        .map(|(k, _)| k)
+        .collect()
+}
 
 /// The settings of a simulation (SI units), for reports.
 pub fn sim_config_json(config: &SimSettings) -> Map<String, Value> {
@@ -150,8 +152,8 @@ pub fn energy_check_json(check: &EnergyCheck) -> Map<String, Value> {
         m.insert(key.to_string(), opt[key].clone());
     }
     if check.optimal.report.extras.is_some() {
-        for key in DYNAMIC_KEYS {
-            m.insert(key.to_string(), opt[key].clone());
+        for key in dynamic_keys() {
+            m.insert(key.clone(), opt[&key].clone());
         }
     }
     match &check.baseline {
@@ -610,7 +612,7 @@ mod tests {
             &f.positions(),
             &t,
             f.wheel_radius,
-            f.module_diameter,
+            &crate::sim::StructureBody::of(&f),
             crate::sim::energy_check::EnergyCheckLevel::Quick,
             false,
         )

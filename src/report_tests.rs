@@ -15,7 +15,7 @@ fn quick_check() -> EnergyCheck {
         &f.positions(),
         &th,
         f.wheel_radius,
-        f.module_diameter,
+        &crate::sim::StructureBody::of(&f),
         EnergyCheckLevel::Quick,
         false,
     )
@@ -31,6 +31,16 @@ fn extras(electrical_energy: f64) -> ExtrasTotals {
         slipped_wheel_substeps: 1,
         wheel_substeps: 4,
         dock_failures: 2,
+        ledger: crate::physics::EnergyLedger {
+            gearbox: 1.0,
+            viscous: 0.5,
+            slip: 0.125,
+            traction_work: 0.375,
+            lateral_loss: 0.0625,
+            wheel_kinetic: 0.03125,
+            wheel_numerical: 0.015625,
+            ..Default::default()
+        },
     }
 }
 
@@ -75,8 +85,8 @@ fn a_failed_baseline_bound_and_dynamic_extras_reach_the_energy_check() {
     let m = energy_check_json(&c);
     assert_eq!(m["bound_holds"], json!(false));
     assert_eq!(m["electrical_saving_vs_baseline"], json!(1.0 - 4.0 / 5.0));
-    for key in DYNAMIC_KEYS {
-        assert!(m.contains_key(key), "{key}");
+    for key in dynamic_keys() {
+        assert!(m.contains_key(&key), "{key}");
     }
     assert_eq!(m["electrical_energy_j"], json!(4.0));
     c.baseline = None;
@@ -87,10 +97,19 @@ fn a_failed_baseline_bound_and_dynamic_extras_reach_the_energy_check() {
 fn the_dynamic_map_names_every_total() {
     let m = dynamic_json(&extras(3.5));
     let keys: Vec<&str> = m.keys().map(String::as_str).collect();
-    assert_eq!(keys, DYNAMIC_KEYS);
+    assert_eq!(keys[..3], ["model", "electrical_energy_j", "copper_loss_j"]);
+    assert_eq!(keys.len(), 14);
+    assert_eq!(dynamic_keys(), keys);
     assert_eq!(m["model"], json!("dynamic"));
     assert_eq!(m["electrical_energy_j"], json!(3.5));
     assert_eq!(m["copper_loss_j"], json!(0.25));
+    assert_eq!(m["drivetrain_loss_j"], json!(1.5));
+    assert_eq!(m["rim_work_j"], json!(0.5));
+    assert_eq!(m["slip_loss_j"], json!(0.125));
+    assert_eq!(m["rolling_loss_j"], json!(0.0625));
+    assert_eq!(m["structure_work_j"], json!(0.3125));
+    assert_eq!(m["stored_energy_change_j"], json!(0.03125));
+    assert_eq!(m["numerical_loss_j"], json!(0.015625));
     assert_eq!(m["max_current_a"], json!(0.5));
     assert_eq!(m["max_slip_speed"], json!(0.002));
     assert_eq!(m["slip_fraction"], json!(0.25));

@@ -9,7 +9,7 @@ use common::{formation_arg as formation, Run, Scratch};
 /// Physics that make the dynamic plant follow its setpoints: grippy tyres, a fast, stiff speed
 /// loop with voltage to spare and magnets that never let go.
 const STIFF: &str = r#"{
-  "wheel_friction": 20.0, "traction_slip_speed": 0.001, "supply_voltage": 100.0,
+  "wheel_friction": 20.0, "traction_stiffness": 20000.0, "supply_voltage": 100.0,
   "speed_kp": 20.0, "speed_ki": 2000.0,
   "dock_tensile_limit": 1000.0, "dock_shear_torque_limit": 1000.0
 }"#;

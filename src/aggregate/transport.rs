@@ -66,7 +66,8 @@ pub fn transport(
         &formation.positions(),
         &reoriented.headings,
         formation.wheel_radius,
-    )?;
+    )?
+    .with_body(Some(crate::sim::StructureBody::of(formation)));
     let evaluation = *structure.evaluation();
     let &AggregateSettings {
         dt,

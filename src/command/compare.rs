@@ -203,6 +203,7 @@ pub fn run(req: &CompareRequest) -> Result<CompareReport, CommandError> {
     let (rows, skipped) = compare::compare(
         &formation.positions(),
         formation.wheel_radius,
+        Some(&crate::sim::StructureBody::of(&formation)),
         configurations,
         &trajectory,
         &settings,

@@ -253,7 +253,8 @@ impl SimulateReport {
     }
 
     /// The columns of the CSV (`stage` writes with `csv`) by name, one value per step (SI units;
-    /// `saturated` as 0 or 1; `i0..` in A and `slip0..` in m/s under the dynamic model).
+    /// `saturated` as 0 or 1; `i0..` in A, `slip0..` in m/s and the step's energies in J under
+    /// the dynamic model).
     pub fn columns(&self) -> Vec<(String, Vec<f64>)> {
         let trace = &self.trace;
         let n = trace.n;
@@ -276,6 +277,12 @@ impl SimulateReport {
         if trace.has_dynamics() {
             cols.extend((0..n).map(|i| (format!("i{i}"), per_wheel(&trace.currents, i))));
             cols.extend((0..n).map(|i| (format!("slip{i}"), per_wheel(&trace.slips, i))));
+            for (k, name) in crate::sim::energy_columns().iter().enumerate() {
+                cols.push((
+                    name.to_string(),
+                    trace.energy.iter().map(|e| e[k]).collect(),
+                ));
+            }
         }
         cols
     }

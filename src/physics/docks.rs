@@ -6,9 +6,20 @@
 //! wrench w_e = (f, τ) at its face point p_e = (r_a + r_b)/2: +w_e on b, −w_e on a, so node
 //! b's equation gains f and τ + (p_e − r_b) × f. Equilibrium of every node is A w = −W
 //! (3n equations, 3E unknowns). On a tree the solution is unique; on a graph with cycles it is
-//! statically indeterminate and we take the least-norm solution, with each dock moment divided
-//! by the module radius so forces and moments weigh alike. A is constant in the structure
-//! frame, so its pseudo-inverse is computed once.
+//! statically indeterminate, and the split is that of an elastic structure: each dock is a
+//! spring at its face between two rigid modules, translational stiffness k_a (along and across
+//! the face) and bending stiffness k_θ, so w_e = K_e δ_e with δ_e the relative displacement and
+//! rotation of the two modules at the face. Compatibility is δ = −Aᵀu (u the module
+//! displacements), equilibrium A K (−Aᵀ u) = −W, so
+//!
+//! ```text
+//! w = −K Aᵀ (A K Aᵀ)⁺ W
+//! ```
+//!
+//! (the pseudo-inverse drops the three rigid motions). On a tree this is the unique static
+//! solution whatever K; on loops only the ratio k_θ / k_a (m²) matters. Moments are scaled by
+//! the module radius ρ inside the solve so forces and moments weigh alike. A and K are
+//! constant in the structure frame, so the solve matrix is computed once.
 //!
 //! Per dock we report the tension −f·û_ab (û_ab the unit vector from a to b: positive when a
 //! pulls b towards itself; compression is carried by the faces and never fails) and the
@@ -53,6 +64,46 @@ pub fn infer_docks(positions: &[[f64; 2]], diameter: f64, tolerance: f64) -> Vec
     pairs
 }
 
+/// −K Aᵀ (A K Aᵀ)⁺ for the equilibrium matrix `a` (3n × 3E, moment unknowns divided by
+/// `lever`) and K = diag(1, 1, `bending`) per dock, with the moment rows of the result scaled
+/// back to N·m. The pseudo-inverse is formed as (A K Aᵀ + R Rᵀ)⁻¹ with R the three rigid
+/// motions of the modules at `positions` (the null space of Aᵀ on a connected graph): on
+/// self-equilibrated loads the two agree, and the Cholesky solve is exact to rounding where
+/// an SVD-based pseudo-inverse left residuals of 1e-5 of the load.
+fn elastic_solve(
+    a: &DMatrix<f64>,
+    positions: &[[f64; 2]],
+    bending: f64,
+    lever: f64,
+) -> Option<DMatrix<f64>> {
+    let (rows, cols) = a.shape();
+    let mut ka = a.transpose();
+    for k in 0..cols / 3 {
+        for c in 0..rows {
+            ka[(3 * k + 2, c)] *= bending;
+        }
+    }
+    let mut m = a * &ka;
+    // Rigid motions: translations along x and y, rotation about the origin.
+    let mut r = DMatrix::<f64>::zeros(rows, 3);
+    for (j, p) in positions.iter().enumerate() {
+        r[(3 * j, 0)] = 1.0;
+        r[(3 * j + 1, 1)] = 1.0;
+        r[(3 * j, 2)] = -p[1];
+        r[(3 * j + 1, 2)] = p[0];
+        r[(3 * j + 2, 2)] = 1.0;
+    }
+    m += &r * r.transpose();
+    let inverse = m.cholesky()?.inverse();
+    let mut solve = -(ka * inverse);
+    for k in 0..cols / 3 {
+        for c in 0..rows {
+            solve[(3 * k + 2, c)] *= lever;
+        }
+    }
+    Some(solve)
+}
+
 /// Whether the pairs connect all `n` modules.
 fn connected(n: usize, pairs: &[[usize; 2]]) -> bool {
     let mut seen = vec![false; n];
@@ -77,14 +128,18 @@ fn connected(n: usize, pairs: &[[usize; 2]]) -> bool {
 }
 
 impl DockGraph {
-    /// Builds the graph for modules at `positions` (structure frame, m) of diameter `diameter` m.
+    /// Builds the graph for modules at `positions` (structure frame, m) of diameter `diameter` m
+    /// whose docks have translational stiffness `stiffness[0]` (N/m) and bending stiffness
+    /// `stiffness[1]` (N·m/rad).
     ///
-    /// Errors when a pair names a missing module, pairs a module with itself, or the docks do
-    /// not connect every module (a single rigid body needs a connected dock graph).
+    /// Errors when a pair names a missing module, pairs a module with itself, the docks do
+    /// not connect every module (a single rigid body needs a connected dock graph), or a
+    /// stiffness is not a finite number > 0.
     pub fn new(
         positions: &[[f64; 2]],
         pairs: &[[usize; 2]],
         diameter: f64,
+        stiffness: [f64; 2],
     ) -> Result<DockGraph, PhysicsError> {
         let n = positions.len();
         let bad = |message: String| PhysicsError::Structure { message };
@@ -104,7 +159,14 @@ impl DockGraph {
                 "the docks do not connect every module into one structure".into(),
             ));
         }
+        if stiffness.iter().any(|k| !(k.is_finite() && *k > 0.0)) {
+            return Err(bad(format!(
+                "dock stiffnesses {stiffness:?} must be finite numbers > 0"
+            )));
+        }
         let lever = 0.5 * diameter;
+        // K in the scaled unknowns (f, f, τ/ρ) relative to k_a: 1, 1 and k_θ / (k_a ρ²).
+        let bending = stiffness[1] / (stiffness[0] * lever * lever);
         let e = sorted.len();
         let mut a = DMatrix::<f64>::zeros(3 * n, 3 * e);
         let mut axes = Vec::with_capacity(e);
@@ -123,17 +185,12 @@ impl DockGraph {
             let len = (rb[0] - ra[0]).hypot(rb[1] - ra[1]);
             axes.push([(rb[0] - ra[0]) / len, (rb[1] - ra[1]) / len]);
         }
-        let mut solve = if e == 0 {
+        let solve = if e == 0 {
             DMatrix::zeros(0, 3 * n)
         } else {
-            -a.pseudo_inverse(1e-12)
-                .map_err(|m| bad(format!("dock statics: {m}")))?
+            elastic_solve(&a, positions, bending, lever)
+                .ok_or_else(|| bad("dock statics: singular stiffness matrix".into()))?
         };
-        for k in 0..e {
-            for c in 0..3 * n {
-                solve[(3 * k + 2, c)] *= lever;
-            }
-        }
         Ok(DockGraph {
             pairs: sorted,
             axes,
@@ -170,11 +227,104 @@ impl DockGraph {
 mod tests {
     use super::*;
 
+    /// Stiffnesses with k_θ = k_a ρ² at ρ = 0.05 m: forces and scaled moments weigh alike.
+    const LEAST_NORM: [f64; 2] = [1.0, 0.0025];
+
+    /// Loads of `pairs` at `p` under node wrenches `w` for dock stiffnesses `k`.
+    fn loads_with(
+        p: &[[f64; 2]],
+        pairs: &[[usize; 2]],
+        w: &[[f64; 3]],
+        k: [f64; 2],
+    ) -> Vec<DockLoad> {
+        let g = DockGraph::new(p, pairs, 0.1, k).unwrap();
+        let mut out = vec![DockLoad::default(); g.pairs.len()];
+        g.loads(w, &mut out);
+        out
+    }
+
+    /// A self-equilibrated set of node wrenches on modules at `p` (zero net force and moment).
+    fn balanced(p: &[[f64; 2]]) -> Vec<[f64; 3]> {
+        let n = p.len();
+        let mut w: Vec<[f64; 3]> = (0..n)
+            .map(|j| {
+                let t = j as f64;
+                [
+                    0.3 * (1.3 * t).sin(),
+                    -0.2 * (0.7 * t).cos(),
+                    1e-3 * (t - 1.5),
+                ]
+            })
+            .collect();
+        // Remove the net force equally, then the net moment with a pair of forces on 0 and 1.
+        let f: [f64; 2] = w.iter().fold([0.0; 2], |a, x| [a[0] + x[0], a[1] + x[1]]);
+        for x in w.iter_mut() {
+            x[0] -= f[0] / n as f64;
+            x[1] -= f[1] / n as f64;
+        }
+        let m: f64 = w
+            .iter()
+            .zip(p)
+            .map(|(x, r)| x[2] + r[0] * x[1] - r[1] * x[0])
+            .sum();
+        w[0][2] -= m;
+        w
+    }
+
+    #[test]
+    fn a_chain_gives_the_same_loads_for_any_dock_stiffness() {
+        // An L of five (no loops): the statics are determinate.
+        let p = [[0.0, 0.0], [0.1, 0.0], [0.2, 0.0], [0.3, 0.0], [0.0, 0.1]];
+        let pairs = infer_docks(&p, 0.1, 0.01);
+        assert_eq!(pairs.len(), 4);
+        let w = balanced(&p);
+        let a = loads_with(&p, &pairs, &w, [1.0e4, 0.42]);
+        for k in [LEAST_NORM, [1.0, 100.0], [1.0e5, 1.0]] {
+            let b = loads_with(&p, &pairs, &w, k);
+            for (x, y) in a.iter().zip(&b) {
+                assert!(
+                    (x.tension - y.tension).abs() < 1e-9,
+                    "{k:?}: {x:?} vs {y:?}"
+                );
+                assert!(
+                    (x.shear_torque - y.shear_torque).abs() < 1e-12,
+                    "{k:?}: {x:?} vs {y:?}"
+                );
+            }
+        }
+        assert!(a
+            .iter()
+            .any(|l| l.tension.abs() > 0.01 && l.shear_torque > 1e-4));
+    }
+
+    #[test]
+    fn a_loop_splits_its_load_by_the_docks_compliance() {
+        // The 2×3 rectangle has two loops: softer bending sends the moment into axial pairs.
+        let p: Vec<[f64; 2]> = (0..6)
+            .map(|i| [(i % 3) as f64 * 0.1, (i / 3) as f64 * 0.1])
+            .collect();
+        let pairs = infer_docks(&p, 0.1, 0.01);
+        assert_eq!(pairs.len(), 7);
+        let w = balanced(&p);
+        let stiff = loads_with(&p, &pairs, &w, [1.0e4, 25.0]);
+        let soft = loads_with(&p, &pairs, &w, [1.0e4, 0.42]);
+        let peak = |l: &[DockLoad]| l.iter().fold(0.0f64, |m, x| m.max(x.shear_torque));
+        assert!(peak(&soft) < peak(&stiff), "{soft:?} vs {stiff:?}");
+        // Only the ratio matters: scaling both stiffnesses changes nothing.
+        let scaled = loads_with(&p, &pairs, &w, [1.0e7, 420.0]);
+        for (x, y) in soft.iter().zip(&scaled) {
+            assert!(
+                (x.tension - y.tension).abs() < 1e-9
+                    && (x.shear_torque - y.shear_torque).abs() < 1e-12
+            );
+        }
+    }
+
     #[test]
     fn a_chain_carries_the_end_loads_exactly() {
         // Three modules on the x axis; the end modules pulled outwards by 1 N, the middle held.
         let p = [[-0.1, 0.0], [0.0, 0.0], [0.1, 0.0]];
-        let g = DockGraph::new(&p, &infer_docks(&p, 0.1, 0.01), 0.1).unwrap();
+        let g = DockGraph::new(&p, &infer_docks(&p, 0.1, 0.01), 0.1, LEAST_NORM).unwrap();
         assert_eq!(g.pairs, vec![[0, 1], [1, 2]]);
         let mut out = [DockLoad::default(); 2];
         g.loads(
@@ -205,7 +355,7 @@ mod tests {
             .collect();
         let pairs = infer_docks(&p, d, 0.01);
         assert_eq!(pairs.len(), 6);
-        let g = DockGraph::new(&p, &pairs, d).unwrap();
+        let g = DockGraph::new(&p, &pairs, d, LEAST_NORM).unwrap();
         // Opposite modules 0 and 3 pulled apart: both paths around the ring share the load.
         let mut w = vec![[0.0; 3]; 6];
         w[0] = [1.0, 0.0, 0.0];
@@ -218,6 +368,7 @@ mod tests {
         assert!((t01.shear_torque - t05.shear_torque).abs() < 1e-9);
         assert!(t01.tension > 0.0);
         let far = [[0.0, 0.0], [0.1, 0.0], [0.5, 0.0]];
-        assert!(DockGraph::new(&far, &infer_docks(&far, 0.1, 0.01), 0.1).is_err());
+        assert!(DockGraph::new(&far, &infer_docks(&far, 0.1, 0.01), 0.1, LEAST_NORM).is_err());
+        assert!(DockGraph::new(&p, &pairs, d, [1.0, 0.0]).is_err());
     }
 }

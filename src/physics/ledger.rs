@@ -13,6 +13,19 @@
 //! what the wheels deliver to the body; on the body side it becomes kinetic energy, rolling
 //! resistance (`lateral_loss`), work on the object through contacts, and the integrator's own
 //! dissipation.
+//!
+//! Grouped by where the joules go (the reports' keys):
+//!
+//! ```text
+//! electrical = copper + drivetrain + rim work + stored + numerical
+//!   drivetrain = gearbox + viscous             (motor, gearbox and axle friction)
+//!   stored     = wheel_kinetic                 (rotor and wheel kinetic energy, reflected)
+//!   numerical  = wheel_numerical
+//! rim work   = slip + rolling + structure work  (= ∫ Σ R F_i ω_i dt)
+//!   rolling    = lateral_loss
+//!   structure  = traction_work − lateral_loss  (ΔKE of the body, work on the object, the
+//!                                               body integrator's dissipation)
+//! ```
 
 /// Cumulative energies of a run, J (all ≥ 0 except the kinetic changes and the gearbox term when back-driven).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -66,6 +79,64 @@ impl EnergyLedger {
     pub fn rim_work(&self) -> f64 {
         self.slip + self.traction_work
     }
+
+    /// Motor, gearbox and axle friction: gearbox + viscous loss, J.
+    pub fn drivetrain(&self) -> f64 {
+        self.gearbox + self.viscous
+    }
+
+    /// Work done on the structure net of rolling resistance: traction work − rolling loss, J
+    /// (its kinetic-energy change, the work pushing the object, the body integrator's loss).
+    pub fn structure_work(&self) -> f64 {
+        self.traction_work - self.lateral_loss
+    }
+
+    /// The terms of `self` minus those of `earlier`, J: the ledger of the time between.
+    pub fn since(&self, earlier: &EnergyLedger) -> EnergyLedger {
+        self.zip(earlier, |a, b| a - b)
+    }
+
+    /// The terms of `self` plus those of `other`, J.
+    pub fn plus(&self, other: &EnergyLedger) -> EnergyLedger {
+        self.zip(other, |a, b| a + b)
+    }
+
+    fn zip(&self, o: &EnergyLedger, f: impl Fn(f64, f64) -> f64) -> EnergyLedger {
+        EnergyLedger {
+            electrical: f(self.electrical, o.electrical),
+            copper: f(self.copper, o.copper),
+            gearbox: f(self.gearbox, o.gearbox),
+            viscous: f(self.viscous, o.viscous),
+            wheel_kinetic: f(self.wheel_kinetic, o.wheel_kinetic),
+            wheel_numerical: f(self.wheel_numerical, o.wheel_numerical),
+            slip: f(self.slip, o.slip),
+            traction_work: f(self.traction_work, o.traction_work),
+            lateral_loss: f(self.lateral_loss, o.lateral_loss),
+            body_kinetic: f(self.body_kinetic, o.body_kinetic),
+            body_numerical: f(self.body_numerical, o.body_numerical),
+            object_friction: f(self.object_friction, o.object_friction),
+        }
+    }
+}
+
+/// Number of [`destinations`] the per-step CSV carries (the first ones: supply to rolling loss).
+pub const STEP_DESTINATIONS: usize = 6;
+
+/// The reports' energy keys and values, J, for supply energy `electrical`, copper loss `copper`
+/// and the ledger `e`: electrical, copper, drivetrain, rim work, slip, rolling (the per-step
+/// CSV's columns), then structure work, stored wheel energy change and integrator loss.
+pub fn destinations(electrical: f64, copper: f64, e: &EnergyLedger) -> [(&'static str, f64); 9] {
+    [
+        ("electrical_energy_j", electrical),
+        ("copper_loss_j", copper),
+        ("drivetrain_loss_j", e.drivetrain()),
+        ("rim_work_j", e.rim_work()),
+        ("slip_loss_j", e.slip),
+        ("rolling_loss_j", e.lateral_loss),
+        ("structure_work_j", e.structure_work()),
+        ("stored_energy_change_j", e.wheel_kinetic),
+        ("numerical_loss_j", e.wheel_numerical),
+    ]
 }
 
 /// What one control period cost and how the wheels and docks fared (a dynamic plant's figures).
@@ -85,6 +156,8 @@ pub struct PeriodFigures {
     pub wheel_substeps: usize,
     /// Docks that failed (first exceeded a limit) during the period, count.
     pub dock_failures: usize,
+    /// The period's energy ledger, J (every term over the period).
+    pub energy: EnergyLedger,
 }
 
 /// Figures of one control period (returned by `DynamicStructure::advance`).

@@ -12,7 +12,9 @@
 //! - **Wheel–ground** ([`traction`]): wheel i at its module centre drives along
 //!   e_i = (cos θ_i, sin θ_i) (structure frame, as in M). Its slip speed is
 //!   s_i = R ω_i − e_i·u_i (u_i the ground velocity of the contact point); traction is
-//!   F_i = (μ N_i / s₀) s_i limited to |F_i| ≤ μ N_i, N_i = g (m_module + m_payload/n).
+//!   F_i = k N_i s_i limited to |F_i| ≤ μ N_i: the small-slip stiffness k (s/m) is the
+//!   tyre's and μ only caps the force, so lowering μ changes a run only where a wheel
+//!   reaches the cap.
 //!   Across e_i the passive rollers roll with resistance c_r N_i · sign_ε(lateral speed).
 //!   The traction, the body twist and the wheel speeds are solved together by backward Euler
 //!   each 2 ms step, the Coulomb limit by an active set — stable for the stiff law.
@@ -41,6 +43,7 @@
 
 pub mod docks;
 pub mod ledger;
+pub mod loads;
 pub mod motor;
 pub mod object;
 pub mod settings;

@@ -33,8 +33,17 @@ pub struct PhysicsSettings {
     pub gravity: f64,
     /// Wheel–ground Coulomb friction coefficient μ, 1 (ours: 0.8, rubber tyre on a hard floor).
     pub wheel_friction: f64,
-    /// Slip speed at which the full friction μN develops, m/s (ours: 5 mm/s; traction = μN·s/this below it).
+    /// Superseded by `traction_stiffness` and no longer read by the traction law, m/s (kept so
+    /// settings files that set it still parse; it must still be > 0). It was the slip speed at
+    /// which μN developed, which made the small-slip stiffness μN/this fall with μ.
     pub traction_slip_speed: f64,
+    /// Small-slip traction stiffness per newton of wheel load, N/(m/s) per N = s/m (ours: 160):
+    /// traction F = traction_stiffness · N · s below the Coulomb cap μN, for slip speed s (m/s).
+    /// A property of the tyre, independent of μ. 160 s/m is the former law's slope at the default
+    /// μ = 0.8 (0.8 / 5 mm/s), so μ = 0.8 runs keep their creep; in tyre terms it is a
+    /// longitudinal slip stiffness of 8 per unit slip ratio per unit load at 0.05 m/s (car tyres
+    /// measure 10–20; a small hard-rubber wheel is softer).
+    pub traction_stiffness: f64,
     /// Rolling-resistance coefficient of the passive rollers across the drive direction, 1 (ours: 0.01).
     pub rolling_resistance: f64,
     /// Lateral speed below which the rollers' resistance is regularized (linear), m/s (ours: 1 mm/s).
@@ -61,6 +70,19 @@ pub struct PhysicsSettings {
     pub speed_ki: f64,
     /// Coulomb friction coefficient between a module and the object, 1 (ours: 0.3).
     pub contact_friction: f64,
+    /// Carried payload's centre offset from the centroid of the module centres, structure frame,
+    /// [x, y] m (ours: [0, 0], centred). The payload is the modules' footprint shifted by this.
+    pub payload_offset: [f64; 2],
+    /// Height of the centre of mass above the ground, m (ours: 0.03, half a module's height):
+    /// accelerating by a shifts the wheel loads as if the centre of mass moved by −(h/g)·a.
+    pub com_height: f64,
+    /// Translational stiffness of one dock at its face, along and across it, N/m (ours: 1e4, a
+    /// magnet pair that opens by 0.13 mm at its 1.29 N limit). Only its ratio to
+    /// `dock_bending_stiffness` splits the loads of a structure with loops.
+    pub dock_axial_stiffness: f64,
+    /// Bending stiffness of one dock, N·m/rad (ours: 0.42 = dock_axial_stiffness · ΔL²/4 for two
+    /// magnets ΔL = 2τ/F = 13 mm apart, τ and F the paper's shear torque and tensile force).
+    pub dock_bending_stiffness: f64,
     /// Speed below which the object's ground friction is regularized (linear), m/s (ours: 1 mm/s).
     pub object_speed_scale: f64,
 }
@@ -77,6 +99,7 @@ impl Default for PhysicsSettings {
             gravity: 9.81,
             wheel_friction: 0.8,
             traction_slip_speed: 0.005,
+            traction_stiffness: 160.0,
             rolling_resistance: 0.01,
             rolling_speed_scale: 0.001,
             supply_voltage: 6.0,
@@ -91,6 +114,10 @@ impl Default for PhysicsSettings {
             speed_ki: 40.0,
             contact_friction: 0.3,
             object_speed_scale: 0.001,
+            payload_offset: [0.0, 0.0],
+            com_height: 0.03,
+            dock_axial_stiffness: 1.0e4,
+            dock_bending_stiffness: 0.42,
         }
     }
 }
@@ -100,6 +127,7 @@ impl Default for PhysicsSettings {
 enum Sign {
     Positive,
     NonNegative,
+    Finite,
 }
 
 impl PhysicsSettings {
@@ -120,8 +148,8 @@ impl PhysicsSettings {
 
     /// Checks every field (finite, and positive or non-negative as it must be); errors name the field.
     pub fn validate(&self) -> Result<(), PhysicsError> {
-        use Sign::{NonNegative, Positive};
-        let checks: [(&'static str, f64, Sign); 23] = [
+        use Sign::{Finite, NonNegative, Positive};
+        let checks: [(&'static str, f64, Sign); 29] = [
             ("module_mass", self.module_mass, Positive),
             (
                 "max_payload_per_module",
@@ -139,6 +167,7 @@ impl PhysicsSettings {
             ("gravity", self.gravity, Positive),
             ("wheel_friction", self.wheel_friction, NonNegative),
             ("traction_slip_speed", self.traction_slip_speed, Positive),
+            ("traction_stiffness", self.traction_stiffness, Positive),
             ("rolling_resistance", self.rolling_resistance, NonNegative),
             ("rolling_speed_scale", self.rolling_speed_scale, Positive),
             ("supply_voltage", self.supply_voltage, Positive),
@@ -153,17 +182,28 @@ impl PhysicsSettings {
             ("speed_ki", self.speed_ki, NonNegative),
             ("contact_friction", self.contact_friction, NonNegative),
             ("object_speed_scale", self.object_speed_scale, Positive),
+            ("payload_offset", self.payload_offset[0], Finite),
+            ("payload_offset", self.payload_offset[1], Finite),
+            ("com_height", self.com_height, NonNegative),
+            ("dock_axial_stiffness", self.dock_axial_stiffness, Positive),
+            (
+                "dock_bending_stiffness",
+                self.dock_bending_stiffness,
+                Positive,
+            ),
         ];
         for (field, value, sign) in checks {
             let ok = value.is_finite()
                 && match sign {
                     Positive => value > 0.0,
                     NonNegative => value >= 0.0,
+                    Finite => true,
                 };
             if !ok {
                 let need = match sign {
                     Positive => "a finite number > 0",
                     NonNegative => "a finite number ≥ 0",
+                    Finite => "a finite number",
                 };
                 return Err(PhysicsError::Setting {
                     field: field.to_string(),
@@ -226,7 +266,8 @@ impl PhysicsSettings {
         Ok(settings)
     }
 
-    /// Wheel-ground normal force of one module carrying `payload_share` kg, N.
+    /// Mean wheel-ground normal force of a module carrying `payload_share` kg, N (the load of
+    /// every wheel when the centre of mass is at the wheels' centroid and nothing accelerates).
     pub fn normal_force(&self, payload_share: f64) -> f64 {
         self.gravity * (self.module_mass + payload_share)
     }

@@ -91,6 +91,7 @@ impl DynamicStructure {
             speed_sum: vec![0.0; n],
             ..Period::default()
         };
+        let start = self.totals.energy;
         for _ in 0..steps {
             self.substep(setpoints, &mut period);
         }
@@ -107,6 +108,7 @@ impl DynamicStructure {
                 slipped_wheel_substeps: period.slipped,
                 wheel_substeps: period.wheel_substeps,
                 dock_failures: period.failures,
+                energy: self.totals.energy.since(&start),
             },
             object_pose: self.object_pose(),
         })
@@ -127,6 +129,12 @@ impl DynamicStructure {
     fn prepare_wheels(&mut self, setpoints: &[f64], st: &BodyState) {
         let s = &self.settings;
         let h = self.h;
+        // Load transfer: the last step's acceleration at the centre of mass's height.
+        let lean = s.com_height / s.gravity;
+        self.loads.at(
+            [-lean * self.accel[0], -lean * self.accel[1]],
+            &mut self.normal,
+        );
         self.wheels.clear();
         for (i, &setpoint) in setpoints.iter().enumerate() {
             let (p, e, nrm) = wheel_frame(st, self.positions[i], self.drive[i]);
@@ -148,7 +156,7 @@ impl DynamicStructure {
                 drive,
                 lateral,
                 limit,
-                stiffness: limit / s.traction_slip_speed,
+                stiffness: s.traction_stiffness * self.normal[i],
                 lateral_damping: s.rolling_resistance * self.normal[i]
                     / lateral_speed.hypot(s.rolling_speed_scale),
                 free_speed: self.motor.free_speed(self.omega[i], u, h),
@@ -339,22 +347,32 @@ impl DynamicStructure {
             ];
             to_structure(d)
         };
-        let m = self.module_mass;
+        self.accel = acc;
+        let (m, p) = (self.module_mass, self.payload_share);
+        let offset = self.settings.payload_offset;
         let rho = 0.5 * self.settings.module_diameter;
-        let own_inertia = 0.5 * m * rho * rho;
+        let own_inertia = 0.5 * (m + p) * rho * rho;
+        // Acceleration of the body point at structure-frame `r`.
+        let point = |r: [f64; 2]| {
+            let arm = [r[0] - com[0], r[1] - com[1]];
+            [
+                acc[0] - alpha * arm[1] - spin * spin * arm[0],
+                acc[1] + alpha * arm[0] - spin * spin * arm[1],
+            ]
+        };
         for (j, w) in wrenches.iter_mut().enumerate() {
             let contact = to_structure([w[0], w[1]]);
             let e = self.drive[j];
             let (f, l) = (sol.traction[j], sol.lateral[j]);
-            let arm = [self.positions[j][0] - com[0], self.positions[j][1] - com[1]];
-            let a = [
-                acc[0] - alpha * arm[1] - spin * spin * arm[0],
-                acc[1] + alpha * arm[0] - spin * spin * arm[1],
-            ];
+            let r = self.positions[j];
+            let a = point(r);
+            // The module's payload share rides at r + offset: its inertial force and moment.
+            let q = point([r[0] + offset[0], r[1] + offset[1]]);
+            let load = [-p * q[0], -p * q[1]];
             *w = [
-                f * e[0] - l * e[1] + contact[0] - m * a[0],
-                f * e[1] + l * e[0] + contact[1] - m * a[1],
-                w[2] - own_inertia * alpha,
+                f * e[0] - l * e[1] + contact[0] - m * a[0] + load[0],
+                f * e[1] + l * e[0] + contact[1] - m * a[1] + load[1],
+                w[2] - own_inertia * alpha + offset[0] * load[1] - offset[1] * load[0],
             ];
         }
         self.docks.loads(&wrenches, &mut self.dock_load);

@@ -2,19 +2,22 @@
 //!
 //! The structure is one rigid body whose frame is the structure frame of M: its origin is the
 //! origin of the module positions and its angle is ψ. Each module is a disk collider of the
-//! module diameter at r_i with mass m_module + m_payload/n (the carried payload is spread
-//! evenly, so the centre of mass and the normal forces N_i = g (m_module + m_payload/n) stay
-//! those of the modules); rapier computes the mass and inertia from the colliders. The world
-//! is top-down (gravity zero in the plane); ground forces are ours (see `step.rs`).
+//! module diameter at r_i with mass m_module. The carried payload P is the modules' footprint
+//! shifted by `payload_offset`: n point masses P/n at r_i + offset, each with a disk's own
+//! inertia, added to the body as one mass with its centre and inertia, so the centre of mass
+//! follows an off-centre payload. rapier composes the mass and inertia. The wheel loads come
+//! from the centre of mass by the spring model of [`super::loads`]. The world is top-down
+//! (gravity zero in the plane); ground forces are ours (see `step.rs`).
 
 use rapier2d_f64::math::{Pose, Vector};
 use rapier2d_f64::prelude::{
-    ColliderBuilder, ColliderHandle, IntegrationParameters, PhysicsWorld, RigidBodyBuilder,
-    RigidBodyHandle,
+    ColliderBuilder, ColliderHandle, IntegrationParameters, MassProperties, PhysicsWorld,
+    RigidBodyBuilder, RigidBodyHandle,
 };
 
 use super::docks::{infer_docks, DockGraph, DockLoad};
 use super::ledger::PhysicsTotals;
+use super::loads::WheelLoads;
 use super::motor::{MotorModel, SpeedLoop};
 use super::object::{ObjectShape, ObjectSpec};
 use super::traction::{Grip, WheelContact};
@@ -46,10 +49,16 @@ pub struct DynamicStructure {
     pub(super) radius: f64,
     pub(super) settings: PhysicsSettings,
     pub(super) motor: MotorModel,
-    /// Normal force per wheel N_i, N.
+    /// Normal force per wheel N_i in the current step, N.
     pub(super) normal: Vec<f64>,
-    /// One module's mass including its payload share, kg.
+    /// The wheel-load model (weight, centre of mass, spring distribution).
+    pub(super) loads: WheelLoads,
+    /// Centre-of-mass acceleration of the last step, structure frame, m/s².
+    pub(super) accel: [f64; 2],
+    /// One module's own mass, kg.
     pub(super) module_mass: f64,
+    /// The payload mass each module carries, kg, at its centre plus `payload_offset`.
+    pub(super) payload_share: f64,
     /// Structure mass (kg) and inertia about its centre of mass (kg·m²).
     pub(super) mass: f64,
     pub(super) inertia: f64,
@@ -129,6 +138,30 @@ fn check_scalars(
     Ok(())
 }
 
+/// The docks' translational (N/m) and bending (N·m/rad) stiffness.
+fn dock_stiffness(s: &PhysicsSettings) -> [f64; 2] {
+    [s.dock_axial_stiffness, s.dock_bending_stiffness]
+}
+
+/// The carried payload's centre: the centroid of the module centres plus `offset` (m).
+fn payload_centre(positions: &[[f64; 2]], offset: [f64; 2]) -> [f64; 2] {
+    let k = positions.len() as f64;
+    let (sx, sy) = positions
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
+    [sx / k + offset[0], sy / k + offset[1]]
+}
+
+/// Inertia about its own centre (kg·m²) of masses `share` kg at every module centre, each a disk
+/// of radius `rho` m: the payload's footprint (a shift does not change it).
+fn footprint_inertia(positions: &[[f64; 2]], share: f64, rho: f64) -> f64 {
+    let c = payload_centre(positions, [0.0; 2]);
+    positions
+        .iter()
+        .map(|p| share * ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + 0.5 * rho * rho))
+        .sum()
+}
+
 /// Distance from point `p` to the object's outline (0 inside), m; `pose` the object's pose.
 fn distance_to_object(spec: &ObjectSpec, p: [f64; 2]) -> f64 {
     let (s, c) = spec.pose[2].sin_cos();
@@ -192,13 +225,22 @@ impl DynamicStructure {
         check_scalars(wheel_radius, initial_pose, carried_payload, max_payload)?;
         let h = 1.0 / settings.motor_rate;
         let share = carried_payload / n as f64;
-        let module_mass = settings.module_mass + share;
+        let module_mass = settings.module_mass;
         let mut world = build_world(h);
         let pose = Pose::new(
             Vector::new(initial_pose[0], initial_pose[1]),
             initial_pose[2],
         );
-        let body = world.insert_body(RigidBodyBuilder::dynamic().pose(pose).can_sleep(false));
+        let mut builder = RigidBodyBuilder::dynamic().pose(pose).can_sleep(false);
+        let payload_com = payload_centre(positions, settings.payload_offset);
+        if carried_payload > 0.0 {
+            builder = builder.additional_mass_properties(MassProperties::new(
+                Vector::new(payload_com[0], payload_com[1]),
+                carried_payload,
+                footprint_inertia(positions, share, 0.5 * settings.module_diameter),
+            ));
+        }
+        let body = world.insert_body(builder);
         let mut module_colliders = Vec::with_capacity(n);
         for r in positions {
             let collider = ColliderBuilder::ball(0.5 * settings.module_diameter)
@@ -218,17 +260,25 @@ impl DynamicStructure {
             )?),
             None => None,
         };
-        let (mass, inertia) = {
+        let (mass, inertia, com) = {
             let colliders = &world.colliders;
             let b = &mut world.bodies[body];
             b.recompute_mass_properties_from_colliders(colliders);
             let mp = &b.mass_properties().local_mprops;
-            (mp.mass(), mp.principal_inertia())
+            (
+                mp.mass(),
+                mp.principal_inertia(),
+                [mp.local_com.x, mp.local_com.y],
+            )
         };
+        let loads = WheelLoads::new(positions, settings.gravity * mass, com);
+        let mut normal = vec![0.0; n];
+        loads.at([0.0; 2], &mut normal);
         let docks = DockGraph::new(
             positions,
             &infer_docks(positions, settings.module_diameter, DOCK_TOLERANCE),
             settings.module_diameter,
+            dock_stiffness(settings),
         )?;
         let e = docks.pairs.len();
         Ok(DynamicStructure {
@@ -241,8 +291,11 @@ impl DynamicStructure {
             radius: wheel_radius,
             settings: settings.clone(),
             motor: MotorModel::from_settings(settings),
-            normal: vec![settings.normal_force(share); n],
+            normal,
+            loads,
+            accel: [0.0; 2],
             module_mass,
+            payload_share: share,
             mass,
             inertia,
             loops: vec![SpeedLoop::default(); n],
@@ -346,7 +399,12 @@ impl DynamicStructure {
 
     /// Replaces the inferred docks by explicit pairs of module indices (e.g. a formation's `docks`).
     pub fn with_docks(mut self, pairs: &[[usize; 2]]) -> Result<DynamicStructure, PhysicsError> {
-        self.docks = DockGraph::new(&self.positions, pairs, self.settings.module_diameter)?;
+        self.docks = DockGraph::new(
+            &self.positions,
+            pairs,
+            self.settings.module_diameter,
+            dock_stiffness(&self.settings),
+        )?;
         let e = self.docks.pairs.len();
         self.dock_failed = vec![false; e];
         self.dock_peak = vec![DockLoad::default(); e];
@@ -429,6 +487,17 @@ impl DynamicStructure {
     /// Which docks have failed (exceeded a magnet limit at least once).
     pub fn dock_failed(&self) -> &[bool] {
         &self.dock_failed
+    }
+
+    /// Wheel loads N_i of the last step (N, one per wheel): the spring model's, with the load
+    /// transfer of the centre of mass's acceleration.
+    pub fn wheel_loads(&self) -> &[f64] {
+        &self.normal
+    }
+
+    /// Centre of mass, structure frame, m (it follows an off-centre payload).
+    pub fn centre_of_mass(&self) -> [f64; 2] {
+        self.loads.com()
     }
 
     /// Structure mass including the carried payload, kg.

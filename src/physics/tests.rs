@@ -166,6 +166,43 @@ fn slip_grows_as_friction_drops() {
     assert!(fractions[fractions.len() - 1] > 0.5, "{fractions:?}");
 }
 
+/// Pose, largest slip speed and sliding wheel-substeps of 4 s of gentle driving at friction `mu`.
+fn gentle_run(mu: f64) -> ([f64; 3], f64, usize) {
+    let s = PhysicsSettings {
+        wheel_friction: mu,
+        ..PhysicsSettings::default()
+    };
+    let mut sim = plant(&s);
+    let (p, th) = rectangle();
+    for k in 0..400 {
+        // Ramp up to 2 cm/s and 0.1 rad/s over 2 s, then hold.
+        let ramp = (k as f64 * DT / 2.0).min(1.0);
+        let w = speeds(&p, &th, [0.02 * ramp, 0.01 * ramp, 0.1 * ramp]);
+        sim.advance(&w, DT).unwrap();
+    }
+    let t = sim.totals();
+    (sim.pose(), t.max_slip_speed, t.slipped_wheel_substeps)
+}
+
+#[test]
+fn a_gripping_wheel_creeps_the_same_at_any_friction() {
+    // The small-slip stiffness is the tyre's: while no wheel reaches μN, μ changes nothing.
+    let (pose_high, creep_high, slid_high) = gentle_run(0.8);
+    let (pose_low, creep_low, slid_low) = gentle_run(0.05);
+    assert_eq!((slid_high, slid_low), (0, 0), "a wheel slid");
+    assert!(creep_high > 0.0);
+    assert!(
+        (creep_low - creep_high).abs() <= 1e-12 * creep_high,
+        "creep {creep_low} at μ = 0.05 vs {creep_high} at μ = 0.8"
+    );
+    for k in 0..3 {
+        assert!(
+            (pose_low[k] - pose_high[k]).abs() < 1e-12,
+            "{pose_low:?} vs {pose_high:?}"
+        );
+    }
+}
+
 #[test]
 fn wheels_fighting_break_a_dock_and_an_ordinary_run_does_not() {
     let p = [[-0.1, 0.0], [0.0, 0.0], [0.1, 0.0]];
@@ -320,9 +357,9 @@ fn a_formation_builds_the_same_plant() {
 
 #[test]
 fn a_thousandfold_stiffer_tyre_stays_stable_at_the_motor_step() {
-    // traction_slip_speed 5 µm/s: C h / m ≈ 1.6e4 per module, far past explicit stability.
+    // traction_stiffness 1.6e5 s/m: C h / m ≈ 1.6e4 per module, far past explicit stability.
     let stiff = PhysicsSettings {
-        traction_slip_speed: 5e-6,
+        traction_stiffness: 1.6e5,
         ..PhysicsSettings::default()
     };
     let (p, th) = rectangle();
@@ -344,4 +381,100 @@ fn a_thousandfold_stiffer_tyre_stays_stable_at_the_motor_step() {
         "{pa:?} vs {pb:?}"
     );
     assert!(a.totals().energy.wheel_residual().abs() < 1e-9 * a.totals().energy.electrical);
+}
+
+#[test]
+fn wheel_loads_sum_to_the_weight_and_follow_an_off_centre_payload() {
+    let (p, th) = rectangle();
+    let centred = PhysicsSettings::default();
+    let sim = DynamicStructure::new(&p, &th, R, &centred, [0.0; 3], 1.2, None).unwrap();
+    let weight = centred.gravity * (6.0 * centred.module_mass + 1.2);
+    let n = sim.wheel_loads();
+    assert!((n.iter().sum::<f64>() - weight).abs() < 1e-12 * weight);
+    assert!(n.iter().all(|v| (v - weight / 6.0).abs() < 1e-9), "{n:?}");
+    // 1.2 kg shifted 5 cm towards +x: the centre of mass moves by 1.2·0.05 / m_total.
+    let s = PhysicsSettings {
+        payload_offset: [0.05, 0.0],
+        ..PhysicsSettings::default()
+    };
+    let sim = DynamicStructure::new(&p, &th, R, &s, [0.0; 3], 1.2, None).unwrap();
+    let com = sim.centre_of_mass();
+    let expect = 1.2 * 0.05 / (6.0 * s.module_mass + 1.2);
+    assert!(
+        (com[0] - expect).abs() < 1e-12 && com[1].abs() < 1e-12,
+        "{com:?}"
+    );
+    let n = sim.wheel_loads();
+    assert!((n.iter().sum::<f64>() - weight).abs() < 1e-12 * weight);
+    let moment: f64 = n.iter().zip(&p).map(|(f, r)| f * r[0]).sum();
+    assert!((moment - weight * expect).abs() < 1e-12 * weight, "{n:?}");
+    // Modules 2 and 5 sit at x = +0.1 m, 0 and 3 at −0.1 m.
+    assert!(
+        n[2] > n[1] && n[1] > n[0] && (n[2] - n[5]).abs() < 1e-12,
+        "{n:?}"
+    );
+    assert!((sim.mass() - (6.0 * s.module_mass + 1.2)).abs() < 1e-12);
+}
+
+#[test]
+fn accelerating_moves_load_to_the_trailing_wheels() {
+    let (p, th) = rectangle();
+    let forward = speeds(&p, &th, [0.05, 0.0, 0.0]);
+    let loads_after_start = |com_height: f64| {
+        let s = PhysicsSettings {
+            com_height,
+            ..PhysicsSettings::default()
+        };
+        let mut sim = plant(&s);
+        sim.advance(&forward, DT).unwrap();
+        sim.wheel_loads().to_vec()
+    };
+    let flat = loads_after_start(0.0);
+    assert!(flat.iter().all(|v| (v - flat[0]).abs() < 1e-12), "{flat:?}");
+    let tall = loads_after_start(0.03);
+    // Accelerating along +x: the −x wheels (0, 3) gain what the +x wheels (2, 5) lose.
+    assert!(
+        tall[0] > flat[0] && tall[2] < flat[2],
+        "{tall:?} vs {flat:?}"
+    );
+    let sum: f64 = tall.iter().sum();
+    assert!((sum - flat.iter().sum::<f64>()).abs() < 1e-12 * sum);
+}
+
+#[test]
+fn the_ledger_by_destination_closes_and_the_periods_add_up_to_the_run() {
+    let mut sim = plant(&PhysicsSettings::default());
+    let (p, th) = rectangle();
+    let mut periods = EnergyLedger::default();
+    for k in 0..1500 {
+        let w = speeds(&p, &th, figure_eight(k as f64 * DT));
+        periods = periods.plus(&sim.advance(&w, DT).unwrap().figures.energy);
+    }
+    let e = sim.totals().energy;
+    let parts = e.copper + e.drivetrain() + e.rim_work() + e.wheel_kinetic + e.wheel_numerical;
+    assert!(
+        (e.electrical - parts).abs() < 1e-9 * e.electrical,
+        "{} vs {parts}",
+        e.electrical
+    );
+    let rim = e.slip + e.lateral_loss + e.structure_work();
+    assert!((e.rim_work() - rim).abs() < 1e-12 * e.rim_work());
+    // Without an object the structure's work is its kinetic energy and integrator loss.
+    let body = e.body_kinetic + e.body_numerical;
+    assert!(
+        (e.structure_work() - body).abs() < 1e-6 * e.rim_work(),
+        "{e:?}"
+    );
+    assert!(
+        e.rim_work() > 0.0 && e.rim_work() < 0.1 * e.electrical,
+        "{e:?}"
+    );
+    for (a, b) in [
+        (periods.electrical, e.electrical),
+        (periods.rim_work(), e.rim_work()),
+        (periods.drivetrain(), e.drivetrain()),
+        (periods.slip, e.slip),
+    ] {
+        assert!((a - b).abs() < 1e-9 * e.electrical, "{a} vs {b}");
+    }
 }

@@ -10,7 +10,7 @@
 //! ```text
 //! M (V⁺ − V) / h = Σ_i j_i F_i + Σ_i k_i L_i                    (M = diag(m, m, I))
 //! ω_i⁺ = a_i − β_i F_i                                          (the motor step, see motor.rs)
-//! F_i = C_i s_i,  s_i = R ω_i⁺ − j_i·V⁺,   |F_i| ≤ μ N_i        (C_i = μ N_i / s₀)
+//! F_i = C_i s_i,  s_i = R ω_i⁺ − j_i·V⁺,   |F_i| ≤ μ N_i        (C_i = k N_i, k the tyre's)
 //! L_i = −c_i k_i·V⁺,  c_i = c_r N_i / √((k_i·V)² + w₀²)          (secant, frozen at the step start)
 //! ```
 //!

@@ -96,9 +96,15 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     };
     let positions = hex.formation.positions();
     let configs = configurations(ctx)?;
-    let (rows, skipped) =
-        compare::compare(&positions, hex.formation.wheel_radius, configs, &fig8, &cfg)
-            .map_err(step("configuration comparison"))?;
+    let (rows, skipped) = compare::compare(
+        &positions,
+        hex.formation.wheel_radius,
+        Some(&crate::sim::StructureBody::of(&hex.formation)),
+        configs,
+        &fig8,
+        &cfg,
+    )
+    .map_err(step("configuration comparison"))?;
     let fig = sec.figure(&ctx.settings.out, "compare.png");
     plot::simulation::comparison_grid(
         "hexagon cage on figure8: heading configurations",

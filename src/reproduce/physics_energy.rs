@@ -14,7 +14,7 @@ use serde_json::{json, Value};
 use super::{step, Context, ReproduceError, Section, PAYLOADS};
 use crate::physics::PhysicsSettings;
 use crate::sim::compare::{self, ConfigurationRow};
-use crate::sim::{simulate, PlantModel, SimReport, SimSettings, Structure};
+use crate::sim::{simulate, PlantModel, SimReport, SimSettings, Structure, StructureBody};
 use crate::trajectory::Trajectory;
 
 /// Traction coefficients μ of the sweep, full setting.
@@ -52,6 +52,7 @@ fn compare_dynamic(
     let (mut rows, _) = compare::compare(
         &hex.positions(),
         hex.wheel_radius,
+        Some(&StructureBody::of(hex)),
         super::configurations::configurations(ctx)?,
         trajectory,
         &cfg,
@@ -252,7 +253,8 @@ fn payloads(sec: &mut Section, ctx: &Context) -> Result<(), ReproduceError> {
         &solved.solution.headings,
         hex.wheel_radius,
     )
-    .map_err(step("energy under physics"))?;
+    .map_err(step("energy under physics"))?
+    .with_body(Some(StructureBody::of(hex)));
     let scurve = Trajectory::parse("s-curve").map_err(step("trajectory"))?;
     let _ = writeln!(
         sec.body,

@@ -9,7 +9,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use rand::{Rng, SeedableRng};
 
 use super::energy::{direction_sweep, DirectionSweep};
-use super::{simulate, SimError, SimReport, SimSettings, SimTrace, Structure};
+use super::{simulate, SimError, SimReport, SimSettings, SimTrace, Structure, StructureBody};
 use crate::kinematics::tangential_headings;
 use crate::trajectory::Trajectory;
 
@@ -137,10 +137,12 @@ pub fn run_configuration(
     })
 }
 
-/// Simulates `trajectory` under every configuration; rows sorted by energy (then name).
+/// Simulates `trajectory` under every configuration; rows sorted by energy (then name). `body`
+/// (module diameter and docks, e.g. [`StructureBody::of`] a formation) sizes the dynamic model.
 pub fn compare(
     positions: &[[f64; 2]],
     wheel_radius: f64,
+    body: Option<&StructureBody>,
     configurations: Vec<Configuration>,
     trajectory: &Trajectory,
     settings: &SimSettings,
@@ -150,7 +152,7 @@ pub fn compare(
     let mut skipped = Vec::new();
     for configuration in configurations {
         let structure = match Structure::new(positions, &configuration.headings, wheel_radius) {
-            Ok(s) => s,
+            Ok(s) => s.with_body(body.cloned()),
             Err(reason) => {
                 skipped.push(Skipped {
                     configuration,
@@ -211,7 +213,7 @@ mod tests {
             ..SimSettings::default()
         };
         let tr = Trajectory::parse("circle").unwrap();
-        compare(pos, 0.028, configs, &tr, &cfg).unwrap()
+        compare(pos, 0.028, None, configs, &tr, &cfg).unwrap()
     }
 
     #[test]

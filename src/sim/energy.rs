@@ -9,6 +9,7 @@
 use super::engine::{Observer, StepView};
 use super::plant::{PlantExtras, WheelStep};
 use super::Structure;
+use crate::physics::EnergyLedger;
 
 /// The energy account of a structure run: E = Σ Σω² Δt and the bound Σω² ≤ σ_max²‖V‖² checked at
 /// every step on the wheel speeds the plant reached and the twist V = M⁺ω they produce.
@@ -90,6 +91,8 @@ pub struct ExtrasTotals {
     pub wheel_substeps: usize,
     /// Docks that broke during the run.
     pub dock_failures: usize,
+    /// The run's energy ledger, J (sum of the periods').
+    pub ledger: EnergyLedger,
 }
 
 impl ExtrasTotals {
@@ -103,6 +106,7 @@ impl ExtrasTotals {
         self.slipped_wheel_substeps += x.slipped_wheel_substeps;
         self.wheel_substeps += x.wheel_substeps;
         self.dock_failures += x.dock_failures;
+        self.ledger = self.ledger.plus(&x.energy);
     }
 
     /// Share of wheel-substeps spent sliding (0..1; 0 before any).
@@ -218,6 +222,10 @@ mod tests {
                 slipped_wheel_substeps: 3,
                 wheel_substeps: 10,
                 dock_failures: 1,
+                energy: EnergyLedger {
+                    slip: 0.25,
+                    ..EnergyLedger::default()
+                },
             },
             currents: vec![0.5, -0.75],
             slip_speeds: vec![0.01, 0.0],
@@ -232,6 +240,7 @@ mod tests {
             (0.75, 0.01, 1)
         );
         assert_eq!(x.slip_fraction(), 0.3);
+        assert_eq!(x.ledger.slip, 0.25);
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use super::compare::{
     alternatives, run_configuration, tangential, Configuration, ConfigurationRow,
 };
-use super::{PlantModel, SimError, SimSettings, Structure};
+use super::{PlantModel, SimError, SimSettings, Structure, StructureBody};
 use crate::params::{max_wheel_speed, MAX_LINEAR_SPEED};
 use crate::trajectory::Trajectory;
 
@@ -88,13 +88,13 @@ pub fn level_settings(level: EnergyCheckLevel, wheel_radius: f64, duration: f64)
 }
 
 /// Runs the check for `headings` (rad) at `positions` (m) with wheel radius `wheel_radius` (m)
-/// and modules of diameter `module_diameter` (m; the dynamic level's bodies and docks), keeping
-/// the time series when `record`; errors if M is rank-deficient.
+/// and the modules' `body` (diameter in m and docks: the dynamic level's bodies), keeping the
+/// time series when `record`; errors if M is rank-deficient.
 pub fn run(
     positions: &[[f64; 2]],
     headings: &[f64],
     wheel_radius: f64,
-    module_diameter: f64,
+    body: &StructureBody,
     level: EnergyCheckLevel,
     record: bool,
 ) -> Result<EnergyCheck, SimError> {
@@ -102,10 +102,11 @@ pub fn run(
     let base = level_settings(level, wheel_radius, trajectory.default_duration());
     let settings = SimSettings {
         record,
-        model: base.model.with_module_diameter(module_diameter),
+        model: base.model.with_module_diameter(body.module_diameter),
         ..base
     };
-    let structure = Structure::new(positions, headings, wheel_radius)?;
+    let structure =
+        Structure::new(positions, headings, wheel_radius)?.with_body(Some(body.clone()));
     let optimal = run_configuration(
         Configuration {
             name: "optimized".into(),
@@ -123,6 +124,7 @@ pub fn run(
     let mut baseline = None;
     for c in candidates {
         if let Ok(s) = Structure::new(positions, &c.headings, wheel_radius) {
+            let s = s.with_body(Some(body.clone()));
             baseline = Some(run_configuration(c, s, &trajectory, &settings)?);
             break;
         }
@@ -140,6 +142,21 @@ pub fn run(
 mod tests {
     use super::*;
 
+    /// The check of modules of diameter `d` (m) at `pos`, docked where they touch, R = 0.028 m.
+    fn check(
+        pos: &[[f64; 2]],
+        th: &[f64],
+        d: f64,
+        level: EnergyCheckLevel,
+        record: bool,
+    ) -> EnergyCheck {
+        let body = StructureBody {
+            module_diameter: d,
+            docks: crate::physics::docks::infer_docks(pos, d, crate::formation::DOCK_TOLERANCE),
+        };
+        run(pos, th, 0.028, &body, level, record).unwrap()
+    }
+
     #[test]
     fn reference_peaks_at_sixty_percent_of_vmax() {
         let tr = reference();
@@ -152,7 +169,7 @@ mod tests {
         // Tangential wheels on a line are all perpendicular to it: rank 2.
         let pos = [[-0.15, 0.0], [-0.05, 0.0], [0.05, 0.0], [0.15, 0.0]];
         let th = [0.4, 1.6, 2.7, 0.9];
-        let c = run(&pos, &th, 0.028, 0.1, EnergyCheckLevel::Quick, false).unwrap();
+        let c = check(&pos, &th, 0.1, EnergyCheckLevel::Quick, false);
         let b = c.baseline.unwrap();
         assert_ne!(b.configuration.name, "tangential");
         assert!(b.report.bound_holds && c.optimal.report.bound_holds);
@@ -177,7 +194,7 @@ mod tests {
             PI,
             2.0 * FRAC_PI_3,
         ];
-        let c = run(&pos, &th, 0.028, 0.1, EnergyCheckLevel::Dynamic, false).unwrap();
+        let c = check(&pos, &th, 0.1, EnergyCheckLevel::Dynamic, false);
         assert_eq!(c.settings.model.name(), "dynamic");
         let (o, b) = (&c.optimal.report, &c.baseline.unwrap().report);
         let (xo, xb) = (o.extras.as_ref().unwrap(), b.extras.as_ref().unwrap());
@@ -231,7 +248,7 @@ mod tests {
         let pos = [[-0.1, 0.0], [0.1, 0.0], [0.0, 0.1]];
         let th = [0.3, 1.9, 3.4];
         for record in [false, true] {
-            let c = run(&pos, &th, 0.028, 0.1, EnergyCheckLevel::Quick, record).unwrap();
+            let c = check(&pos, &th, 0.1, EnergyCheckLevel::Quick, record);
             assert_eq!(c.settings.record, record);
             assert_eq!(c.optimal.trace.is_some(), record);
             assert_eq!(c.baseline.unwrap().trace.is_some(), record);
@@ -249,7 +266,7 @@ mod tests {
             [0.12, 0.12],
         ];
         let th = [2.1, 0.0, 1.0, 1.0, 3.1];
-        let c = run(&pos, &th, 0.028, 0.12, EnergyCheckLevel::Dynamic, false).unwrap();
+        let c = check(&pos, &th, 0.12, EnergyCheckLevel::Dynamic, false);
         let PlantModel::Dynamic(d) = &c.settings.model else {
             panic!("{:?}", c.settings.model)
         };

@@ -30,6 +30,7 @@ pub mod stats;
 mod structure;
 mod structure_run;
 mod trace;
+pub use trace::energy_columns;
 
 pub use crate::params::{
     MAX_RECORDED_STEPS, MAX_STEPS, MODULE_MASS, MODULE_MAX_PAYLOAD, PAYLOAD_LAG, PAYLOAD_SPEED_LOSS,
@@ -41,7 +42,7 @@ pub use module_run::{
 pub use plant::{integrate_unicycle, payload_response};
 pub use signals::Gaussian;
 pub use stats::{DofError, ErrorStats};
-pub use structure::{bound_tolerance, Structure, MAX_SIMULATED_COND};
+pub use structure::{bound_tolerance, Structure, StructureBody, MAX_SIMULATED_COND};
 pub use structure_run::{simulate, simulate_on, SimReport, SimSettings, SimTrace};
 
 /// Why a simulation cannot run.

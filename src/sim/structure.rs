@@ -16,10 +16,30 @@ pub fn bound_tolerance(cond: f64) -> f64 {
     1e-9 + f64::EPSILON * cond * cond
 }
 
+/// What the dynamic model needs of a structure beyond M: its module size and its dock list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StructureBody {
+    /// Docked centre-to-centre distance d, m (the modules are disks of this diameter).
+    pub module_diameter: f64,
+    /// Docked module pairs (indices into the positions).
+    pub docks: Vec<[usize; 2]>,
+}
+
+impl StructureBody {
+    /// A formation's own body: its `module_diameter` and its docks (declared or inferred at its d).
+    pub fn of(formation: &Formation) -> StructureBody {
+        StructureBody {
+            module_diameter: formation.module_diameter,
+            docks: formation.docks.iter().map(|&(a, b)| [a, b]).collect(),
+        }
+    }
+}
+
 /// A rigid structure with fixed wheel headings: rows of M, the pseudo-inverse and singular values.
 #[derive(Debug, Clone)]
 pub struct Structure {
     positions: Vec<[f64; 2]>,
+    body: Option<StructureBody>,
     headings: Vec<f64>,
     wheel_radius: f64,
     rows: Vec<[f64; 3]>,
@@ -80,6 +100,7 @@ impl Structure {
             .collect();
         Ok(Structure {
             positions: positions.to_vec(),
+            body: None,
             headings: headings.to_vec(),
             wheel_radius,
             rows,
@@ -88,10 +109,26 @@ impl Structure {
         })
     }
 
-    /// The structure of a formation with every heading set (a result file); errors otherwise.
+    /// The structure of a formation with every heading set (a result file), with the
+    /// formation's body (module diameter, docks); errors otherwise.
     pub fn from_formation(formation: &Formation) -> Result<Structure, SimError> {
         let headings = formation.headings().ok_or(SimError::NoHeadings)?;
-        Structure::new(&formation.positions(), &headings, formation.wheel_radius)
+        Ok(
+            Structure::new(&formation.positions(), &headings, formation.wheel_radius)?
+                .with_body(Some(StructureBody::of(formation))),
+        )
+    }
+
+    /// The same structure with this body (`None`: the dynamic model infers docks from the
+    /// positions at its settings' module diameter).
+    pub fn with_body(mut self, body: Option<StructureBody>) -> Structure {
+        self.body = body;
+        self
+    }
+
+    /// The module diameter and docks the dynamic model builds, when known.
+    pub fn body(&self) -> Option<&StructureBody> {
+        self.body.as_ref()
     }
 
     /// Number of modules n.

@@ -1,7 +1,21 @@
 //! The time series of a structure run and its CSV form.
 
 use super::engine::{self, Observer, StepView};
-use super::plant::WheelStep;
+use super::plant::{PeriodFigures, WheelStep};
+use crate::physics::ledger::{destinations, EnergyLedger, STEP_DESTINATIONS};
+
+/// The per-step energy columns of a dynamic run (J over the step): supply input, copper loss,
+/// drivetrain loss, rim work, slip loss, rolling loss, named as the reports' JSON keys.
+pub fn energy_columns() -> [&'static str; STEP_DESTINATIONS] {
+    let all = destinations(0.0, 0.0, &EnergyLedger::default());
+    std::array::from_fn(|k| all[k].0)
+}
+
+/// One step's values of [`energy_columns`], J.
+fn energy_row(f: &PeriodFigures) -> [f64; STEP_DESTINATIONS] {
+    let all = destinations(f.electrical_energy, f.copper_loss, &f.energy);
+    std::array::from_fn(|k| all[k].1)
+}
 
 /// The time series of a simulation, one entry per control step.
 #[derive(Debug, Clone, Default)]
@@ -28,6 +42,8 @@ pub struct SimTrace {
     pub currents: Vec<f64>,
     /// Slip speed per wheel at the end of each step, m/s, row-major (dynamic model only; empty otherwise).
     pub slips: Vec<f64>,
+    /// The step's [`energy_columns`], J (dynamic model only; empty otherwise).
+    pub energy: Vec<[f64; STEP_DESTINATIONS]>,
 }
 
 impl SimTrace {
@@ -45,6 +61,7 @@ impl SimTrace {
             saturated: Vec::with_capacity(steps),
             currents: Vec::new(),
             slips: Vec::new(),
+            energy: Vec::new(),
         }
     }
 
@@ -59,7 +76,8 @@ impl SimTrace {
     }
 
     /// CSV with header `t,x_ref,y_ref,psi_ref,x,y,psi,e_x,e_y,e_psi,vx,vy,wz,w0..w{n-1},sum_w2,saturated`
-    /// (then `i0..i{n-1}` in A and `slip0..slip{n-1}` in m/s under the dynamic model); numbers in
+    /// (then `i0..i{n-1}` in A, `slip0..slip{n-1}` in m/s and the step's [`energy_columns`] in J
+    /// under the dynamic model); numbers in
     /// shortest round-trip form, so the energy and bound can be rechecked exactly.
     pub fn to_csv(&self) -> String {
         use std::fmt::Write;
@@ -76,6 +94,9 @@ impl SimTrace {
                     let _ = write!(s, ",{prefix}{i}");
                 }
             }
+            for name in energy_columns() {
+                let _ = write!(s, ",{name}");
+            }
         }
         s.push('\n');
         for k in 0..self.t.len() {
@@ -85,7 +106,12 @@ impl SimTrace {
             let _ = write!(s, ",{},{}", self.power[k], u8::from(self.saturated[k]));
             if dynamic {
                 let row = k * self.n..(k + 1) * self.n;
-                for v in self.currents[row.clone()].iter().chain(&self.slips[row]) {
+                let energy = &self.energy[k];
+                for v in self.currents[row.clone()]
+                    .iter()
+                    .chain(&self.slips[row])
+                    .chain(energy)
+                {
                     let _ = write!(s, ",{v}");
                 }
             }
@@ -109,6 +135,7 @@ impl Observer<WheelStep> for SimTrace {
         if let Some(x) = &s.plant.extras {
             self.currents.extend_from_slice(&x.currents);
             self.slips.extend_from_slice(&x.slip_speeds);
+            self.energy.push(energy_row(&x.figures));
         }
     }
 }

@@ -22,7 +22,9 @@ pub struct DynamicPlant<'a> {
 
 impl<'a> DynamicPlant<'a> {
     /// The structure at `pose` (m, m, rad), at rest, carrying `payload_mass` kg, with an
-    /// optional object on the ground. Docks are inferred from the module distances.
+    /// optional object on the ground. The bodies take the structure's module diameter and its
+    /// docks when it has a body (a formation's), otherwise `physics.module_diameter` and docks
+    /// inferred from the module distances.
     pub fn new(
         structure: &'a Structure,
         physics: &PhysicsSettings,
@@ -30,15 +32,30 @@ impl<'a> DynamicPlant<'a> {
         payload_mass: f64,
         object: Option<ObjectSpec>,
     ) -> Result<DynamicPlant<'a>, PhysicsError> {
+        let own;
+        let settings = match structure.body() {
+            Some(b) => {
+                own = PhysicsSettings {
+                    module_diameter: b.module_diameter,
+                    ..physics.clone()
+                };
+                &own
+            }
+            None => physics,
+        };
         let inner = DynamicStructure::new(
             structure.positions(),
             structure.headings(),
             structure.wheel_radius(),
-            physics,
+            settings,
             pose,
             payload_mass,
             object,
         )?;
+        let inner = match structure.body() {
+            Some(b) => inner.with_docks(&b.docks)?,
+            None => inner,
+        };
         Ok(Self::wrap(structure, inner))
     }
 
