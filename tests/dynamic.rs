@@ -7,11 +7,12 @@ mod common;
 use common::{formation_arg as formation, Run, Scratch};
 
 /// Physics that make the dynamic plant follow its setpoints: grippy tyres, a fast, stiff speed
-/// loop with voltage to spare and magnets that never let go.
+/// loop with voltage to spare, magnets that never let go and no load transfer (the stiff loop's
+/// start accelerates hard enough to unload wheels until they slide).
 const STIFF: &str = r#"{
   "wheel_friction": 20.0, "traction_stiffness": 20000.0, "supply_voltage": 100.0,
   "speed_kp": 20.0, "speed_ki": 2000.0,
-  "dock_tensile_limit": 1000.0, "dock_shear_torque_limit": 1000.0
+  "dock_tensile_limit": 1000.0, "dock_shear_torque_limit": 1000.0, "com_height": 0.0
 }"#;
 
 /// The 2×3 rectangle optimized into `dir/rect.json`.
@@ -64,11 +65,10 @@ fn zero_slip_limit_matches_the_kinematic_run_at_every_step() {
     let kt = std::fs::read_to_string(&kc).unwrap();
     let dt = std::fs::read_to_string(&dc).unwrap();
     assert!(!kt.lines().next().unwrap().contains(",i0"));
-    assert!(dt
-        .lines()
-        .next()
-        .unwrap()
-        .ends_with(",i0,i1,i2,i3,i4,i5,slip0,slip1,slip2,slip3,slip4,slip5"));
+    assert!(dt.lines().next().unwrap().ends_with(concat!(
+        ",i0,i1,i2,i3,i4,i5,slip0,slip1,slip2,slip3,slip4,slip5,electrical_energy_j,",
+        "copper_loss_j,drivetrain_loss_j,rim_work_j,slip_loss_j,rolling_loss_j"
+    )));
     let (kp, dp) = (poses(&kt), poses(&dt));
     assert_eq!((kp.len(), dp.len()), (6000, 6000));
     let (mut worst_xy, mut worst_psi) = (0.0f64, 0.0f64);
