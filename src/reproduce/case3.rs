@@ -10,7 +10,43 @@ use super::{step, Context, ErrorRow, ReproduceError, Section, PAYLOADS};
 use crate::aggregate::{
     self, plot as aplot, AggregateReport, AggregateSettings, Object, StartSpec,
 };
+use crate::physics::PhysicsSettings;
+use crate::sim::PlantModel;
 use crate::trajectory::Trajectory;
+
+/// The paragraph on the same transport under the dynamic model: the object pushed through
+/// contacts, the docks' loads from the elastic split, failures counted against the magnets.
+fn dynamic_paragraph(p: &crate::aggregate::TransportPhysics, rms: [f64; 3], mass: f64) -> String {
+    let s = PhysicsSettings::default();
+    format!(
+        "The same transport under the dynamic model (the cylinder a body of {} kg with ground \
+         friction μ = {}, pushed through contacts; approach and reorient kinematic): RMS error \
+         {:.3} mm, {:.3} mm, {:.3}°; object {} (largest offset {:.1} mm); electrical energy \
+         {:.3} J; {} dock failures against the paper's magnets ({} N tension, {} N·mm bending). \
+         The dock loads are the statics of the ring from the wheel, contact and inertial forces \
+         on every module, split over its loop as an elastic structure would carry them (docks \
+         as springs of {} N/m along and across the face and {} N·m/rad in bending, the \
+         bending stiffness that of two magnets {:.0} mm apart).\n\n",
+        mass,
+        p.object_friction,
+        rms[0] * 1e3,
+        rms[1] * 1e3,
+        rms[2].to_degrees(),
+        if p.object_escaped {
+            "escaped"
+        } else {
+            "stayed caged"
+        },
+        p.object_max_offset * 1e3,
+        p.electrical_energy,
+        p.dock_failures,
+        s.dock_tensile_limit,
+        s.dock_shear_torque_limit * 1e3,
+        s.dock_axial_stiffness,
+        s.dock_bending_stiffness,
+        2e3 * (s.dock_bending_stiffness / s.dock_axial_stiffness).sqrt(),
+    )
+}
 
 /// The section's text from the run's `report` (`modules` lone modules around `object`).
 fn body(report: &AggregateReport, modules: usize, object: &Object) -> String {
@@ -99,5 +135,31 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
         energy: Some(t.energy),
     });
     sec.body = body(r, starts.len(), &object);
+    let dynamic = AggregateSettings {
+        model: PlantModel::dynamic(),
+        ..settings.clone()
+    };
+    let d = aggregate::run(hex, &object, &starts, &trajectory, &dynamic)
+        .map_err(step("case 3 under the dynamic model"))?
+        .report
+        .transport;
+    let physics = d.physics.as_ref().ok_or_else(|| ReproduceError::Step {
+        step: "case 3 under the dynamic model",
+        message: "the transport reported no physics".into(),
+    })?;
+    sec.body.push_str(&dynamic_paragraph(
+        physics,
+        d.rms_error,
+        settings.payload_mass,
+    ));
+    sec.summary.push((
+        "aggregation_dynamic".into(),
+        json!({"rms_error": d.rms_error, "dock_failures": physics.dock_failures,
+               "object_escaped": physics.object_escaped,
+               "electrical_energy_j": physics.electrical_energy,
+               "dock_load_model": "elastic split: dock springs at the faces",
+               "dock_axial_stiffness": PhysicsSettings::default().dock_axial_stiffness,
+               "dock_bending_stiffness": PhysicsSettings::default().dock_bending_stiffness}),
+    ));
     Ok(sec)
 }

@@ -19,6 +19,7 @@ mod differences;
 mod errors;
 mod optimization;
 mod physics_energy;
+mod physics_paths;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

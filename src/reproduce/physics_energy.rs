@@ -35,9 +35,9 @@ fn physics_of(rep: &SimReport) -> (f64, f64, f64, usize) {
     })
 }
 
-/// Runs every configuration on `trajectory` under the dynamic model with `physics`; rows sorted
-/// by electrical energy (then name).
-fn compare_dynamic(
+/// Runs every configuration on `trajectory` under the dynamic model with `physics` (no time
+/// series kept); rows sorted by electrical energy (then name).
+pub(super) fn compare_dynamic(
     ctx: &Context,
     trajectory: &Trajectory,
     duration: f64,
@@ -47,6 +47,7 @@ fn compare_dynamic(
     let cfg = SimSettings {
         duration,
         model: PlantModel::dynamic_with(physics),
+        record: false,
         ..ctx.base.clone()
     };
     let (mut rows, _) = compare::compare(
@@ -87,7 +88,7 @@ fn optimized_and_best_other(
 }
 
 /// Whether two configurations' wheels drive along the same lines (headings equal modulo π).
-fn same_lines(a: &ConfigurationRow, b: &ConfigurationRow) -> bool {
+pub(super) fn same_lines(a: &ConfigurationRow, b: &ConfigurationRow) -> bool {
     let (ha, hb) = (&a.configuration.headings, &b.configuration.headings);
     ha.len() == hb.len()
         && ha.iter().zip(hb).all(|(x, y)| {
@@ -264,6 +265,7 @@ fn payloads(sec: &mut Section, ctx: &Context) -> Result<(), ReproduceError> {
          |---|---|---|---|---|---|---|"
     );
     let mut rows = Vec::new();
+    let mut ends = Vec::new();
     for mass in std::iter::once(0.0).chain(PAYLOADS) {
         let cfg = SimSettings {
             duration: ctx.duration(scurve.default_duration()),
@@ -284,6 +286,38 @@ fn payloads(sec: &mut Section, ctx: &Context) -> Result<(), ReproduceError> {
         );
         rows.push(json!({"payload_kg": mass, "rms_error": <[f64; 3]>::from(e),
             "electrical_energy_j": j, "slip_fraction": slip, "dock_failures": docks}));
+        let peak = rep.extras.as_ref().map_or(0.0, |x| x.peak_current);
+        ends.push((mass, e[0].hypot(e[1]), j, peak, slip));
+    }
+    if let (Some(first), Some(last)) = (ends.first(), ends.last()) {
+        let s = PhysicsSettings::default();
+        let stall = s.supply_voltage / s.armature_resistance;
+        let _ = writeln!(
+            sec.body,
+            "\nUnder physics the payload {} the tracking: RMS xy {:.3} mm at {} kg and {:.3} mm at \
+             {} kg ({:+.1} %), while the electrical energy changes by {:+.1} %. The 500 Hz speed \
+             loops hold the wheel speeds under the added inertia (peak current {:.2} A → {:.2} A \
+             of the {stall:.1} A stall current, so the supply never saturates), and the wheel \
+             loads grow with the payload as the forces it needs do, so wheels slide no more \
+             ({:.2} % → {:.2} % of wheel-steps). The paper's degradation with payload is not \
+             reproduced under physics; the kinematic Case 4 gets it from its payload model, a lag \
+             and speed loss assumed to grow with the load.",
+            if (last.1 / first.1 - 1.0).abs() < 0.05 {
+                "barely changes"
+            } else {
+                "changes"
+            },
+            first.1 * 1e3,
+            first.0,
+            last.1 * 1e3,
+            last.0,
+            100.0 * (last.1 / first.1 - 1.0),
+            100.0 * (last.2 / first.2 - 1.0),
+            first.3,
+            last.3,
+            100.0 * first.4,
+            100.0 * last.4,
+        );
     }
     let _ = writeln!(sec.body);
     sec.summary
@@ -300,6 +334,7 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     let mu = physics.wheel_friction;
     let rows = compare_dynamic(ctx, &fig8, duration, physics)?;
     comparison(&mut sec, &rows, mu)?;
+    super::physics_paths::by_path(&mut sec, ctx)?;
     mu_sweep(&mut sec, ctx, &fig8, duration)?;
     payloads(&mut sec, ctx)?;
     Ok(sec)
