@@ -63,7 +63,7 @@ fn simulate_benches(c: &mut Criterion) {
                 black_box(&positions),
                 &headings,
                 f.wheel_radius,
-                f.module_diameter,
+                &omniform::sim::StructureBody::of(&f),
                 EnergyCheckLevel::Quick,
                 false,
             )

@@ -44,8 +44,9 @@ with the optimal headings on a figure-eight (peak speed 0.6·v_max, heading ±0.
 rms_error, worst-case translation and rotation energy (unit-speed direction sweep), and the same
 for a baseline (all wheels tangential, or the first full-rank alternative). quick: one lap, no
 delay or saturation; full: two laps with 20 ms delay and saturation; dynamic: one lap with 20 ms
-delay on the dynamic model, adding electrical_energy_j, copper_loss_j, max_current_a,
-max_slip_speed, slip_fraction and dock_failures (and the baseline's). With --plot, the cumulative
+delay on the dynamic model, adding the energy ledger (electrical_energy_j, copper_loss_j,
+drivetrain_loss_j, rim_work_j, slip_loss_j, rolling_loss_j, ...), max_current_a, max_slip_speed,
+slip_fraction and dock_failures (and the baseline's). With --plot, the cumulative
 energy (optimal vs baseline) goes to a second figure, FIGURE-energy.EXT. Every output is written
 only when all of them can be (a missing directory for --out leaves no figure or YAML behind).
 Exit status: 0 ok, 1 the energy bound failed (a bug), 2 bad input.";

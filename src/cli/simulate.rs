@@ -28,8 +28,10 @@ The JSON report (stdout or --out) holds energy = Σ_steps Σ_i ω_i² Δt (rad²
 max_wheel_speed (rad/s) and saturated_fraction. --csv writes every step (t, reference and actual
 pose, errors, V in the structure frame, each wheel speed in rad/s) so the figures can be rechecked.
 --model dynamic (rigid body, wheel slip, DC motors at 500 Hz; --physics FILE overrides its JSON
-settings) adds electrical_energy_j, copper_loss_j, max_current_a, max_slip_speed (m/s),
-slip_fraction and dock_failures, and per-wheel current (i0.., A) and slip (slip0.., m/s) CSV columns.
+settings) adds the energy ledger in J (electrical_energy_j = copper_loss_j + drivetrain_loss_j +
+rim_work_j + stored_energy_change_j + numerical_loss_j; rim_work_j = slip_loss_j + rolling_loss_j +
+structure_work_j), max_current_a, max_slip_speed (m/s), slip_fraction and dock_failures, and CSV
+columns for per-wheel current (i0.., A) and slip (slip0.., m/s) and the step's energies (J).
 Exit status: 0 ok, 1 the energy bound failed at some step (a bug; kinematic model only), 2 bad input.";
 
 /// Settings shared by `simulate` and `compare`.

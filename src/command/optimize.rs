@@ -184,7 +184,7 @@ pub fn run_on(
                 &formation.positions(),
                 &solution.headings,
                 formation.wheel_radius,
-                &crate::sim::StructureBody::of(&formation),
+                &crate::sim::StructureBody::of(formation),
                 level,
                 plot.is_some(),
             )

@@ -7,8 +7,12 @@
 //! optimized headings buy in joules and millimetres. Its pieces:
 //!
 //! - **Rigid body** ([`structure`]): one rapier body per structure, a compound of one disk
-//!   collider per module (diameter d, mass m_module + m_payload/n); gravity is zero in the
-//!   top-down plane and rapier integrates the body and its contacts with the object.
+//!   collider per module (diameter d, mass m_module) plus the carried payload as the modules'
+//!   footprint shifted by `payload_offset`; gravity is zero in the top-down plane and rapier
+//!   integrates the body and its contacts with the object.
+//! - **Wheel loads** ([`loads`]): equal vertical springs under the rigid structure, so the loads
+//!   N_i balance the weight and its moments about the centre of mass, with the load transfer
+//!   of acceleration at `com_height`.
 //! - **Wheel–ground** ([`traction`]): wheel i at its module centre drives along
 //!   e_i = (cos θ_i, sin θ_i) (structure frame, as in M). Its slip speed is
 //!   s_i = R ω_i − e_i·u_i (u_i the ground velocity of the contact point); traction is
@@ -22,16 +26,18 @@
 //!   viscous friction, supply voltage) with inductance neglected, under a PI wheel-speed loop
 //!   at the motor rate toward the setpoints the structure controller sends. The supply
 //!   voltage is the only saturation.
-//! - **Docks** ([`docks`]): statics on the dock graph (least-norm on cycles) from the wheel,
-//!   contact and inertial forces of every module; a dock over 1.29 N tension or 8.39 N·mm
-//!   bending moment fails: it is counted, flagged, and the structure stays rigid.
+//! - **Docks** ([`docks`]): statics on the dock graph from the wheel, contact and inertial
+//!   forces of every module, split over loops by the docks' axial and bending stiffness (an
+//!   elastic structure); a dock over 1.29 N tension or 8.39 N·mm bending moment fails: it is
+//!   counted, flagged, and the structure stays rigid.
 //! - **Object** ([`object`]): a cylinder or convex polygon with mass and regularized Coulomb
 //!   ground friction, touching the modules only through rapier contacts.
-//! - **Ledger** ([`ledger`]): electrical energy, copper loss and every other term, closing exactly.
+//! - **Ledger** ([`ledger`]): electrical energy and where it goes — copper, drivetrain, rim work
+//!   (slip, rolling resistance, work on the structure), stored wheel energy — closing exactly.
 //!
 //! What the defaults imply (see the tests): the paper's magnets are weak next to the wheels'
-//! μN ≈ 2 N. Driving the 2×3 rectangle on a figure-eight at up to ≈ 0.05 m/s peaks near 7 N·mm
-//! of the 8.39 N·mm dock limit; three wheels pushing against each other break a dock at once,
+//! μN ≈ 2 N. Driving the 2×3 rectangle on a figure-eight at up to ≈ 0.05 m/s stays below the
+//! dock limits; three wheels pushing against each other break a dock at once,
 //! and a hexagon ring pushing a 0.3 kg cylinder (μ = 0.4, 1.2 N of friction) overloads its
 //! docks while still caging it. The gearbox and axle friction dominate the electrical energy,
 //! so the joules track Σω² closely.
