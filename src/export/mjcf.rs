@@ -340,9 +340,9 @@ fn actuators(x: &mut Xml, model: &StructureModel) {
     x.close("actuator");
 }
 
-/// Height of a module body's centre above the floor, m: the body spans [R/2, R/2 + height].
+/// Height of a module body's centre above the floor, m (see [`StructureModel::body_height`]).
 pub(crate) fn body_center_height(model: &StructureModel) -> f64 {
-    0.5 * model.wheel.radius + 0.5 * MODULE_HEIGHT
+    model.body_height
 }
 
 /// (about a diameter, about the axis) of a solid cylinder of `mass` kg, `radius` and `height` m.

@@ -227,6 +227,10 @@ pub struct StructureModel {
     pub wheel: WheelModel,
     /// Mass of one module's body without its wheel, kg.
     pub body_mass: f64,
+    /// Height of the module body's centre of mass (and of its cylinder's centre) above the
+    /// floor, m: placed so that body and wheel together have their centre of mass at the
+    /// settings' `com_height`, the height the dynamic model's load transfer uses.
+    pub body_height: f64,
     /// Wheel–floor friction μ.
     pub friction: f64,
     /// Rolling-resistance coefficient of the rollers across the drive direction, 1.
@@ -283,6 +287,20 @@ impl StructureModel {
             settings.module_mass,
         )
         .map_err(ExportError::Settings)?;
+        let body_mass = settings.module_mass - wheel.mass();
+        let body_height = (settings.com_height * settings.module_mass
+            - wheel.mass() * formation.wheel_radius)
+            / body_mass;
+        if body_height - 0.5 * MODULE_HEIGHT < 2.0 * CASTER_CLEARANCE {
+            return Err(ExportError::Settings(format!(
+                "com_height {} m puts the {} m tall module body into the floor (the centre of mass must be at least {:.4} m up)",
+                settings.com_height,
+                MODULE_HEIGHT,
+                (body_mass * (0.5 * MODULE_HEIGHT + 2.0 * CASTER_CLEARANCE)
+                    + wheel.mass() * formation.wheel_radius)
+                    / settings.module_mass
+            )));
+        }
         let motor = MotorModel::from_settings(settings);
         let matrix = modules
             .iter()
@@ -294,7 +312,8 @@ impl StructureModel {
             name: formation.name.clone(),
             modules,
             module_diameter: formation.module_diameter,
-            body_mass: settings.module_mass - wheel.mass(),
+            body_mass,
+            body_height,
             wheel,
             friction: settings.wheel_friction,
             rolling_resistance: settings.rolling_resistance,

@@ -257,6 +257,20 @@ fn odd_module_ids_are_escaped_in_both_formats() {
 }
 
 #[test]
+fn the_module_centre_of_mass_is_at_the_settings_height() {
+    let m = model(Actuator::Velocity, Format::Mjcf);
+    let com = (m.body_mass * m.body_height + m.wheel.mass() * m.wheel.radius)
+        / (m.body_mass + m.wheel.mass());
+    assert!((com - PhysicsSettings::default().com_height).abs() < 1e-15);
+    let low = PhysicsSettings {
+        com_height: 0.01,
+        ..PhysicsSettings::default()
+    };
+    let e = StructureModel::new(&rectangle(), &low, Actuator::Velocity, Format::Mjcf).unwrap_err();
+    assert!(e.to_string().contains("com_height"), "{e}");
+}
+
+#[test]
 fn casters_hang_above_the_floor_inside_the_module() {
     for c in caster_centers(0.1) {
         assert!((c[2] - CASTER_RADIUS - CASTER_CLEARANCE).abs() < 1e-15);
