@@ -79,6 +79,32 @@ pub fn is_special(path: &Path) -> bool {
     std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
 }
 
+/// Checks that a file can be written at `path` before anything is staged for it: its parent exists
+/// and is a directory, and `path` itself is not a directory (nor names one with a trailing `/`).
+pub fn check_writable(path: &Path) -> Result<(), OutputError> {
+    let fail = |source: std::io::Error| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let kind = |k: std::io::ErrorKind| fail(std::io::Error::from(k));
+    let trailing_slash = path
+        .as_os_str()
+        .to_string_lossy()
+        .ends_with(std::path::MAIN_SEPARATOR);
+    if trailing_slash || std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+        return Err(kind(std::io::ErrorKind::IsADirectory));
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    match std::fs::metadata(parent) {
+        Err(e) => Err(fail(e)),
+        Ok(m) if !m.is_dir() => Err(kind(std::io::ErrorKind::NotADirectory)),
+        Ok(_) => Ok(()),
+    }
+}
+
 /// One staged output: a temporary to rename, or bytes to write straight into a special file.
 #[derive(Debug)]
 enum Staged {
@@ -127,6 +153,7 @@ impl OutputSet {
             });
             return Ok(());
         }
+        check_writable(path)?;
         let temp = Self::temp_for(path);
         self.staged.push(Staged::Temp {
             temp: temp.clone(),
@@ -169,6 +196,7 @@ impl OutputSet {
             })
         };
         if !is_special(path) {
+            check_writable(path)?;
             let temp = Self::temp_for(path);
             self.staged.push(Staged::Temp {
                 temp: temp.clone(),
@@ -198,8 +226,15 @@ impl OutputSet {
             .collect()
     }
 
-    /// Moves every staged file into place, then prints the stdout text.
+    /// Moves every staged file into place, then prints the stdout text; every target is checked
+    /// writable again before the first is moved, so a target that became a directory since it was
+    /// staged stops the commit with nothing moved.
     pub fn commit(mut self) -> Result<(), OutputError> {
+        for s in &self.staged {
+            if let Staged::Temp { target, .. } = s {
+                check_writable(target)?;
+            }
+        }
         for s in std::mem::take(&mut self.staged) {
             match s {
                 Staged::Temp { temp, target } => {
@@ -356,6 +391,54 @@ mod tests {
         assert_eq!(std::fs::read(&a).unwrap(), b"a");
         assert_eq!(std::fs::read(dir.join("f.svg")).unwrap(), b"<svg/>");
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn unwritable_targets_are_refused_before_anything_is_staged() {
+        let dir = test_dir("unwritable");
+        let file = dir.join("plain.txt");
+        std::fs::write(&file, "x").unwrap();
+        let cases = [
+            (dir.clone(), "directory"),
+            (
+                PathBuf::from(format!("{}/", dir.join("new").display())),
+                "directory",
+            ),
+            (dir.join("missing/f.svg"), "No such file"),
+            (file.join("f.svg"), "directory"),
+        ];
+        for (target, why) in cases {
+            let e = check_writable(&target).unwrap_err();
+            let text = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+            assert!(text.contains(&target.display().to_string()), "{text}");
+            assert!(text.contains(why), "{text}");
+            let mut set = OutputSet::new();
+            let drew = std::cell::Cell::new(false);
+            let r = set.figure(&target, |p| {
+                drew.set(true);
+                std::fs::write(p, "<svg/>")
+            });
+            assert!(r.is_err() && !drew.get(), "{}", target.display());
+            assert!(set.file(&target, "x").is_err());
+        }
+        assert!(check_writable(&dir.join("new.json")).is_ok());
+        // A figure staged first, then a result whose target is a directory: nothing is left.
+        let mut set = OutputSet::new();
+        set.figure(&dir.join("opt.svg"), |p| std::fs::write(p, "<svg/>"))
+            .unwrap();
+        assert!(set.file(&dir, "{}").is_err());
+        drop(set);
+        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(names.len(), 1, "{names:?}");
+        // A target that turns into a directory after staging stops the commit before any rename.
+        let (a, b) = (dir.join("a.svg"), dir.join("b.json"));
+        let mut set = OutputSet::new();
+        set.figure(&a, |p| std::fs::write(p, "<svg/>")).unwrap();
+        set.file(&b, "{}").unwrap();
+        std::fs::create_dir(&b).unwrap();
+        assert!(set.commit().is_err());
+        assert!(!a.exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -54,6 +54,84 @@ fn a_failed_output_leaves_no_other_output() {
     assert_eq!(dir.entries(), before);
 }
 
+#[test]
+fn a_directory_as_the_result_leaves_no_figures() {
+    let dir = Scratch::new("outputs-dir-target");
+    let out = dir.path("out");
+    std::fs::create_dir(&out).unwrap();
+    let out = out.display().to_string();
+    for target in [out.clone(), format!("{out}/")] {
+        let run = dir.run(&[
+            "optimize",
+            &rect(),
+            "--starts",
+            "1",
+            "--energy-check",
+            "quick",
+            "--out",
+            &target,
+            "--plot",
+            &format!("{out}/opt.svg"),
+        ]);
+        run.expect_code(2, "optimize --out DIR");
+        assert!(
+            run.stderr.contains("cannot write") && run.stderr.contains("directory"),
+            "{}",
+            run.describe()
+        );
+        assert_eq!(dir.entries(), vec!["out".to_string()], "{}", run.describe());
+        assert_eq!(std::fs::read_dir(&out).unwrap().count(), 0);
+    }
+}
+
+#[test]
+fn directory_options_create_their_parents_and_file_options_do_not() {
+    let dir = Scratch::new("outputs-directory-rule");
+    let results = dir.path("a/b/results");
+    let run = dir.run(&[
+        "sweep",
+        "ring:n=3..3",
+        "--starts",
+        "1",
+        "--out",
+        &dir.arg("rows.csv"),
+        "--results",
+        &results.display().to_string(),
+    ]);
+    run.expect_code(0, "sweep --results a/b/results");
+    assert!(
+        results.join("ring-3.result.json").is_file(),
+        "{}",
+        run.describe()
+    );
+    let run = dir.run(&[
+        "optimize",
+        &rect(),
+        "--starts",
+        "1",
+        "--out",
+        &dir.arg("c/r.json"),
+    ]);
+    run.expect_code(2, "optimize --out c/r.json");
+    assert!(!dir.path("c").exists());
+}
+
+#[test]
+fn a_figure_in_a_missing_directory_says_cannot_write() {
+    let dir = Scratch::new("outputs-figure-missing-dir");
+    let fig = dir.arg("nodir/fig.png");
+    let run = dir.run(&["optimize", &rect(), "--starts", "1", "--plot", &fig]);
+    run.expect_code(2, "optimize --plot nodir/fig.png");
+    assert!(
+        run.stderr
+            .contains(&format!("cannot write {fig}: No such file or directory")),
+        "{}",
+        run.describe()
+    );
+    assert!(!run.stderr.contains("backend"), "{}", run.describe());
+    assert!(dir.entries().is_empty(), "{:?}", dir.entries());
+}
+
 #[cfg(unix)]
 #[test]
 fn special_files_are_written_into_not_replaced() {
