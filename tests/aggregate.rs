@@ -100,7 +100,7 @@ fn aggregate_hexagon_writes_report_timeline_figures_and_animation() {
         "--animation-frames",
         "20",
         "--out",
-        "run",
+        "no/such/run",
     ]);
     r.expect_code(0, "aggregate");
     let j = r.json("report");
@@ -119,12 +119,15 @@ fn aggregate_hexagon_writes_report_timeline_figures_and_animation() {
     assert!(
         (num(&j["stages"][2], &["end"]) - num(&j["stages"][2], &["start"]) - 10.0).abs() < 1e-6
     );
-    for k in 0..3 {
+    for k in ["x", "y", "heading"] {
         assert!(j["transport"]["rms_error"][k].as_f64().unwrap() < 5e-3);
+        for e in ["max_error", "final_error"] {
+            assert!(j["transport"][e][k].is_f64(), "{}", j["transport"]);
+        }
     }
     assert_eq!(j["docking"].as_array().unwrap().len(), 6);
-    // The files.
-    let dir = s.path("run");
+    // The files, in a directory created with its parents (a directory option's rule).
+    let dir = s.path("no/such/run");
     let report: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["assignment"], j["assignment"]);
@@ -210,7 +213,7 @@ fn aggregate_is_deterministic_and_payload_degrades_transport() {
     );
     let worst = |v: &Value| {
         let e = &v["transport"]["rms_error"];
-        e[0].as_f64().unwrap().hypot(e[1].as_f64().unwrap())
+        e["x"].as_f64().unwrap().hypot(e["y"].as_f64().unwrap())
     };
     assert!(
         worst(&heavy) > worst(&light),

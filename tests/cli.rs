@@ -984,6 +984,52 @@ fn ros_params_yaml() {
     );
 }
 
+#[test]
+fn one_canonical_value_per_heading_in_result_yaml_sweep_and_summary() {
+    let dir = Scratch::new("canonical-headings");
+    for name in ["chevron-faces.json", "rectangle-2x3.json"] {
+        let f = formation(name).display().to_string();
+        let (w, r, rows) = (dir.arg("w.yaml"), dir.arg("r.json"), dir.arg("rows.jsonl"));
+        let run = dir.run(&["optimize", &f, "--ros-params", &w, "--out", &r]);
+        run.expect_code(0, "optimize");
+        let (_, result_h) = modules_of(&read_json(Path::new(&r)));
+        for &h in &result_h {
+            let near_0_or_pi = (h > 0.0 && h <= 1e-12) || (PI - h).abs() <= 1e-12;
+            assert!(
+                !near_0_or_pi && h.to_bits() != (-0.0f64).to_bits(),
+                "{name}: {h:e}"
+            );
+        }
+        let yaml = std::fs::read_to_string(&w).unwrap();
+        let texts: Vec<String> = result_h.iter().map(|h| format!("{h:?}")).collect();
+        assert!(
+            yaml.contains(&format!("[{}]", texts.join(", "))),
+            "{name}: {yaml}"
+        );
+        dir.run(&["sweep", &f, "--starts", "8", "--out", &rows])
+            .expect_code(0, "sweep");
+        let row: Value =
+            serde_json::from_str(std::fs::read_to_string(&rows).unwrap().trim()).unwrap();
+        let swept: Vec<f64> = row["headings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(swept, result_h, "{name}: sweep and optimize headings");
+        let degs: Vec<String> = result_h
+            .iter()
+            .map(|h| format!("{:.2}", h.to_degrees()))
+            .collect();
+        assert!(
+            run.stderr
+                .contains(&format!("headings_deg [{}]", degs.join(", "))),
+            "{}",
+            run.describe()
+        );
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // 8. Help, version, usage errors
 // ---------------------------------------------------------------------------------------------

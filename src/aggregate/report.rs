@@ -5,6 +5,7 @@
 use serde::Serialize;
 
 use super::{CageReport, Stage, Timeline};
+use crate::sim::stats::DofError;
 
 /// One stage's time span.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -62,12 +63,12 @@ pub struct TransportReport {
     pub payload_mass: f64,
     /// Duration, s.
     pub duration: f64,
-    /// RMS tracking error over the stage (x m, y m, ψ rad).
-    pub rms_error: [f64; 3],
-    /// Largest |error| (x m, y m, ψ rad).
-    pub max_error: [f64; 3],
-    /// |error| at the end (x m, y m, ψ rad).
-    pub final_error: [f64; 3],
+    /// RMS tracking error over the stage (`{x, y, heading}`: m, m, rad).
+    pub rms_error: DofError,
+    /// Largest |error| (`{x, y, heading}`: m, m, rad).
+    pub max_error: DofError,
+    /// |error| at the end (`{x, y, heading}`: m, m, rad).
+    pub final_error: DofError,
     /// E = Σ_steps Σ_i ω_i² Δt, rad²/s.
     pub energy: f64,
     /// Largest |ω_i|, rad/s.

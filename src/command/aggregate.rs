@@ -245,7 +245,7 @@ fn summary_line(report: &AggregateReport, out: Option<&Path>) -> String {
     format!(
         "{}: {} of {} modules docked around {} in {:.1} s (approach; assignment {:.3} m in all), wheels \
          reoriented in {:.1} s ({} headings), transport on {} for {:.1} s with {} kg: RMS error x {:.2} mm, \
-         y {:.2} mm, psi {:.2} deg, energy {:.2} rad²/s; min clearance {:.2} mm between {} and {} \
+         y {:.2} mm, heading {:.2} deg, energy {:.2} rad²/s; min clearance {:.2} mm between {} and {} \
          (undocked), {}; {} steps in {:.2} s{}.",
         report.formation, report.slots, report.modules, report.object,
         report.stage_duration(Stage::Approach), report.assignment_distance,

@@ -316,7 +316,7 @@ impl SimulateReport {
         let rep = &self.report;
         let mut s = format!(
             "{} on {} ({:.1} s, dt {} s, delay {} s): energy {:.3} rad²/s; bound Σω² ≤ σmax²‖V‖² {} (min slack {:.3e}); \
-             RMS error x {:.3} mm, y {:.3} mm, psi {:.3} deg; max |ω| {:.3} rad/s; saturated {:.1} % of steps.\n",
+             RMS error x {:.3} mm, y {:.3} mm, heading {:.3} deg; max |ω| {:.3} rad/s; saturated {:.1} % of steps.\n",
             self.formation.name, self.trajectory, rep.duration, rep.dt, rep.delay, rep.energy,
             if rep.bound_holds { "holds at every step" } else { "FAILED" },
             rep.bound_min_slack, rep.rms_error.x * 1e3, rep.rms_error.y * 1e3,

@@ -135,7 +135,7 @@ impl TrackModuleReport {
         }
         out.insert(
             "units".into(),
-            json!({"x": "m", "y": "m", "heading": "rad", "theta": "rad", "t": "s", "speed": "m/s", "steering_rate": "rad/s"}),
+            json!({"x": "m", "y": "m", "heading": "rad", "t": "s", "speed": "m/s", "steering_rate": "rad/s"}),
         );
         out
     }

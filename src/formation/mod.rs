@@ -317,6 +317,23 @@ mod tests {
         );
     }
 
+    #[test]
+    fn a_file_in_millimetres_gets_a_units_hint() {
+        let mm = r#"{"modules":[{"x":0,"y":0},{"x":100,"y":0},{"x":50,"y":86.60254037844387}]}"#;
+        let e = parse(mm).unwrap_err().to_string();
+        assert!(
+            e.contains("not connected") && e.contains("millimetres"),
+            "{e}"
+        );
+        // A merely disconnected file in metres gets no such hint.
+        let apart = r#"{"modules":[{"x":0,"y":0},{"x":0.1,"y":0},{"x":0.5,"y":0}]}"#;
+        let e = parse(apart).unwrap_err().to_string();
+        assert!(
+            e.contains("not connected") && !e.contains("millimetres"),
+            "{e}"
+        );
+    }
+
     fn field_of(e: FormationError) -> String {
         match e {
             FormationError::Field { field, .. } => field,

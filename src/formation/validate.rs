@@ -64,8 +64,10 @@ impl Formation {
                 file,
                 "docks",
                 format!(
-                    "the docking graph ({how}) is not connected: \"{}\" cannot be reached from \"{}\"",
-                    modules[unreached].id, modules[0].id
+                    "the docking graph ({how}) is not connected: \"{}\" cannot be reached from \"{}\"{}",
+                    modules[unreached].id,
+                    modules[0].id,
+                    millimetre_hint(&modules, module_diameter)
                 ),
             ));
         }
@@ -349,6 +351,41 @@ pub fn infer_docks_brute_force(modules: &[Module], diameter: f64) -> Vec<(usize,
         }
     }
     docks
+}
+
+/// Modules whose nearest neighbours all lie this many module diameters away (±10 %) look like a
+/// file written in millimetres.
+const MILLIMETRE_RATIO: f64 = 1000.0;
+
+/// How many modules the millimetre hint looks at (each against all): enough to be sure, cheap for
+/// 100,000 modules.
+const MILLIMETRE_SAMPLE: usize = 64;
+
+/// A hint for a disconnected formation whose nearest-neighbour distances are all about 1000
+/// module diameters (the file is probably in millimetres), or an empty string.
+fn millimetre_hint(modules: &[Module], diameter: f64) -> String {
+    let nearest = |i: usize| {
+        let a = &modules[i];
+        modules
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != i)
+            .map(|(_, b)| (a.x - b.x).hypot(a.y - b.y))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let near_mm = |i: usize| {
+        let ratio = nearest(i) / (MILLIMETRE_RATIO * diameter);
+        (0.9..=1.1).contains(&ratio)
+    };
+    if (0..modules.len().min(MILLIMETRE_SAMPLE)).all(near_mm) {
+        format!(
+            "; every module's nearest neighbour is about {MILLIMETRE_RATIO} module diameters \
+             ({} m) away: the coordinates look like millimetres, but formation files are in metres",
+            MILLIMETRE_RATIO * diameter
+        )
+    } else {
+        String::new()
+    }
 }
 
 /// First module index not reachable from module 0 through `docks`, if any.

@@ -407,10 +407,16 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
-/// θ reduced to [0, π) (f is π-periodic in every heading).
+/// Headings within this distance of 0 or π are written as 0, rad: about 2,000 ulps of π (a
+/// polished optimum lands up to ~100 ulps off), far below the optimizer's accuracy.
+pub const HEADING_SNAP: f64 = 1e-12;
+
+/// θ reduced to [0, π) (f is π-periodic in every heading), rad, with values within
+/// [`HEADING_SNAP`] of 0 or π (179.99999999999824°, 4.4e-16, −0.0) written as +0.0: the one f64
+/// that every output (result, YAML, CSV, summary) then writes as it is.
 pub fn canonical(theta: f64) -> f64 {
     let t = theta.rem_euclid(PI);
-    if t >= PI {
+    if t <= HEADING_SNAP || t >= PI - HEADING_SNAP {
         0.0
     } else {
         t
@@ -690,6 +696,33 @@ fn refine(objective: &Objective, theta: &[f64], value: f64) -> (Vec<f64>, f64, u
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn canonical_headings_snap_near_0_and_pi_and_stay_in_range() {
+        // 179.99999999999824° (a result of the chevron), 4.4e-16 (the rectangle's m1), π, −π
+        // and −0.0 are all +0.0.
+        for t in [
+            PI - 3.07e-14,
+            4.440892098500626e-16,
+            1.4210854715202004e-14,
+            PI,
+            -PI,
+            -0.0,
+        ] {
+            assert_eq!(super::canonical(t).to_bits(), 0, "{t:e}");
+        }
+        for t in [0.3, 1.0, 2.9, -0.7, 12.0, PI - 1e-9, 1e-9] {
+            let c = super::canonical(t);
+            assert!((0.0..PI).contains(&c), "{t} -> {c}");
+            assert_eq!(
+                super::canonical(c).to_bits(),
+                c.to_bits(),
+                "idempotent at {t}"
+            );
+            let d = (c - t).rem_euclid(PI);
+            assert!(d.min(PI - d) < 1e-12, "{t} -> {c}");
+        }
+    }
+
     use super::*;
     use crate::formation::families;
 

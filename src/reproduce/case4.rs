@@ -58,7 +58,7 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
             ));
         }
         payload_rows
-            .push(json!({"payload_kg": mass, "rms_error": <[f64; 3]>::from(rep.rms_error), "energy": rep.energy}));
+            .push(json!({"payload_kg": mass, "rms_error": rep.rms_error, "energy": rep.energy}));
     }
     let _ = writeln!(
         sec.body,

@@ -20,7 +20,7 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
          |---|---|---|---|---|---|---|---|\n",
     );
     for e in &ctx.errors {
-        let ([rx, ry, rh], [mx, my, mh]) = (mm_deg(e.rms), mm_deg(e.max));
+        let ([rx, ry, rh], [mx, my, mh]) = (mm_deg(e.rms.into()), mm_deg(e.max.into()));
         let energy = e.energy.map_or("—".to_string(), |v| format!("{v:.2}"));
         let _ = writeln!(
             sec.body,

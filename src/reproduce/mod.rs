@@ -27,6 +27,7 @@ use serde_json::Value;
 
 use crate::formation::Formation;
 use crate::optimize::{self, Solution};
+use crate::sim::stats::DofError;
 use crate::sim::{SimReport, SimSettings, SimTrace, Structure};
 use crate::trajectory::Trajectory;
 
@@ -89,10 +90,10 @@ impl ReproduceSettings {
 pub struct ErrorRow {
     /// Case and setting.
     pub case: String,
-    /// RMS error (x m, y m, heading rad).
-    pub rms: [f64; 3],
-    /// Max error (x m, y m, heading rad).
-    pub max: [f64; 3],
+    /// RMS error (`{x, y, heading}`: m, m, rad).
+    pub rms: DofError,
+    /// Max error (`{x, y, heading}`: m, m, rad).
+    pub max: DofError,
     /// Energy Σ Σω² Δt, rad²/s (structures only).
     pub energy: Option<f64>,
 }
@@ -102,8 +103,8 @@ impl ErrorRow {
     fn of(case: &str, report: &SimReport) -> ErrorRow {
         ErrorRow {
             case: case.to_string(),
-            rms: report.rms_error.into(),
-            max: report.max_error.into(),
+            rms: report.rms_error,
+            max: report.max_error,
             energy: Some(report.energy),
         }
     }

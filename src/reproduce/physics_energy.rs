@@ -280,7 +280,7 @@ fn payloads(sec: &mut Section, ctx: &Context) -> Result<(), ReproduceError> {
             e[2].to_degrees(),
             slip * 100.0
         );
-        rows.push(json!({"payload_kg": mass, "rms_error": <[f64; 3]>::from(e),
+        rows.push(json!({"payload_kg": mass, "rms_error": e,
             "electrical_energy_j": j, "slip_fraction": slip, "dock_failures": docks}));
     }
     let _ = writeln!(sec.body);
