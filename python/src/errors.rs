@@ -40,9 +40,22 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-/// A `FormationError` with the library's message.
+/// A `FormationError` with the library's message and every cause (the OS reason of a missing
+/// file, as the command line prints it).
 pub fn formation(e: omniform::FormationError) -> PyErr {
-    FormationError::new_err(e.to_string())
+    FormationError::new_err(with_causes(&e))
+}
+
+/// `e`'s message followed by each of its causes, joined by ": ".
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    text
 }
 
 /// A `SimulationError` with the library's message.
@@ -64,14 +77,7 @@ pub enum Kind {
 /// The Python exception of a command's error: its message with every cause (as the command line
 /// prints it) and options named by their keyword (`--max-cond` becomes `max_cond`).
 pub fn command(e: omniform::command::CommandError, kind: Kind) -> PyErr {
-    let mut text = e.to_string();
-    let mut cause = std::error::Error::source(&e);
-    while let Some(c) = cause {
-        text.push_str(": ");
-        text.push_str(&c.to_string());
-        cause = c.source();
-    }
-    let text = keyword_names(&text);
+    let text = keyword_names(&with_causes(&e));
     match (&e, kind) {
         (omniform::command::CommandError::Formation(_), _) => FormationError::new_err(text),
         (_, Kind::Input) => OmniformError::new_err(text),

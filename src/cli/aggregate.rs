@@ -11,47 +11,8 @@ use omniform::command::aggregate::{
 use omniform::optimize::DEFAULT_SEED;
 use omniform::params::{DEFAULT_DELAY, DEFAULT_DT};
 
-const EXAMPLES: &str = "\
-Examples:
-  omniform aggregate formations/hexagon-cage.json --object cylinder:radius=0.04 --start random:seed=1 \\
-      --trajectory circle --out cage-run
-  omniform aggregate formations/hexagon-cage.json --object cylinder:radius=0.05 --start starts.json \\
-      --trajectory s-curve --payload 1.2 --out heavy
-  omniform aggregate formations/hexagon-cage.json --object polygon:0.03,0.03,-0.03,0.03,-0.03,-0.03,0.03,-0.03 \\
-      --start random:seed=4,n=8 --trajectory line --duration 20
-
-Stages: the formation (headings from the file, or optimized when it has none) is placed with its
-origin on the object at the trajectory's initial pose; modules are assigned to slots (Hungarian
-method on travel distance), drive there one at a time on collision-free paths (the final 6 cm
-straight in along the docking face normal; each docks to one already in place), turn their wheels
-to the optimized headings without moving, then the structure carries the object along the
-trajectory (structure controller; --payload kg).
-
-Models (--model): kinematic (default) carries the object at the structure origin and applies the
-payload lag model (a modelled first-order lag and speed loss growing with --payload, not
-physics). dynamic runs the transport on the rapier2d plant (wheel slip, DC motors, magnetic
-docks; --physics FILE overrides its constants) with the object as a free rigid body of mass
---payload and ground friction --object-friction, pushed by the modules through contacts; the
-report's transport section then adds model, object_escaped (its centre went farther from the
-structure origin than the cage's inner clearance radius, or outside the polygon of module
-centres), object_max_offset (m), escape_distance (m), dock_failures, electrical_energy (J),
-copper_loss (J) and slip_fraction, and timeline.json holds the object's simulated pose. The
-approach and reorient stages are kinematic under both models (lone modules are unicycles).
-
-Objects: cylinder:radius=R, polygon:x1,y1,x2,y2,x3,y3,... (metres, around the reference point).
-Start: a JSON file {\"modules\": [{\"id\": \"r0\", \"x\": 0.6, \"y\": 0.1, \"theta\": 0.0}, ...]} (world
-frame, m and rad), or random:seed=S[,n=N] (N defaults to the number of slots).
-
-The JSON report (stdout) holds min_clearance (m, over all module pairs and module–object, every
-step of every stage), min_clearance_undocked, overlap_free, caged and the cage check (clearance,
-escape_gap), stages [{name, start, end}] (s), the assignment, the docking order and the transport
-tracking errors (x, y m; psi rad) and energy. --out DIR also writes DIR/report.json,
-DIR/timeline.json (every module's pose, --frame-interval apart), DIR/paths.png and .svg (every
-path coloured by stage, the paper's Fig. 7), DIR/states.png (every module's x, y and wheel heading
-against time, the paper's Fig. 7b), DIR/assembled.png (the structure once the wheels are turned)
-and DIR/aggregation.gif (the animation).
-Exit status: 0 ok, 1 two bodies overlapped during the run, 2 bad input (object not caged, bad
-start file, overlapping starts, too few modules, unreachable slot, ...).";
+/// The help text after the options: examples, outputs, exit status.
+const EXAMPLES: &str = include_str!("help/aggregate.txt");
 
 /// Gather lone modules around an object, dock, reorient and transport it (paper Cases 3–4).
 #[derive(Debug, clap::Args)]
@@ -97,7 +58,8 @@ pub struct Args {
     /// Seed of the heading optimizer (used when the formation has no headings).
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
-    /// Directory for report.json, timeline.json, paths.png/.svg, states.png, assembled.png and aggregation.gif.
+    /// Directory (created with its parents if missing) for report.json, timeline.json,
+    /// paths.png/.svg, states.png, assembled.png and aggregation.gif.
     #[arg(long, short)]
     out: Option<PathBuf>,
     /// Time between frames of timeline.json, s.

@@ -18,7 +18,7 @@ const EXAMPLES: &str = "\
 Examples:
   omniform check rect.result.json cage.result.json
   omniform check formations/rectangle-2x3.json --headings rect.result.json
-  omniform check formations/triangle.json --headings headings.json   # [0.5, 1.6, 2.7] radians
+  omniform check formations/triangle.json --headings examples/triangle-headings.json   # [0.5, 1.6, 2.7] rad
   omniform check results/*.json --max-cond 10 --format junit > omniform-check.xml
 
 Exit status: 0 every M is full rank (and cond ≤ --max-cond), 1 some check failed, 2 bad input.";

@@ -10,8 +10,8 @@ const EXAMPLES: &str = "\
 Examples:
   omniform compare formations/rectangle-2x3.json --trajectory figure8
   omniform compare rect.result.json --trajectory figure8 --plot compare.png --json > compare.json
-  omniform compare formations/hexagon-cage.json --trajectory line:direction=0 --headings mine.json
-  omniform compare rect.result.json --trajectory s-curve --no-alternatives --headings a.json b.json
+  omniform compare formations/hexagon-cage.json --trajectory line:direction=0 --headings examples/hexagon-cage-skewed.json
+  omniform compare rect.result.json --trajectory s-curve --no-alternatives
 
 Configurations: `optimized` (the file's headings when it is a result of `optimize`, else optimized
 now with the default settings), the files given with --headings, and unless --no-alternatives:

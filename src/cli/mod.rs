@@ -1,6 +1,7 @@
 //! Command-line interface: argument parsing and dispatch only; the work is in the library.
 //!
-//! Exit codes: 0 ok, 1 a check failed, 2 bad input or usage.
+//! Exit codes: 0 ok, 1 a check failed, 2 bad input or usage. The longer help texts (examples,
+//! outputs, exit status) are plain text in `help/`, shown after each subcommand's options.
 
 mod aggregate;
 mod check;
@@ -23,12 +24,12 @@ use omniform::io::OutputSet;
 /// The branch-and-bound options shared by `optimize` and `sweep`.
 #[derive(Debug, clap::Args)]
 struct CertifyArgs {
-    /// Prove global optimality by branch and bound (a `certificate` in the result; in a sweep, the
-    /// columns `certified_lower_bound` and `status`).
+    /// Prove global optimality by branch and bound: each result gets the certified lower bound and
+    /// its status (proven or open).
     #[arg(long)]
     certify: bool,
     /// Relative tolerance T of --certify: proven when the certified bound ≥ f·(1 − T).
-    #[arg(long, default_value_t = omniform::optimize::certify::DEFAULT_TOLERANCE, requires = "certify")]
+    #[arg(long, default_value = "1e-9", requires = "certify")]
     certify_tol: f64,
     /// Most boxes --certify splits (per formation) before it stops with status "open"
     /// [default: 200000 in optimize, 20000 per formation in sweep].
@@ -56,6 +57,8 @@ Units: metres, radians, seconds (degrees only in human output, labelled).
 Figures (--plot, plot --out): FILE.svg or FILE.png, or a PREFIX without extension for both.
 Threads (--threads): 0 means every core. Every output file of a command is written in full or not
 at all (sweep's rows stream as they finish, so that --resume can continue them).
+Directories: a directory option (aggregate --out, reproduce --out, sweep --results) is created with
+its parents when missing; a file option (--out FILE, --plot, --csv, ...): its directory must exist.
 
 Examples:
   omniform optimize formations/rectangle-2x3.json --out rect.result.json --plot rect.png

@@ -26,29 +26,8 @@ enum Solver {
     Pso,
 }
 
-const EXAMPLES: &str = "\
-Examples:
-  omniform optimize formations/rectangle-2x3.json
-  omniform optimize formations/hexagon-cage.json --out cage.result.json --plot cage.png
-  omniform optimize formations/ring-12.json --seed 7 --starts 32 --threads 2
-  omniform optimize formations/rectangle-2x3.json --ros-params wheels.yaml --ros-node omni_structure
-  cat my.json | omniform optimize -
-
-The result (stdout or --out) is the formation with every heading filled in (radians, in [0, π))
-plus an `optimization` report: objective, cond, sigma_max, sigma_min, rank, lower_bound, gap, ...
-A gap of 0 certifies the global optimum.
-
-The result also carries an `energy_check` (unless --energy-check none): the structure controller
-with the optimal headings on a figure-eight (peak speed 0.6·v_max, heading ±0.5 rad): energy
-Σ_steps Σ_i ω_i² Δt (rad²/s), bound_holds / bound_min_slack for Σω² ≤ σmax²‖V‖² at every step,
-rms_error, worst-case translation and rotation energy (unit-speed direction sweep), and the same
-for a baseline (all wheels tangential, or the first full-rank alternative). quick: one lap, no
-delay or saturation; full: two laps with 20 ms delay and saturation; dynamic: one lap with 20 ms
-delay on the dynamic model, adding electrical_energy_j, copper_loss_j, max_current_a,
-max_slip_speed, slip_fraction and dock_failures (and the baseline's). With --plot, the cumulative
-energy (optimal vs baseline) goes to a second figure, FIGURE-energy.EXT. Every output is written
-only when all of them can be (a missing directory for --out leaves no figure or YAML behind).
-Exit status: 0 ok, 1 the energy bound failed (a bug), 2 bad input.";
+/// The help text after the options: examples, outputs, exit status.
+const EXAMPLES: &str = include_str!("help/optimize.txt");
 
 /// Optimize the wheel headings of a formation (minimize cond(M) + σmax(M)²).
 #[derive(Debug, clap::Args)]

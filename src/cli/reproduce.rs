@@ -21,7 +21,7 @@ Exit status: 0 ok, 2 bad usage or a file could not be written.";
 #[derive(Debug, clap::Args)]
 #[command(after_help = EXAMPLES)]
 pub struct Args {
-    /// Directory for report.md and the figures (created if missing).
+    /// Directory for report.md and the figures (created with its parents if missing).
     #[arg(long, short, default_value = "reproduce")]
     out: PathBuf,
     /// Short runs (20 s paths, 4 optimizer starts): for CI.

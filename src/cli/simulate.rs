@@ -8,29 +8,8 @@ use omniform::command::{parse_triple, CommandError};
 use omniform::optimize::DEFAULT_SEED;
 use omniform::params::{DEFAULT_DELAY, DEFAULT_DT};
 
-const EXAMPLES: &str = "\
-Examples:
-  omniform optimize formations/rectangle-2x3.json --out rect.result.json
-  omniform simulate rect.result.json --trajectory figure8
-  omniform simulate rect.result.json --trajectory circle:radius=0.3,spin=0.05 --plot rect-circle   # .png + .svg
-  omniform simulate rect.result.json --trajectory s-curve --delay 0.02 --noise 0.001 --seed 3 --csv run.csv
-  omniform simulate rect.result.json --trajectory spin-translate:rate=0.1 --offset 0.05,0,0.2 --no-saturation
-  omniform simulate rect.result.json --trajectory waypoints:path.csv --payload 1.2
-  omniform simulate rect.result.json --trajectory figure8 --model dynamic --physics grippy.json --csv dyn.csv
-
-Trajectories (NAME or NAME:key=value,...; SI units):
-  line:speed=0.04,direction=0,heading=0          circle:radius=0.25,speed=0.04,heading=0,spin=0
-  figure8:size=0.3,period=60,heading_amplitude=0.5   spin-translate:speed=0.03,direction=0,rate=0.1
-  s-curve:speed=0.02,amplitude=0.2,wavelength=0.8    waypoints:FILE (CSV t,x,y[,psi] or JSON)
-
-The JSON report (stdout or --out) holds energy = Σ_steps Σ_i ω_i² Δt (rad²/s), the per-step bound
-Σω² ≤ σmax²‖V‖² (bound_holds, bound_min_slack), rms/max/final tracking error (x, y m; heading rad),
-max_wheel_speed (rad/s) and saturated_fraction. --csv writes every step (t, reference and actual
-pose, errors, V in the structure frame, each wheel speed in rad/s) so the figures can be rechecked.
---model dynamic (rigid body, wheel slip, DC motors at 500 Hz; --physics FILE overrides its JSON
-settings) adds electrical_energy_j, copper_loss_j, max_current_a, max_slip_speed (m/s),
-slip_fraction and dock_failures, and per-wheel current (i0.., A) and slip (slip0.., m/s) CSV columns.
-Exit status: 0 ok, 1 the energy bound failed at some step (a bug; kinematic model only), 2 bad input.";
+/// The help text after the options: examples, outputs, exit status.
+const EXAMPLES: &str = include_str!("help/simulate.txt");
 
 /// Settings shared by `simulate` and `compare`.
 #[derive(Debug, Clone, clap::Args)]

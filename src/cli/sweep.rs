@@ -8,41 +8,8 @@ use omniform::command::optimize::MAX_STARTS;
 use omniform::command::sweep::{self, SweepProgress, SweepRequest, DEFAULT_STARTS};
 use omniform::optimize::DEFAULT_SEED;
 
-const EXAMPLES: &str = "\
-Inputs are any mix of formation files, directories (searched recursively for *.json, in sorted
-path order) and generated family specs:
-  ring:n=3..24   line:n=3..10   grid:2x3   grid:rows=1..4,cols=1..6   hexdisc:radius=1..3
-  polyhex:n=3..10     every free polyhex (triangular lattice, 60° docks), OEIS A000228
-  polyomino:n=3..10   every free polyomino (square grid, 90° docks), OEIS A000105
-Generated shapes are named like polyhex-5-0007 (shape number within n, from 1).
-
-Output: one row per formation, in input order whatever --threads is, written as whole lines and
-flushed as each batch finishes. Columns (CSV header / JSONL keys):
-  name,n,objective,cond,sigma_max,sigma_min,lower_bound,gap,rank,headings,evaluations,elapsed_s
-headings in radians ([0, π); space-separated in CSV, an array in JSONL); format by the --out
-extension (.csv or .jsonl), stdout is CSV. A summary (per n: best and worst shape, gap min/mean/max)
-goes to stderr, and to --summary FILE.json.
-
-Examples:
-  omniform sweep polyhex:n=3..8 --out polyhex.csv --summary polyhex.summary.json
-  omniform sweep formations/ my-shapes/ ring:n=3..12 --out all.jsonl --results results/
-  omniform sweep polyhex:n=3..10 --out ph.csv --resume      # restart a killed run: nothing lost
-
-Long runs and clusters:
-  --resume reads the existing --out file, drops a trailing partial line, skips every formation whose
-  name already has a row and appends the rest (same arguments as the first run).
-  --shard K/N processes only inputs number i (from 0, over all inputs in order) with i % N == K-1,
-  so the same command runs as a job array. With Slurm:
-    #SBATCH --array=1-8
-    omniform sweep polyhex:n=3..10 --shard ${SLURM_ARRAY_TASK_ID}/8 \\
-        --out ph.${SLURM_ARRAY_TASK_ID}.csv --resume
-  Merge the shards: same inputs, then --merge with the shard outputs (nothing is optimized; rows
-  are re-ordered into input order, one CSV header; equal to one unsharded run except elapsed_s):
-    omniform sweep polyhex:n=3..10 --merge ph.*.csv --out ph.csv
-  (`cat` also works for the rows, but keeps each shard's header and the shards' interleaving.)
-
-Exit status: 0 ok, 1 some formation failed (bad file in a directory; each is reported on stderr
-with its reason, the others are still swept), 2 bad usage (bad spec, bad --shard, ...).";
+/// The help text after the options: examples, outputs, exit status.
+const EXAMPLES: &str = include_str!("help/sweep.txt");
 
 /// Optimize many formations: files, directories and generated families (polyhex, polyomino, ...).
 #[derive(Debug, clap::Args)]
@@ -54,7 +21,8 @@ pub struct Args {
     /// Write rows here (.csv or .jsonl) instead of stdout (CSV).
     #[arg(long, short)]
     out: Option<PathBuf>,
-    /// Also write each result file (as `optimize` does) into this directory, as NAME.result.json.
+    /// Also write each result file (as `optimize` does) as NAME.result.json into this directory
+    /// (created with its parents if missing).
     #[arg(long)]
     results: Option<PathBuf>,
     /// Write the summary as JSON here.

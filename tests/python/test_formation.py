@@ -54,9 +54,12 @@ def test_bad_files_raise_the_cli_message(path, cli):
     assert str(err.value) == want
 
 
-def test_missing_file_names_it():
-    with pytest.raises(omniform.FormationError, match=r"^nowhere\.json: cannot read$"):
+def test_missing_file_names_it_and_the_os_reason_as_the_cli_does(cli):
+    want = cli_error(cli("optimize", "nowhere.json"))
+    assert "No such file or directory" in want
+    with pytest.raises(omniform.FormationError) as err:
         omniform.Formation.load("nowhere.json")
+    assert str(err.value) == want
 
 
 def test_bad_dicts_and_positions_name_the_field():
