@@ -31,8 +31,9 @@ fn certified(f: &Formation, nodes: u64) -> (CertificateStatus, f64, u64, f64) {
 fn shipped(nodes: u64, max_n: usize) {
     println!("| shipped formation | n | status | certified gap | boxes | time (s) |");
     println!("|---|---|---|---|---|---|");
-    let mut paths: Vec<_> = std::fs::read_dir("formations")
-        .expect("run from the repository root")
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../formations");
+    let mut paths: Vec<_> = std::fs::read_dir(shipped)
+        .expect("the repository's formations/")
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();
