@@ -7,8 +7,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{Frame, Outcome, Phase, Stage, Timeline};
-use crate::plot::drawing::{centred_title, equal_ranges, metre_mesh, wheel_arrow, Chart};
-use crate::plot::series::{colour, module_outline, Grid, Panel, Series};
+use crate::plot::drawing::{centred_title, equal_ranges, metre_mesh, wheel_axle, Chart};
+use crate::plot::series::{colour, distinct, module_outline, Grid, Panel, Series};
 use crate::plot::{PlotError, Render};
 use crate::sim::ModuleTrace;
 use crate::trajectory::Trajectory;
@@ -328,7 +328,7 @@ fn draw_module<DB: DrawingBackend>(
             col.stroke_width(1),
         )))
         .map_err(draw_err)?;
-    wheel_arrow(chart, [p[0], p[1]], p[2], tl.diameter, module_px)
+    wheel_axle(chart, [p[0], p[1]], p[2], tl.diameter, module_px)
 }
 
 /// Height of a frame's title band, pixels.
@@ -543,7 +543,7 @@ fn state_panel(outcome: &Outcome, c: usize, title: &str, y_label: &str) -> Panel
         };
         series.push(Series {
             width: 1,
-            ..Series::solid(label, thin(pts, 1500), colour(i))
+            ..Series::solid(label, thin(pts, 1500), distinct(i, n))
         });
     }
     if lo.is_finite() {

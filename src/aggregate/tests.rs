@@ -489,11 +489,14 @@ fn the_assembled_snapshot_frames_the_structure_on_metre_axes_with_heading_arrows
     let svg = std::fs::read_to_string(&svg_path).unwrap();
     std::fs::remove_dir_all(&dir).ok();
     assert!(
-        svg.contains("x [m]") && svg.contains("y [m]"),
+        svg.contains("x (m)") && svg.contains("y (m)"),
         "no axis labels with units"
     );
-    // One arrow head (filled in the plot's arrow colour) per module.
-    assert_eq!(svg.matches(r##"fill="#D94801""##).count(), f.poses.len());
+    // Two arrow heads (a heading is an axis; filled in the plot's arrow colour) per module.
+    assert_eq!(
+        svg.matches(r##"fill="#D94801""##).count(),
+        2 * f.poses.len()
+    );
 }
 
 #[test]

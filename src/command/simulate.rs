@@ -284,7 +284,7 @@ impl SimulateReport {
     pub fn figure(&self) -> Grid {
         let rep = &self.report;
         let title = format!(
-            "{} on {}: E = {:.1} rad²/s, RMS error {:.2} mm / {:.2} mm / {:.2} deg",
+            "{} on {}: E = {:.1} rad²/s, RMS error x {:.2} mm, y {:.2} mm, ψ {:.2}°",
             self.formation.name,
             self.trajectory.name(),
             rep.energy,

@@ -210,13 +210,7 @@ impl Figure {
             ))
             .map_err(draw_err)?;
 
-        let caption_style = TextStyle::from(FontDesc::new(
-            FontFamily::SansSerif,
-            CAPTION_FONT,
-            FontStyle::Normal,
-        ))
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Left, VPos::Top));
+        let caption_style = text_style(CAPTION_FONT, HPos::Left, VPos::Top);
         for (k, line) in self.caption_lines.iter().enumerate() {
             caption_area
                 .draw(&Text::new(
@@ -226,6 +220,8 @@ impl Figure {
                 ))
                 .map_err(draw_err)?;
         }
+        let legend_y = (4 + self.caption_lines.len() as u32 * CAPTION_LINE) as i32;
+        self.draw_legend(&caption_area, legend_y, &caption_style)?;
 
         let mut chart = ChartBuilder::on(&chart_area)
             .margin(MARGIN)
@@ -241,6 +237,50 @@ impl Figure {
         self.draw_modules(&mut chart)?;
         self.draw_arrows(&mut chart)?;
         self.draw_ids(&mut chart)
+    }
+
+    /// The legend row under the caption: what the orange double-headed line (a wheel heading, an
+    /// axis) and the grey line (a dock) mean, each only when the figure has one.
+    fn draw_legend<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        y: i32,
+        style: &TextStyle,
+    ) -> Result<(), PlotError> {
+        let mid = y + (CAPTION_FONT / 2.0) as i32 + 1;
+        let mut x = MARGIN as i32;
+        let has_heading = self.headings.iter().any(|h| h.is_some_and(f64::is_finite));
+        let entries = [
+            (
+                has_heading,
+                ARROW,
+                "wheel heading (an axis: θ and θ + π are the same)",
+            ),
+            (!self.docks.is_empty(), DOCK, "dock"),
+        ];
+        for (shown, colour, text) in entries {
+            if !shown {
+                continue;
+            }
+            let line = stroke(colour, 2);
+            area.draw(&PathElement::new(vec![(x + 3, mid), (x + 27, mid)], line))
+                .map_err(draw_err)?;
+            if colour == ARROW {
+                for (tip, back) in [(x, x + 7), (x + 30, x + 23)] {
+                    let head = vec![(tip, mid), (back, mid - 4), (back, mid + 4)];
+                    area.draw(&Polygon::new(head, ARROW.filled()))
+                        .map_err(draw_err)?;
+                }
+            }
+            area.draw(&Text::new(text.to_string(), (x + 38, y), style.clone()))
+                .map_err(draw_err)?;
+            let (w, _) = style
+                .font
+                .box_size(text)
+                .map_err(|e| PlotError::Draw(e.to_string()))?;
+            x += 38 + w as i32 + 24;
+        }
+        Ok(())
     }
 
     /// The docked center distance d (m) and how many pixels it spans.
@@ -288,7 +328,7 @@ impl Figure {
             let Some(theta) = h.filter(|t| t.is_finite()) else {
                 continue;
             };
-            wheel_arrow(chart, *c, theta, d, module_px)?;
+            wheel_axle(chart, *c, theta, d, module_px)?;
         }
         // The structure origin and its x/y axes, over the arrows; labels beside the tips.
         let o = self.origin;
@@ -314,34 +354,26 @@ impl Figure {
         Ok(())
     }
 
-    /// Module ids at the centers, on a small white disk so the arrow does not hide them.
+    /// Module ids beside the centre, off the heading's line: a quarter of d from the centre at
+    /// right angles to the heading (at the centre when the heading is unknown).
     fn draw_ids<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), PlotError> {
-        let (_, module_px) = self.module_size();
-        let id_px = (module_px * 0.17).clamp(9.0, 16.0);
-        let id_font = FontDesc::new(FontFamily::SansSerif, id_px, FontStyle::Normal);
-        let id_style = TextStyle::from(id_font.clone())
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Center));
-        for (c, id) in self.centers.iter().zip(&self.ids) {
-            let (tw, th) = id_font
-                .box_size(id)
-                .map_err(|e| PlotError::Draw(e.to_string()))?;
-            let r = (tw.max(th) / 2 + 3).min((module_px * 0.35) as u32).max(1);
+        let (d, module_px) = self.module_size();
+        let id_px = (module_px * 0.17).clamp(10.0, 16.0);
+        let id_style = text_style(id_px, HPos::Center, VPos::Center);
+        for ((c, id), h) in self.centers.iter().zip(&self.ids).zip(&self.headings) {
+            let at = match h.filter(|t| t.is_finite()) {
+                Some(t) => (c[0] - 0.25 * d * t.sin(), c[1] + 0.25 * d * t.cos()),
+                None => (c[0], c[1]),
+            };
             chart
-                .draw_series([
-                    Circle::new((c[0], c[1]), r, WHITE.mix(0.85).filled()),
-                    Circle::new((c[0], c[1]), r, MODULE_EDGE.mix(0.5).stroke_width(1)),
-                ])
-                .map_err(draw_err)?;
-            chart
-                .draw_series([Text::new(id.clone(), (c[0], c[1]), id_style.clone())])
+                .draw_series([Text::new(id.clone(), at, id_style.clone())])
                 .map_err(draw_err)?;
         }
         Ok(())
     }
 }
 
-/// The grid, ticks and "x [m]" / "y [m]" axis labels of a chart in metres over `x_range` ×
+/// The grid, ticks and "x (m)" / "y (m)" axis labels of a chart in metres over `x_range` ×
 /// `y_range`, with about one tick every 90 px (x) and 70 px (y) and as many decimals as they need.
 pub(crate) fn metre_mesh<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
@@ -361,14 +393,22 @@ pub(crate) fn metre_mesh<DB: DrawingBackend>(
         .y_labels(ny)
         .x_label_formatter(&fmt_x)
         .y_label_formatter(&fmt_y)
-        .x_desc("x [m]")
-        .y_desc("y [m]")
+        .x_desc("x (m)")
+        .y_desc("y (m)")
         .axis_desc_style(("sans-serif", 15))
         .label_style(("sans-serif", 12))
         .bold_line_style(RGBColor(220, 220, 220))
         .light_line_style(RGBColor(242, 242, 242))
         .draw()
         .map_err(draw_err)
+}
+
+/// Black sans-serif text of `size` pixels anchored at (`h`, `v`).
+pub(crate) fn text_style(size: f64, h: HPos, v: VPos) -> TextStyle<'static> {
+    ("sans-serif", size)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(h, v))
 }
 
 /// Writes `text` centred in `area` in a sans-serif font of `size` pixels.
@@ -415,10 +455,10 @@ pub(crate) fn stroke(colour: RGBColor, width: u32) -> ShapeStyle {
     }
 }
 
-/// A wheel heading θ (rad) as the figures draw it: an arrow of length 0.8·d (m) through the module
-/// centre `c` (m) with its head towards θ, its stroke width scaled with the module's size on screen
-/// (`module_px`, pixels per d).
-pub(crate) fn wheel_arrow<DB: DrawingBackend>(
+/// A wheel heading θ (rad) as the figures draw it: an axis, not a rolling direction (θ ≡ θ + π),
+/// so a double-headed line of length 0.8·d (m) through the module centre `c` (m), its stroke
+/// width scaled with the module's size on screen (`module_px`, pixels per d).
+pub(crate) fn wheel_axle<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     c: [f64; 2],
     theta: f64,
@@ -427,9 +467,13 @@ pub(crate) fn wheel_arrow<DB: DrawingBackend>(
 ) -> Result<(), PlotError> {
     let arrow_w = (module_px / 45.0).round().clamp(1.0, 3.0) as u32;
     let half = ARROW_LEN * d / 2.0;
-    let u = [theta.cos(), theta.sin()];
-    let (shaft, head) = arrow(c, u, -half, half, 0.17 * d, 0.075 * d);
-    draw_arrow(chart, shaft, head, stroke(ARROW, arrow_w))
+    let style = stroke(ARROW, arrow_w);
+    let (head_len, head_half) = (0.13 * d, 0.06 * d);
+    for u in [[theta.cos(), theta.sin()], [-theta.cos(), -theta.sin()]] {
+        let (shaft, head) = arrow(c, u, 0.0, half, head_len, head_half);
+        draw_arrow(chart, shaft, head, style)?;
+    }
+    Ok(())
 }
 
 /// An arrow: its shaft stroked in `style`, its head filled in the same colour.
@@ -452,8 +496,9 @@ fn title_font() -> FontDesc<'static> {
     FontDesc::new(FontFamily::SansSerif, 22.0, FontStyle::Bold)
 }
 
+/// Caption lines plus the legend row, pixels.
 fn caption_height(lines: &[String]) -> u32 {
-    8 + lines.len() as u32 * CAPTION_LINE + 4
+    8 + (lines.len() as u32 + 1) * CAPTION_LINE + 4
 }
 
 /// Circumradius of the module contour: a regular 24-gon with inradius d/2, metres.
@@ -494,6 +539,9 @@ pub(crate) fn arrow(
     (shaft, head)
 }
 
+/// Decimals of the optimization numbers in a caption (f, cond, σmax, gap).
+const CAPTION_DECIMALS: usize = 4;
+
 /// Caption lines: the geometry, the optimization numbers that are given, then `extra`.
 fn caption_lines(f: &Formation, caption: &Caption) -> Vec<String> {
     let mut lines = vec![format!(
@@ -502,18 +550,26 @@ fn caption_lines(f: &Formation, caption: &Caption) -> Vec<String> {
         fmt_num(f.module_diameter),
         fmt_num(f.wheel_radius)
     )];
+    // One precision for every optimization number: CAPTION_DECIMALS decimals.
+    let num = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.CAPTION_DECIMALS$}")
+        } else {
+            fmt_num(v)
+        }
+    };
     let mut parts = Vec::new();
     if let Some(v) = caption.objective {
-        parts.push(format!("objective f = {}", fmt_num(v)));
+        parts.push(format!("objective f = {}", num(v)));
     }
     if let Some(v) = caption.cond {
-        parts.push(format!("cond(M) = {}", fmt_num(v)));
+        parts.push(format!("cond(M) = {}", num(v)));
     }
     if let Some(v) = caption.sigma_max {
-        parts.push(format!("σmax = {} 1/m", fmt_num(v)));
+        parts.push(format!("σmax = {} 1/m", num(v)));
     }
     if let Some(v) = caption.gap {
-        parts.push(format!("gap f − LB = {}", fmt_num(v)));
+        parts.push(format!("gap f − LB = {}", num(v)));
     }
     if !parts.is_empty() {
         lines.push(parts.join(" · "));
@@ -655,7 +711,7 @@ mod tests {
         };
         let lines = caption_lines(&f, &c);
         assert_eq!(lines.len(), 4, "{lines:?}");
-        assert_eq!(lines[1], "cond(M) = 1");
+        assert_eq!(lines[1], "cond(M) = 1.0000");
         assert_eq!(&lines[2..], ["a", "b"]);
     }
 }

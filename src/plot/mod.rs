@@ -1,7 +1,7 @@
 //! Drawing formations and results (SVG and PNG).
 //!
 //! [`draw_formation`] draws every module's 24-gon contour to scale (face-to-face diameter d),
-//! its id, the dock edges, the wheel headings as arrows, the structure origin with short x/y
+//! its id, the dock edges, the wheel headings as double-headed lines (an axis: θ ≡ θ + π), the structure origin with short x/y
 //! axes, and a caption with the optimization numbers. Axes are in metres with equal scale.
 //! Text uses the DejaVu Sans font bundled by the `dejavu` crate, registered once on first use.
 //! Files are written atomically (temporary file beside the target, then rename).
@@ -139,8 +139,16 @@ pub(crate) fn svg_string(figure: &impl Render) -> Result<String, PlotError> {
         figure.render(&root)?;
         root.present().map_err(drawing::draw_err)?;
     }
-    Ok(svg)
+    // The PNGs use the bundled DejaVu Sans; name it first so an SVG viewer that has it (most
+    // do) shows the same glyphs, and falls back to its sans-serif otherwise.
+    Ok(svg.replace(
+        "font-family=\"sans-serif\"",
+        &format!("font-family=\"{SVG_FONT_FAMILY}\""),
+    ))
 }
+
+/// The font family every SVG text asks for: the bundled font first.
+pub const SVG_FONT_FAMILY: &str = "DejaVu Sans, Verdana, sans-serif";
 
 /// Writes `figure` to `path` (.svg or .png by extension), atomically: SVG through
 /// [`crate::io::write_atomic`]; PNG rendered beside `path` and renamed into place, since plotters
@@ -237,13 +245,16 @@ mod tests {
             "{polygons} polygons for {} modules",
             f.len()
         );
-        assert!(t.iter().any(|s| s == "x [m]") && t.iter().any(|s| s == "y [m]"));
+        assert!(t.iter().any(|s| s == "x (m)") && t.iter().any(|s| s == "y (m)"));
         assert!(
             t.iter().any(|s| s == "x") && t.iter().any(|s| s == "y"),
             "origin axes"
         );
-        assert!(svg.contains("22963.5"), "objective in caption");
-        assert!(svg.contains("151.53 1/m"), "σmax in caption");
+        assert!(svg.contains("22963.4700"), "objective in caption");
+        assert!(
+            svg.contains("151.5300 1/m") && svg.contains("0.0120"),
+            "one precision"
+        );
         assert!(svg.contains("seed 7, 64 starts"), "extra caption line");
         assert!(svg.contains(&arrow_colour()), "heading arrows drawn");
     }

@@ -8,6 +8,9 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::ComposedElement;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, VPos};
+
+use super::drawing::text_style;
 
 use super::{PlotError, Render};
 
@@ -32,6 +35,31 @@ pub const PALETTE: [RGBColor; 10] = [
 /// Colour `k` of [`PALETTE`], cycling.
 pub fn colour(k: usize) -> RGBColor {
     PALETTE[k % PALETTE.len()]
+}
+
+/// Ten qualitative colours for one line per module (no two alike even as thin lines, none pale
+/// on white; no grey, which marks references): Tableau's without brown and grey, plus black and navy.
+const DISTINCT: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(23, 190, 207),
+    RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
+    RGBColor(0, 0, 0),
+    RGBColor(0, 0, 128),
+];
+
+/// Colour `k` of `n` distinct ones (one per module or wheel): [`DISTINCT`] for n ≤ 10, else `n`
+/// hues evenly spaced around the colour wheel.
+pub fn distinct(k: usize, n: usize) -> RGBColor {
+    if n <= DISTINCT.len() {
+        return DISTINCT[k % DISTINCT.len()];
+    }
+    let (r, g, b) = HSLColor((k % n) as f64 / n as f64, 0.8, 0.42).rgb();
+    RGBColor(r, g, b)
 }
 
 /// Shape of the point markers on a series.
@@ -127,7 +155,20 @@ pub struct Panel {
     pub equal_axes: bool,
     /// A fixed y range (low, high) in the panel's units instead of the data range.
     pub y_range: Option<(f64, f64)>,
+    /// A fixed x range (low, high) instead of the data range.
+    pub x_range: Option<(f64, f64)>,
+    /// Labelled x ticks at exactly these values (e.g. directions 0, 90, 180, 270, 360) instead of
+    /// the automatic ones.
+    pub x_ticks: Option<Vec<f64>>,
 }
+
+/// Font sizes of a panel, pixels: title, axis names, tick labels and legend.
+const PANEL_TITLE_FONT: u32 = 18;
+const AXIS_DESC_FONT: u32 = 16;
+const TICK_FONT: u32 = 15;
+const LEGEND_FONT: u32 = 14;
+/// Height of one legend row, pixels.
+const LEGEND_ROW: i32 = 20;
 
 /// A figure: a title and panels in a grid (row-major).
 #[derive(Debug, Clone)]
@@ -170,7 +211,7 @@ impl Render for Grid {
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         root.fill(&WHITE).map_err(draw_err)?;
         let root = root
-            .titled(&self.title, ("sans-serif", 22))
+            .titled(&self.title, ("sans-serif", 24))
             .map_err(draw_err)?;
         let areas = root.split_evenly((self.rows(), self.cols.max(1)));
         for (panel, area) in self.panels.iter().zip(areas.iter()) {
@@ -218,7 +259,19 @@ fn draw_panel<DB: DrawingBackend>(
     if let Some(r) = panel.y_range {
         yr = r;
     }
-    let (label_x, label_y) = (45u32, 70u32);
+    if let Some(r) = panel.x_range {
+        xr = r;
+    }
+    // The legend gets a column of its own right of the chart, so it never covers the data.
+    let labelled: Vec<&Series> = panel
+        .series
+        .iter()
+        .filter(|s| !s.label.is_empty())
+        .collect();
+    let (w, _) = area.dim_in_pixel();
+    let legend_w = legend_width(&labelled)?.min(w / 2);
+    let (area, legend_area) = area.split_horizontally(w - legend_w);
+    let (label_x, label_y) = (50u32, 80u32);
     if panel.equal_axes {
         let (w, h) = area.dim_in_pixel();
         let pw = (w.saturating_sub(label_y + 25)).max(10) as f64;
@@ -229,24 +282,32 @@ fn draw_panel<DB: DrawingBackend>(
         xr = (cx - 0.5 * s * pw, cx + 0.5 * s * pw);
         yr = (cy - 0.5 * s * ph, cy + 0.5 * s * ph);
     }
-    let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, ("sans-serif", 16))
+    let mut chart = ChartBuilder::on(&area)
+        .caption(&panel.title, ("sans-serif", PANEL_TITLE_FONT))
         .margin(10)
         .x_label_area_size(label_x)
         .y_label_area_size(label_y)
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
         .map_err(draw_err)?;
+    let (dx, dy) = (tick_step_decimals(xr), tick_step_decimals(yr));
+    let fx = move |v: &f64| super::drawing::fmt_tick(*v, dx);
+    let fy = move |v: &f64| super::drawing::fmt_tick(*v, dy);
     chart
         .configure_mesh()
         .x_desc(&panel.x_label)
         .y_desc(&panel.y_label)
-        .x_labels(6)
-        .y_labels(6)
-        .label_style(("sans-serif", 12))
-        .axis_desc_style(("sans-serif", 13))
+        .x_labels(if panel.x_ticks.is_some() { 0 } else { TICKS })
+        .y_labels(TICKS)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .label_style(("sans-serif", TICK_FONT))
+        .axis_desc_style(("sans-serif", AXIS_DESC_FONT))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(draw_err)?;
+    if let Some(ticks) = &panel.x_ticks {
+        fixed_x_ticks(&mut chart, ticks, yr, dx)?;
+    }
     for (outline, c) in &panel.outlines {
         let mut closed = outline.clone();
         if let Some(&first) = outline.first() {
@@ -256,49 +317,112 @@ fn draw_panel<DB: DrawingBackend>(
             .draw_series(LineSeries::new(closed, c.mix(0.6).stroke_width(1)))
             .map_err(draw_err)?;
     }
-    let any_label = draw_lines(&mut chart, &panel.series)?;
-    if any_label {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .label_font(("sans-serif", 12))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
+    draw_lines(&mut chart, &panel.series)?;
+    draw_legend(&legend_area, &labelled)
+}
+
+/// Tick labels per axis (at most).
+const TICKS: usize = 6;
+
+/// Decimals for the tick labels of an axis over `range`: those of its (1, 2, 5)·10^k step.
+fn tick_step_decimals(range: (f64, f64)) -> usize {
+    let raw = (range.1 - range.0) / TICKS as f64;
+    if !(raw.is_finite() && raw > 0.0) {
+        return 1;
+    }
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw * (1.0 - 1e-9))
+        .unwrap_or(10.0 * mag);
+    super::drawing::tick_decimals(step)
+}
+
+/// Grid lines and labels at exactly `ticks` (x values) along the bottom of the chart.
+fn fixed_x_ticks<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    ticks: &[f64],
+    yr: (f64, f64),
+    decimals: usize,
+) -> Result<(), PlotError> {
+    let grid = RGBColor(220, 220, 220).stroke_width(1);
+    chart
+        .draw_series(
+            ticks
+                .iter()
+                .map(|&x| PathElement::new(vec![(x, yr.0), (x, yr.1)], grid)),
+        )
+        .map_err(draw_err)?;
+    let style = text_style(TICK_FONT as f64, HPos::Center, VPos::Top);
+    chart
+        .draw_series(ticks.iter().map(|&x| {
+            EmptyElement::at((x, yr.0))
+                + Text::new(super::drawing::fmt_tick(x, decimals), (0, 8), style.clone())
+        }))
+        .map_err(draw_err)?;
+    Ok(())
+}
+
+/// Width of the legend column for `labelled` series: sample, gap, longest label, pixels (0 if none).
+fn legend_width(labelled: &[&Series]) -> Result<u32, PlotError> {
+    let font = FontDesc::new(FontFamily::SansSerif, LEGEND_FONT as f64, FontStyle::Normal);
+    let mut widest = 0;
+    for s in labelled {
+        let (w, _) = font
+            .box_size(&s.label)
+            .map_err(|e| PlotError::Draw(e.to_string()))?;
+        widest = widest.max(w);
+    }
+    Ok(if labelled.is_empty() { 0 } else { widest + 52 })
+}
+
+/// The legend of `labelled` in its own column: one row per series, a line sample (dashed or
+/// solid, with the series' marker) and the label, from just below the panel title.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    labelled: &[&Series],
+) -> Result<(), PlotError> {
+    let style = text_style(LEGEND_FONT as f64, HPos::Left, VPos::Center);
+    for (k, s) in labelled.iter().enumerate() {
+        let y = 44 + k as i32 * LEGEND_ROW;
+        let line = s.colour.stroke_width(s.width);
+        if s.dashed {
+            for x in [2, 14] {
+                area.draw(&PathElement::new(vec![(x, y), (x + 8, y)], line))
+                    .map_err(draw_err)?;
+            }
+        } else {
+            area.draw(&PathElement::new(vec![(2, y), (26, y)], line))
+                .map_err(draw_err)?;
+        }
+        area.draw(&marker_element(
+            (14, y),
+            s.markers.map(|m| m.shape),
+            s.colour,
+        ))
+        .map_err(draw_err)?;
+        area.draw(&Text::new(s.label.clone(), (34, y), style.clone()))
             .map_err(draw_err)?;
     }
     Ok(())
 }
 
-/// Draws `series` (lines, dashes, markers) on `chart` and registers their legend entries;
-/// whether any series has a label.
+/// Draws `series` (lines, dashes, markers) on `chart`; the legend is drawn beside it.
 fn draw_lines<'a, DB: DrawingBackend + 'a>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     series: &[Series],
-) -> Result<bool, PlotError> {
-    let mut any_label = false;
+) -> Result<(), PlotError> {
     for s in series {
         let style = s.colour.stroke_width(s.width);
-        let c = s.colour;
-        let w = s.width;
-        let drawn = if s.dashed {
+        if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(s.points.iter().copied(), 8, 5, style))
-                .map_err(draw_err)?
+                .map_err(draw_err)?;
         } else {
             chart
                 .draw_series(LineSeries::new(s.points.iter().copied(), style))
-                .map_err(draw_err)?
-        };
-        if !s.label.is_empty() {
-            any_label = true;
-            let dashed = s.dashed;
-            let shape = s.markers.map(|m| m.shape);
-            drawn.label(&s.label).legend(move |(x, y)| {
-                let len = if dashed { 8 } else { 20 };
-                let line = PathElement::new(vec![(-10, 0), (len - 10, 0)], c.stroke_width(w));
-                marker_element((x + 10, y), shape, c) + line
-            });
+                .map_err(draw_err)?;
         }
         if let Some(m) = s.markers {
             let every = m.every.max(1);
@@ -307,11 +431,11 @@ fn draw_lines<'a, DB: DrawingBackend + 'a>(
                 .iter()
                 .skip(m.phase % every)
                 .step_by(every)
-                .map(|&p| marker_element(p, Some(m.shape), c));
+                .map(|&p| marker_element(p, Some(m.shape), s.colour));
             chart.draw_series(marked).map_err(draw_err)?;
         }
     }
-    Ok(any_label)
+    Ok(())
 }
 
 /// The outline of a marker of `shape` in pixels around its centre (y down), about 9 px across.

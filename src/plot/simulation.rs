@@ -2,7 +2,7 @@
 
 use plotters::style::RGBColor;
 
-use super::series::{colour, module_outline, Grid, MarkerShape, Markers, Panel, Series};
+use super::series::{colour, distinct, module_outline, Grid, MarkerShape, Markers, Panel, Series};
 use crate::kinematics::structure_to_world;
 use crate::sim::compare::ConfigurationRow;
 use crate::sim::energy_check::EnergyCheck;
@@ -20,6 +20,30 @@ fn structure_outlines(
         .map(|r| {
             let w = structure_to_world(*r, pose[2]);
             module_outline((pose[0] + w[0], pose[1] + w[1]), diameter, pose[2])
+        })
+        .collect()
+}
+
+/// Each wheel's heading at the world pose `pose` (x, y, ψ): a segment of 0.7·d through the module
+/// centre along θ_i + ψ (an axis: θ and θ + π are the same heading), in the formation figure's colour.
+fn heading_axles(structure: &Structure, pose: [f64; 3], diameter: f64) -> Vec<Series> {
+    let half = 0.35 * diameter;
+    structure
+        .positions()
+        .iter()
+        .zip(structure.headings())
+        .map(|(r, theta)| {
+            let w = structure_to_world(*r, pose[2]);
+            let c = (pose[0] + w[0], pose[1] + w[1]);
+            let (s, co) = (theta + pose[2]).sin_cos();
+            let pts = vec![
+                (c.0 - half * co, c.1 - half * s),
+                (c.0 + half * co, c.1 + half * s),
+            ];
+            Series {
+                width: 1,
+                ..Series::solid("", pts, super::drawing::ARROW)
+            }
         })
         .collect()
 }
@@ -74,7 +98,7 @@ pub fn simulation_grid(
         title: "cumulative energy Σ Σω² Δt".into(),
         x_label: "t (s)".into(),
         y_label: "E (rad²/s)".into(),
-        series: vec![Series::solid("E", cumulative_energy(trace, dt), colour(4))],
+        series: vec![Series::solid("", cumulative_energy(trace, dt), colour(4))],
         ..Panel::default()
     };
     Grid {
@@ -105,6 +129,8 @@ fn path_panel(structure: &Structure, trace: &SimTrace, diameter: f64) -> Panel {
             for o in structure_outlines(structure, trace.pose[k], diameter) {
                 path.outlines.push((o, colour(7)));
             }
+            path.series
+                .extend(heading_axles(structure, trace.pose[k], diameter));
         }
     }
     // Actual first, so the dashed reference stays visible on top where they coincide.
@@ -127,8 +153,9 @@ fn error_panels(trace: &SimTrace) -> [Panel; 3] {
         title: title.into(),
         x_label: "t (s)".into(),
         y_label: format!("{label} ({unit})"),
+        // One line, named by the axis: no legend.
         series: vec![Series::solid(
-            label,
+            "",
             column(trace, |j| trace.error[j][k] * scale),
             colour(c),
         )],
@@ -138,7 +165,7 @@ fn error_panels(trace: &SimTrace) -> [Panel; 3] {
     let ey = dof("y error", "e_y", "mm", 1, 1e3, 1);
     let epsi = dof(
         "heading error",
-        "e_psi",
+        "e_ψ",
         "deg",
         2,
         180.0 / std::f64::consts::PI,
@@ -215,7 +242,11 @@ fn wheel_panel(trace: &SimTrace, max_wheel_speed: f64) -> Panel {
         };
         wheels.series.push(Series {
             width: 1,
-            ..Series::solid(label, column(trace, |k| trace.wheels_at(k)[i]), colour(i))
+            ..Series::solid(
+                label,
+                column(trace, |k| trace.wheels_at(k)[i]),
+                distinct(i, trace.n),
+            )
         });
     }
     if let (Some(&t0), Some(&t1)) = (trace.t.first(), trace.t.last()) {
@@ -250,15 +281,13 @@ pub fn isotropic_level(curve: &[(f64, f64)]) -> Option<f64> {
 }
 
 /// How row `k` of an energy figure is drawn: the reference (k = 0) wide and solid under the
-/// others; the others thinner with markers (staggered so coinciding curves stay visible),
-/// dashed when their headings are the reference's.
-fn styled(series: Series, k: usize, same: bool) -> Series {
+/// others; the others thinner with markers (staggered so close curves stay distinguishable).
+fn styled(series: Series, k: usize) -> Series {
     if k == 0 {
         return Series { width: 4, ..series };
     }
     let every = (series.points.len() / 12).max(1);
     Series {
-        dashed: same,
         markers: Some(Markers {
             shape: MarkerShape::nth(k - 1),
             every,
@@ -268,11 +297,33 @@ fn styled(series: Series, k: usize, same: bool) -> Series {
     }
 }
 
-/// Two panels for heading configurations: cumulative energy on the task (rows with a trace) and
-/// the translation energy rate at unit speed against direction (the worst case is what the
-/// optimum bounds). The first row is the reference: rows with its headings are labelled
-/// "= reference" and drawn dashed; when every direction curve is isotropic the panel shows one
-/// flat level on [0, 1.25 × level] and says so instead of magnifying round-off.
+/// Largest gap between two cumulative-energy curves, as a share of the reference's final energy,
+/// at or below which the curves are said to coincide (and the panel is left out: it would show
+/// nothing the legend does not).
+pub const COINCIDE_FRACTION: f64 = 0.01;
+
+/// Whether every curve stays within [`COINCIDE_FRACTION`] of the reference's final energy of the
+/// first one (`curves[0]`), point by point.
+fn curves_coincide(curves: &[Vec<(f64, f64)>]) -> bool {
+    let Some(first) = curves.first() else {
+        return false;
+    };
+    let scale = first.last().map_or(0.0, |p| p.1.abs());
+    curves.len() > 1
+        && curves[1..].iter().all(|c| {
+            c.len() == first.len()
+                && c.iter()
+                    .zip(first)
+                    .all(|(a, b)| (a.1 - b.1).abs() <= COINCIDE_FRACTION * scale)
+        })
+}
+
+/// Panels for heading configurations: cumulative energy on the task (rows with a trace) and the
+/// translation energy rate at unit speed against direction (the worst case is what the optimum
+/// bounds), on an axis from 0 with ticks at 0, 90, 180, 270 and 360°. The first row is the
+/// reference: a row with its headings (modulo π) is not drawn again, the title says so; when the
+/// cumulative curves coincide (within [`COINCIDE_FRACTION`]) their panel is left out and the
+/// energies go into the legend; an isotropic curve is drawn flat and the panel says so.
 fn energy_grid(title: String, rows: &[(&ConfigurationRow, RGBColor)], dt: f64) -> Grid {
     let mut energy = Panel {
         title: "cumulative energy on the task".into(),
@@ -284,44 +335,82 @@ fn energy_grid(title: String, rows: &[(&ConfigurationRow, RGBColor)], dt: f64) -
         title: "energy rate at unit speed vs direction".into(),
         x_label: "direction (deg, structure frame)".into(),
         y_label: "Σω² per (m/s)²".into(),
+        x_range: Some((0.0, 360.0)),
+        x_ticks: Some(vec![0.0, 90.0, 180.0, 270.0, 360.0]),
         ..Panel::default()
     };
     let reference = rows.first().map(|(r, _)| &r.configuration);
-    let mut levels = Vec::new();
-    for (k, &(row, c)) in rows.iter().enumerate() {
+    let mut same_as_reference = Vec::new();
+    let mut drawn: Vec<&(&ConfigurationRow, RGBColor)> = Vec::new();
+    for (k, row) in rows.iter().enumerate() {
         let same = k > 0
             && reference.is_some_and(|r| {
-                crate::sim::compare::same_headings(&r.headings, &row.configuration.headings)
+                crate::sim::compare::same_headings(&r.headings, &row.0.configuration.headings)
             });
-        let mut name = row.configuration.name.clone();
-        if let (true, Some(r)) = (same, reference) {
-            name.push_str(&format!(" (= {})", r.name));
+        if same {
+            same_as_reference.push(row.0.configuration.name.clone());
+        } else {
+            drawn.push(row);
         }
-        if let Some(trace) = &row.trace {
+    }
+    let curves: Vec<Vec<(f64, f64)>> = drawn
+        .iter()
+        .filter_map(|(r, _)| r.trace.as_ref().map(|t| cumulative_energy(t, dt)))
+        .collect();
+    // One curve left, or curves on top of each other: the panel would repeat the legend.
+    let single = curves.len() == 1;
+    let coincide = single || curves_coincide(&curves);
+    let (mut levels, mut top) = (Vec::new(), 0.0f64);
+    for (k, &&(row, c)) in drawn.iter().enumerate() {
+        let mut name = row.configuration.name.clone();
+        if row.trace.is_some() && coincide {
+            name.push_str(&format!(", task E = {:.1}", row.report.energy));
+        }
+        if let (Some(trace), false) = (&row.trace, coincide) {
             let label = format!("{name} (E = {:.1})", row.report.energy);
             let s = Series::solid(label, cumulative_energy(trace, dt), c);
-            energy.series.push(styled(s, k, same));
+            energy.series.push(styled(s, k));
         }
         let curve = direction_curve(&row.structure);
+        top = curve.iter().fold(top, |m, p| m.max(p.1));
         let level = isotropic_level(&curve);
         levels.push(level);
         if level.is_some() {
-            name.push_str(" (isotropic)");
+            name.push_str(", isotropic");
         }
-        sweep
-            .series
-            .push(styled(Series::solid(name, curve, c), k, same));
+        sweep.series.push(styled(Series::solid(name, curve, c), k));
     }
     let flat: Option<Vec<f64>> = levels.into_iter().collect();
-    if let Some(top) = flat.and_then(|l| l.into_iter().reduce(f64::max)) {
-        sweep.title = format!("isotropic: Σω² = {top:.1} per (m/s)² in every direction");
-        sweep.y_range = Some((0.0, 1.25 * top));
+    if let Some(level) = flat.and_then(|l| l.into_iter().reduce(f64::max)) {
+        sweep.title = format!("isotropic: Σω² = {level:.1} per (m/s)² in every direction");
+        sweep.y_range = Some((0.0, 1.25 * level));
+    } else {
+        sweep.y_range = Some((0.0, 1.1 * top));
     }
+    let mut title = title;
+    if let (Some(r), false) = (reference, same_as_reference.is_empty()) {
+        title.push_str(&format!(
+            " — {} = {} (same headings mod π)",
+            same_as_reference.join(", "),
+            r.name
+        ));
+    }
+    let mut panels = vec![sweep];
+    if !energy.series.is_empty() {
+        panels.insert(0, energy);
+    } else if coincide && !single {
+        title.push_str("; task energies E (rad²/s) within 1 %");
+    }
+    let panel_size = if panels.len() == 1 {
+        (1100, 500)
+    } else {
+        (760, 480)
+    };
     Grid {
         title,
-        cols: 2,
-        panel_size: (620, 440),
-        panels: vec![energy, sweep],
+        cols: panels.len(),
+        panel_size,
+        panels,
     }
 }
 
@@ -415,18 +504,23 @@ mod tests {
         let shifted: Vec<f64> = t.iter().map(|h| h + std::f64::consts::PI).collect();
         let rows = [row("optimized", t), row("tangential", shifted)];
         let grid = comparison_grid("ring", &rows, 0.01);
-        let sweep = &grid.panels[1];
+        let sweep = &grid.panels[grid.panels.len() - 1];
         let level = 6.0 / (2.0 * 0.028 * 0.028);
         let (lo, hi) = sweep.y_range.expect("a fixed range for a flat panel");
         assert_eq!(lo, 0.0);
         assert!((hi / (1.25 * level) - 1.0).abs() < 1e-9, "{hi}");
         assert!(sweep.title.contains("isotropic"), "{}", sweep.title);
-        // The second configuration is the first one modulo π: labelled and drawn dashed.
-        let second = &sweep.series[1];
-        assert!(second.label.contains("(= optimized)"), "{}", second.label);
-        assert!(second.dashed && second.markers.is_some());
-        assert!(!sweep.series[0].dashed && sweep.series[0].width > second.width);
-        assert!(grid.svg().unwrap().contains("isotropic"));
+        // The second configuration is the first one modulo π: drawn once, and the title says so.
+        assert_eq!(sweep.series.len(), 1);
+        assert!(
+            grid.title.contains("tangential = optimized"),
+            "{}",
+            grid.title
+        );
+        // One configuration left: its cumulative energy is in the legend, not in a panel.
+        assert_eq!(grid.panels.len(), 1);
+        let svg = grid.svg().unwrap();
+        assert!(svg.contains("isotropic") && svg.contains("same headings"));
     }
 
     #[test]
@@ -434,13 +528,30 @@ mod tests {
         let alt = vec![0.0, 1.5, 0.0, 1.5, 0.0, 0.3];
         let rows = [row("other", alt), row("optimized", ring_tangential())];
         let grid = comparison_grid("ring", &rows, 0.01);
-        let sweep = &grid.panels[1];
-        assert_eq!(sweep.y_range, None);
+        let sweep = &grid.panels[grid.panels.len() - 1];
+        // From 0, not from the curve's minimum, with ticks at the four directions.
+        assert_eq!(sweep.y_range.map(|r| r.0), Some(0.0));
+        assert_eq!(
+            sweep.x_ticks.as_deref(),
+            Some(&[0.0, 90.0, 180.0, 270.0, 360.0][..])
+        );
         assert!(!sweep.title.contains("isotropic"));
         // The optimized row is drawn first (the reference), whatever the row order.
         assert!(sweep.series[0].label.starts_with("optimized"));
         assert!(!sweep.series[1].label.contains("(="));
         assert!(!sweep.series[1].dashed);
+    }
+
+    #[test]
+    fn coinciding_cumulative_curves_are_told_apart_from_distinct_ones() {
+        let line = |slope: f64| {
+            (0..50)
+                .map(|k| (k as f64, slope * k as f64))
+                .collect::<Vec<_>>()
+        };
+        assert!(curves_coincide(&[line(1.0), line(1.005)]));
+        assert!(!curves_coincide(&[line(1.0), line(1.1)]));
+        assert!(!curves_coincide(&[line(1.0)]));
     }
 
     #[test]

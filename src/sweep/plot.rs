@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::plot::drawing::{centred_title, equal_ranges, wheel_arrow, Chart};
+use crate::plot::drawing::{centred_title, equal_ranges, wheel_axle, Chart};
 use crate::plot::series::module_outline;
 use crate::plot::{PlotError, Render};
 
@@ -254,7 +254,7 @@ fn draw_shape<DB: DrawingBackend>(
             .map_err(draw_err)?;
     }
     for (p, t) in shape.positions.iter().zip(&shape.headings) {
-        wheel_arrow(chart, *p, *t, d, d * px_per_m)?;
+        wheel_axle(chart, *p, *t, d, d * px_per_m)?;
     }
     Ok(())
 }
@@ -320,8 +320,8 @@ mod tests {
         assert_eq!(svg.matches("0.1 m").count(), 2, "a scale bar per panel");
         assert_eq!(
             svg.matches(r##"fill="#D94801""##).count(),
-            9,
-            "an arrow per module"
+            18,
+            "a double-headed line (two heads) per module"
         );
     }
 }
