@@ -75,8 +75,8 @@ fn reproduce_quick_writes_the_report_and_every_linked_figure() {
     // Payload degrades tracking: RMS position error grows with mass.
     let p = summary["payload"].as_array().unwrap();
     let rms = |k: usize| {
-        let e = p[k]["rms_error"].as_array().unwrap();
-        e[0].as_f64().unwrap().hypot(e[1].as_f64().unwrap())
+        let e = &p[k]["rms_error"];
+        e["x"].as_f64().unwrap().hypot(e["y"].as_f64().unwrap())
     };
     assert!(rms(0) < rms(1) && rms(1) < rms(2));
     energy_under_physics(&summary, &report);
@@ -95,7 +95,7 @@ fn case3_states_and_one_error_statistic(summary: &serde_json::Value, report: &st
     );
     let rows = summary["tracking_errors"].as_array().unwrap();
     assert!(rows.len() >= 4);
-    let max_x = rows[0]["max_error"][0].as_f64().unwrap();
+    let max_x = rows[0]["max_error"]["x"].as_f64().unwrap();
     assert!(
         rows[0]["case"].as_str().unwrap().starts_with("Case 1") && max_x >= 0.05 - 1e-9,
         "Case 1's row is not over the whole run: max x error {max_x} m < its 0.05 m offset"

@@ -31,8 +31,8 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
     let whole = ErrorStats::of_series(&trace.error, 0);
     sec.errors.push(ErrorRow {
         case: "Case 1: one module, 0.25 m circle".into(),
-        rms: whole.rms.into(),
-        max: whole.max.into(),
+        rms: whole.rms,
+        max: whole.max,
         energy: None,
     });
     let ([rx, ry, rh], [mx, my, mh]) = (mm_deg(rep.rms_error.into()), mm_deg(rep.max_error.into()));
