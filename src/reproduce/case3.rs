@@ -16,7 +16,11 @@ use crate::trajectory::Trajectory;
 
 /// The paragraph on the same transport under the dynamic model: the object pushed through
 /// contacts, the docks' loads from the elastic split, failures counted against the magnets.
-fn dynamic_paragraph(p: &crate::aggregate::TransportPhysics, rms: [f64; 3], mass: f64) -> String {
+fn dynamic_paragraph(
+    p: &crate::aggregate::TransportPhysics,
+    rms: crate::sim::stats::DofError,
+    mass: f64,
+) -> String {
     let s = PhysicsSettings::default();
     format!(
         "The same transport under the dynamic model (the cylinder a body of {} kg with ground \
@@ -29,9 +33,9 @@ fn dynamic_paragraph(p: &crate::aggregate::TransportPhysics, rms: [f64; 3], mass
          bending stiffness that of two magnets {:.0} mm apart).\n\n",
         mass,
         p.object_friction,
-        rms[0] * 1e3,
-        rms[1] * 1e3,
-        rms[2].to_degrees(),
+        rms.x * 1e3,
+        rms.y * 1e3,
+        rms.heading.to_degrees(),
         if p.object_escaped {
             "escaped"
         } else {

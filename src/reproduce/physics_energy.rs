@@ -284,7 +284,7 @@ fn payloads(sec: &mut Section, ctx: &Context) -> Result<(), ReproduceError> {
             e[2].to_degrees(),
             slip * 100.0
         );
-        rows.push(json!({"payload_kg": mass, "rms_error": <[f64; 3]>::from(e),
+        rows.push(json!({"payload_kg": mass, "rms_error": e,
             "electrical_energy_j": j, "slip_fraction": slip, "dock_failures": docks}));
         let peak = rep.extras.as_ref().map_or(0.0, |x| x.peak_current);
         ends.push((mass, e[0].hypot(e[1]), j, peak, slip));
