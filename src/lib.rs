@@ -21,6 +21,7 @@
 //! The design notes are in docs/design.md.
 
 pub mod aggregate;
+pub mod clock;
 pub mod command;
 pub mod control;
 pub mod formation;

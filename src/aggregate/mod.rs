@@ -38,7 +38,7 @@ pub mod transport;
 pub mod transport_dynamic;
 pub mod world;
 
-use std::time::Instant;
+use crate::clock::Instant;
 
 use serde::Serialize;
 

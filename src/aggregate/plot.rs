@@ -461,16 +461,13 @@ pub fn animate(
         s.push(".gif");
         std::path::PathBuf::from(s)
     };
-    let result = (|| -> Result<(), PlotError> {
-        let root = BitMapBackend::gif(&tmp, size, delay_ms)
-            .map_err(draw_err)?
-            .into_drawing_area();
+    let result = gif_frames(&tmp, size, delay_ms, |root| {
         for &k in &picked {
-            draw_frame(&root, outcome, k, view)?;
+            draw_frame(root, outcome, k, view)?;
             root.present().map_err(draw_err)?;
         }
         Ok(())
-    })();
+    });
     let result = result.and_then(|()| {
         std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
             path: path.to_path_buf(),
@@ -481,6 +478,34 @@ pub fn animate(
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Opens the GIF `path` (`size` pixels, `delay_ms` between frames) and lets `draw` present its frames.
+#[cfg(not(target_arch = "wasm32"))]
+fn gif_frames(
+    path: &Path,
+    size: (u32, u32),
+    delay_ms: u32,
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
+    let root = BitMapBackend::gif(path, size, delay_ms)
+        .map_err(draw_err)?
+        .into_drawing_area();
+    draw(&root)
+}
+
+/// GIF files are not written in the browser build (wasm32 has no file-backed bitmap).
+#[cfg(target_arch = "wasm32")]
+fn gif_frames(
+    path: &Path,
+    _size: (u32, u32),
+    _delay_ms: u32,
+    _draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
+    Err(PlotError::Draw(format!(
+        "{}: GIF files are not written in the browser build",
+        path.display()
+    )))
 }
 
 /// The paper's Fig. 7b: every module's x and y (m) and wheel heading (deg, unwrapped) against

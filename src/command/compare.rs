@@ -12,6 +12,7 @@ use crate::formation::Formation;
 use crate::io::{FigureName, OutputSet};
 use crate::objective::energy_floor;
 use crate::optimize::{self, OptimizeSettings};
+use crate::physics::PhysicsSettings;
 use crate::sim::compare::{self, Configuration, ConfigurationRow, Skipped};
 use crate::sim::SimSettings;
 use crate::trajectory::Trajectory;
@@ -198,7 +199,18 @@ fn configuration_file(path: &Path, n: usize) -> Result<Configuration, CommandErr
 pub fn run(req: &CompareRequest) -> Result<CompareReport, CommandError> {
     req.plot.as_deref().map(FigureName::parse).transpose()?;
     let formation = read_formation(&req.formation)?;
-    let (trajectory, settings) = req.sim.build(&formation)?;
+    run_on(req, formation, None)
+}
+
+/// Runs `compare` on an already loaded `formation` (`req.formation` is not read), with `physics`
+/// (when given) in place of the `physics` file.
+pub fn run_on(
+    req: &CompareRequest,
+    formation: Formation,
+    physics: Option<&PhysicsSettings>,
+) -> Result<CompareReport, CommandError> {
+    req.plot.as_deref().map(FigureName::parse).transpose()?;
+    let (trajectory, settings) = req.sim.build_with(&formation, physics)?;
     let configurations = configurations(req, &formation)?;
     let (rows, skipped) = compare::compare(
         &formation.positions(),

@@ -1,7 +1,7 @@
 //! `reproduce`: rerun the paper's study end to end ([`crate::reproduce`] writes `report.md`, its
 //! figures and `summary.json` into the study directory).
 
-use std::time::Instant;
+use crate::clock::Instant;
 
 use serde::{Serialize, Serializer};
 

@@ -19,8 +19,10 @@ use crate::sim::{self, SimReport, SimSettings, SimTrace, Structure};
 use crate::trajectory::Trajectory;
 use crate::{plot, report};
 
-/// The simulation settings shared by `simulate` and `compare` (SI units).
-#[derive(Debug, Clone)]
+/// The simulation settings shared by `simulate` and `compare` (SI units); they also deserialize
+/// from a JSON object with these field names, every field optional (the browser build's options).
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SimOptions {
     /// Reference trajectory: NAME[:key=value,...] or waypoints:FILE.
     pub trajectory: String,

@@ -20,7 +20,7 @@ pub mod problem;
 pub mod sqp;
 
 use std::f64::consts::PI;
-use std::time::Instant;
+use crate::clock::Instant;
 
 use argmin::core::{Executor, State};
 use argmin::solver::neldermead::NelderMead;

@@ -11,12 +11,9 @@ pub mod series;
 pub mod simulation;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::FontStyle;
 
 use crate::formation::Formation;
 
@@ -83,7 +80,17 @@ fn format_of(path: &Path) -> Result<Format, PlotError> {
 }
 
 /// Registers the bundled DejaVu Sans font as "sans-serif" (normal and bold), once per process.
+/// (On wasm32 plotters measures text with the browser's fonts: nothing to register.)
+#[cfg(target_arch = "wasm32")]
 pub(crate) fn ensure_font() -> Result<(), PlotError> {
+    Ok(())
+}
+
+/// Registers the bundled DejaVu Sans font as "sans-serif" (normal and bold), once per process.
+#[cfg(not(target_arch = "wasm32"))]
+pub(crate) fn ensure_font() -> Result<(), PlotError> {
+    use plotters::style::FontStyle;
+    use std::sync::OnceLock;
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
@@ -147,7 +154,6 @@ pub(crate) fn svg_string(figure: &impl Render) -> Result<String, PlotError> {
 /// encodes PNG only to a file (through the `image` crate, choosing the format by the file's
 /// extension, so the temporary file ends in `.png`).
 pub(crate) fn save(figure: &impl Render, path: &Path) -> Result<(), PlotError> {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
     let io_err = |source| PlotError::Io {
         path: path.to_path_buf(),
         source,
@@ -156,23 +162,42 @@ pub(crate) fn save(figure: &impl Render, path: &Path) -> Result<(), PlotError> {
         Format::Svg => {
             crate::io::write_atomic(path, svg_string(figure)?.as_bytes()).map_err(io_err)
         }
-        Format::Png => {
-            ensure_font()?;
-            let mut tmp = crate::io::temp_path(path).into_os_string();
-            tmp.push(format!(".{}.png", COUNTER.fetch_add(1, Ordering::Relaxed)));
-            let tmp = PathBuf::from(tmp);
-            let drawn = (|| {
-                let root = BitMapBackend::new(&tmp, figure.size()).into_drawing_area();
-                figure.render(&root)?;
-                root.present().map_err(drawing::draw_err)
-            })();
-            let result = drawn.and_then(|()| std::fs::rename(&tmp, path).map_err(io_err));
-            if result.is_err() {
-                let _ = std::fs::remove_file(&tmp);
-            }
-            result
-        }
+        Format::Png => save_png(figure, path),
     }
+}
+
+/// PNG files are not written in the browser build (wasm32 has no file-backed bitmap): draw SVG.
+#[cfg(target_arch = "wasm32")]
+fn save_png(_figure: &impl Render, path: &Path) -> Result<(), PlotError> {
+    Err(PlotError::Draw(format!(
+        "{}: PNG files are not written in the browser build (use .svg)",
+        path.display()
+    )))
+}
+
+/// Writes `figure` as PNG to `path`: rendered beside it, then renamed into place.
+#[cfg(not(target_arch = "wasm32"))]
+fn save_png(figure: &impl Render, path: &Path) -> Result<(), PlotError> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let io_err = |source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    ensure_font()?;
+    let mut tmp = crate::io::temp_path(path).into_os_string();
+    tmp.push(format!(".{}.png", COUNTER.fetch_add(1, Ordering::Relaxed)));
+    let tmp = PathBuf::from(tmp);
+    let drawn = (|| {
+        let root = BitMapBackend::new(&tmp, figure.size()).into_drawing_area();
+        figure.render(&root)?;
+        root.present().map_err(drawing::draw_err)
+    })();
+    let result = drawn.and_then(|()| std::fs::rename(&tmp, path).map_err(io_err));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 #[cfg(test)]

@@ -53,7 +53,7 @@ mod symmetry;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::PI;
-use std::time::Instant;
+use crate::clock::Instant;
 
 use crate::objective::Objective;
 use node::Bounder;
