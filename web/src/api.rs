@@ -205,6 +205,51 @@ pub fn directions(text: &str, source: &str, count: usize) -> Result<String, Stri
     Ok(to_text(&Value::Object(out)))
 }
 
+/// The family spec (`polyhex:n=5`, `grid:2x3`, ...) whose expansion holds the generated shape
+/// named `name` (`polyhex-5-0007`, `grid-2x3`, `ring-12`, ...), or None for another name.
+pub fn family_spec(name: &str) -> Option<String> {
+    let (family, rest) = name.split_once('-')?;
+    let size = rest.split('-').next()?;
+    match family {
+        "ring" | "line" | "polyhex" | "polyomino" => Some(format!("{family}:n={size}")),
+        "hexdisc" => Some(format!("hexdisc:radius={size}")),
+        "grid" => Some(format!("grid:{size}")),
+        _ => None,
+    }
+}
+
+/// Most generated shapes one [`shapes`] call rebuilds.
+pub const MAX_SHAPES: usize = 2000;
+
+/// The module centers (m) of generated shapes by their sweep names (a JSON array of names): an
+/// object from each name that is a generated family's to its centers; other names are left out.
+pub fn shapes(names: &str) -> Result<String, String> {
+    let names: Vec<String> = serde_json::from_str(names).map_err(|e| format!("names: {e}"))?;
+    if names.len() > MAX_SHAPES {
+        return Err(format!("names: {} names, at most {MAX_SHAPES} at once", names.len()));
+    }
+    let mut specs: std::collections::BTreeMap<String, Vec<&str>> = Default::default();
+    for n in &names {
+        if let Some(spec) = family_spec(n) {
+            specs.entry(spec).or_default().push(n);
+        }
+    }
+    let mut out = Map::new();
+    for (spec, wanted) in specs {
+        let Ok(spec) = omniform::sweep::spec::Spec::parse(&spec) else {
+            continue;
+        };
+        spec.expand(|f| {
+            if wanted.contains(&f.name.as_str()) {
+                let centers: Vec<[f64; 2]> = f.modules.iter().map(|m| [m.x, m.y]).collect();
+                out.insert(f.name.clone(), json!(centers));
+            }
+        })
+        .map_err(|e| message(&e))?;
+    }
+    Ok(to_text(&Value::Object(out)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -299,6 +344,22 @@ mod tests {
         assert!((mean - floor).abs() < 1e-6 * floor, "{mean} vs {floor}");
         let max = rate.iter().cloned().fold(f64::MIN, f64::max);
         assert!(max <= out["worst_case_translation_energy"].as_f64().unwrap() * (1.0 + 1e-12));
+    }
+
+    #[test]
+    fn generated_shapes_are_rebuilt_from_their_sweep_names() {
+        assert_eq!(family_spec("polyhex-5-0007").as_deref(), Some("polyhex:n=5"));
+        assert_eq!(family_spec("grid-2x3").as_deref(), Some("grid:2x3"));
+        assert_eq!(family_spec("hexagon-cage"), None);
+        let out = parse(&shapes(r#"["polyomino-4-0002", "grid-2x3", "ring-5", "mine"]"#).unwrap());
+        let want = omniform::sweep::spec::Spec::parse("polyomino:n=4").unwrap().formations().unwrap();
+        let f = want.iter().find(|f| f.name == "polyomino-4-0002").unwrap();
+        assert_eq!(out["polyomino-4-0002"].as_array().unwrap().len(), f.len());
+        assert_eq!(out["polyomino-4-0002"][0][0].as_f64(), Some(f.modules[0].x));
+        assert_eq!(out["grid-2x3"].as_array().unwrap().len(), 6);
+        assert_eq!(out["ring-5"].as_array().unwrap().len(), 5);
+        assert!(out.get("mine").is_none());
+        assert!(shapes("{").unwrap_err().starts_with("names"));
     }
 
     #[test]

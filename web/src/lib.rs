@@ -49,3 +49,9 @@ pub fn compare(formation: &str, source: &str, options: &str) -> Result<String, S
 pub fn directions(result: &str, source: &str, count: usize) -> Result<String, String> {
     api::directions(result, source, count)
 }
+
+/// The module centers (m) of generated sweep shapes by name (a JSON array of names).
+#[wasm_bindgen]
+pub fn shapes(names: &str) -> Result<String, String> {
+    api::shapes(names)
+}
