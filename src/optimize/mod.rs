@@ -19,8 +19,8 @@ mod order;
 pub mod problem;
 pub mod sqp;
 
-use std::f64::consts::PI;
 use crate::clock::Instant;
+use std::f64::consts::PI;
 
 use argmin::core::{Executor, State};
 use argmin::solver::neldermead::NelderMead;

@@ -186,7 +186,8 @@ pub fn directions(text: &str, source: &str, count: usize) -> Result<String, Stri
         return Err(format!("count: {count} is not in 1..={MAX_DIRECTIONS}"));
     }
     let f = load(text, source)?;
-    let structure = Structure::from_formation(&f).map_err(|e| format!("{source}: {}", message(&e)))?;
+    let structure =
+        Structure::from_formation(&f).map_err(|e| format!("{source}: {}", message(&e)))?;
     let phi: Vec<f64> = (0..count)
         .map(|k| std::f64::consts::TAU * k as f64 / count as f64)
         .collect();
@@ -226,7 +227,10 @@ pub const MAX_SHAPES: usize = 2000;
 pub fn shapes(names: &str) -> Result<String, String> {
     let names: Vec<String> = serde_json::from_str(names).map_err(|e| format!("names: {e}"))?;
     if names.len() > MAX_SHAPES {
-        return Err(format!("names: {} names, at most {MAX_SHAPES} at once", names.len()));
+        return Err(format!(
+            "names: {} names, at most {MAX_SHAPES} at once",
+            names.len()
+        ));
     }
     let mut specs: std::collections::BTreeMap<String, Vec<&str>> = Default::default();
     for n in &names {
@@ -288,13 +292,19 @@ mod tests {
         }
         assert_eq!(ours, theirs);
         assert!(out["gap"].as_f64().unwrap().abs() < 1e-9, "{}", out["gap"]);
-        assert!(out["ros_params"].as_str().unwrap().contains("omniform_structure"));
+        assert!(out["ros_params"]
+            .as_str()
+            .unwrap()
+            .contains("omniform_structure"));
     }
 
     #[test]
     fn bad_input_names_the_field() {
         let e = validate(r#"{"modules": [{"x": 0, "y": "a"}]}"#, "broken.json").unwrap_err();
-        assert!(e.starts_with("broken.json") && e.contains("modules[0].y"), "{e}");
+        assert!(
+            e.starts_with("broken.json") && e.contains("modules[0].y"),
+            "{e}"
+        );
         let e = optimize(&shipped("triangle"), "t.json", r#"{"startz": 3}"#).unwrap_err();
         assert!(e.starts_with("options: ") && e.contains("startz"), "{e}");
         let e = optimize(&shipped("triangle"), "t.json", r#"{"solver": "x"}"#).unwrap_err();
@@ -307,9 +317,23 @@ mod tests {
 
     #[test]
     fn simulation_report_is_the_command_report_and_the_trace_is_thinned() {
-        let opt = parse(&optimize(&shipped("triangle"), "triangle.json", r#"{"energy_check": "none"}"#).unwrap());
+        let opt = parse(
+            &optimize(
+                &shipped("triangle"),
+                "triangle.json",
+                r#"{"energy_check": "none"}"#,
+            )
+            .unwrap(),
+        );
         let result = opt["result_file"].as_str().unwrap();
-        let out = parse(&simulate(result, "r.json", r#"{"trajectory": "circle", "duration": 30}"#).unwrap());
+        let out = parse(
+            &simulate(
+                result,
+                "r.json",
+                r#"{"trajectory": "circle", "duration": 30}"#,
+            )
+            .unwrap(),
+        );
         let f = load(result, "r.json").unwrap();
         let req = SimulateRequest {
             file: "r.json".into(),
@@ -325,7 +349,11 @@ mod tests {
         let steps = out["steps"].as_u64().unwrap() as usize;
         assert_eq!(steps, direct.trace.t.len());
         let t = out["trace"]["t"].as_array().unwrap();
-        assert!(t.len() <= MAX_TRACE_SAMPLES + 1 && t.len() > 100, "{}", t.len());
+        assert!(
+            t.len() <= MAX_TRACE_SAMPLES + 1 && t.len() > 100,
+            "{}",
+            t.len()
+        );
         assert_eq!(t.last().unwrap().as_f64(), direct.trace.t.last().copied());
         let e = out["trace"]["energy"].as_array().unwrap();
         assert_eq!(e.len(), t.len());
@@ -334,10 +362,22 @@ mod tests {
 
     #[test]
     fn directions_average_to_the_floor() {
-        let opt = parse(&optimize(&shipped("rectangle-2x3"), "r.json", r#"{"energy_check": "none"}"#).unwrap());
+        let opt = parse(
+            &optimize(
+                &shipped("rectangle-2x3"),
+                "r.json",
+                r#"{"energy_check": "none"}"#,
+            )
+            .unwrap(),
+        );
         let result = opt["result_file"].as_str().unwrap();
         let out = parse(&directions(result, "r.json", 360).unwrap());
-        let rate: Vec<f64> = out["rate"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let rate: Vec<f64> = out["rate"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         assert_eq!(rate.len(), 360);
         let mean = rate.iter().sum::<f64>() / 360.0;
         let floor = omniform::objective::energy_floor(6, 0.028);
@@ -348,11 +388,17 @@ mod tests {
 
     #[test]
     fn generated_shapes_are_rebuilt_from_their_sweep_names() {
-        assert_eq!(family_spec("polyhex-5-0007").as_deref(), Some("polyhex:n=5"));
+        assert_eq!(
+            family_spec("polyhex-5-0007").as_deref(),
+            Some("polyhex:n=5")
+        );
         assert_eq!(family_spec("grid-2x3").as_deref(), Some("grid:2x3"));
         assert_eq!(family_spec("hexagon-cage"), None);
         let out = parse(&shapes(r#"["polyomino-4-0002", "grid-2x3", "ring-5", "mine"]"#).unwrap());
-        let want = omniform::sweep::spec::Spec::parse("polyomino:n=4").unwrap().formations().unwrap();
+        let want = omniform::sweep::spec::Spec::parse("polyomino:n=4")
+            .unwrap()
+            .formations()
+            .unwrap();
         let f = want.iter().find(|f| f.name == "polyomino-4-0002").unwrap();
         assert_eq!(out["polyomino-4-0002"].as_array().unwrap().len(), f.len());
         assert_eq!(out["polyomino-4-0002"][0][0].as_f64(), Some(f.modules[0].x));
@@ -365,11 +411,26 @@ mod tests {
     #[test]
     fn compare_runs_with_physics_options() {
         let text = shipped("triangle");
-        let out = parse(&compare(&text, "triangle.json", r#"{"trajectory": "line:speed=0.02", "duration": 2, "no_alternatives": true}"#).unwrap());
+        let out = parse(
+            &compare(
+                &text,
+                "triangle.json",
+                r#"{"trajectory": "line:speed=0.02", "duration": 2, "no_alternatives": true}"#,
+            )
+            .unwrap(),
+        );
         let rows = out["report"]["configurations"].as_array().unwrap();
-        assert!(rows.iter().any(|r| r["configuration"] == "optimized"), "{rows:?}");
+        assert!(
+            rows.iter().any(|r| r["configuration"] == "optimized"),
+            "{rows:?}"
+        );
         assert!(out["summary"].as_str().unwrap().contains("optimized"));
-        let e = compare(&text, "triangle.json", r#"{"model": "dynamic", "physics": {"wheel_friction": -1}}"#).unwrap_err();
+        let e = compare(
+            &text,
+            "triangle.json",
+            r#"{"model": "dynamic", "physics": {"wheel_friction": -1}}"#,
+        )
+        .unwrap_err();
         assert!(e.contains("wheel_friction"), "{e}");
     }
 }

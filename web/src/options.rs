@@ -16,7 +16,11 @@ pub fn parse<T: for<'de> Deserialize<'de>>(text: &str, what: &str) -> Result<T, 
     let mut de = serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
-        let field = if path == "." { String::new() } else { format!(" field `{path}`:") };
+        let field = if path == "." {
+            String::new()
+        } else {
+            format!(" field `{path}`:")
+        };
         format!("{what}:{field} {}", e.into_inner())
     })
 }

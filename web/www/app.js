@@ -122,8 +122,8 @@ function drawEditor() {
   }
   const res = state.result;
   const headings = res && res.value.formation.modules.map((m) => m.heading);
-  const current = res && res.generation === state.generation;
-  if (res && current) {
+  const fresh = res && res.generation === state.generation;
+  if (fresh) {
     for (const [i, j] of res.value.formation.docks) {
       const [a, b] = [state.modules[i], state.modules[j]];
       if (a && b) el("line", { x1: a.x, y1: -a.y, x2: b.x, y2: -b.y, class: "dock" }, g);
@@ -142,10 +142,10 @@ function drawEditor() {
     if (headings && headings[i] !== undefined && headings[i] !== null) {
       const t = headings[i], len = d * 0.36;
       el("line", { x1: m.x - len * Math.cos(t), y1: -(m.y - len * Math.sin(t)), x2: m.x + len * Math.cos(t), y2: -(m.y + len * Math.sin(t)),
-        class: current ? "arrow" : "arrow stale" }, g);
+        class: fresh ? "arrow" : "arrow stale" }, g);
     }
   });
-  if (res && current) {
+  if (fresh) {
     const [ox, oy] = res.value.formation.origin;
     const s = d * 0.15;
     el("path", { d: `M${ox - s},${-oy} L${ox + s},${-oy} M${ox},${-oy - s} L${ox},${-oy + s}`, class: "origin" }, g);
@@ -202,6 +202,11 @@ function changed() {
 
 async function requestOptimum() {
   if (inflight) { queued = true; return; }
+  if (state.text === null && state.modules.length === 0) {
+    setStatus($("status"), "click a lattice site to add the first module (3 or more make a formation)");
+    window.omniform.settled = state.generation;
+    return;
+  }
   inflight = true;
   const generation = state.generation;
   const { text, source } = current();
@@ -432,7 +437,7 @@ function animate(sim) {
   const begin = performance.now();
   let shown = 0;
   const frame = (now) => {
-    const k = Math.min(frames - 1, Math.floor(((now - begin) / 1000 / seconds) * frames));
+    const k = Math.max(0, Math.min(frames - 1, Math.floor(((now - begin) / 1000 / seconds) * frames)));
     ctx.clearRect(0, 0, canvas.width, canvas.height);
     path(tr.x_ref, tr.y_ref, "#8a97aa", [5, 4]);
     path(tr.x.slice(0, k + 1), tr.y.slice(0, k + 1), COLOURS[1], []);

@@ -50,10 +50,10 @@ mod level;
 mod node;
 mod symmetry;
 
+use crate::clock::Instant;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::PI;
-use crate::clock::Instant;
 
 use crate::objective::Objective;
 use node::Bounder;
