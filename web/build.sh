@@ -16,10 +16,11 @@ rustup target list --installed 2>/dev/null | grep -qx wasm32-unknown-unknown || 
   exit 2
 }
 # getrandom's browser backend is chosen by a cfg flag (also in .cargo/config.toml).
-RUSTFLAGS='--cfg getrandom_backend="wasm_js"' cargo build --profile web --target wasm32-unknown-unknown -p omniform-web
+RUSTFLAGS='--cfg getrandom_backend="wasm_js"' cargo build --profile wasm --target wasm32-unknown-unknown -p omniform-web
 rm -rf web/dist
 mkdir -p web/dist/pkg web/dist/formations
-wasm-bindgen --target web --no-typescript --out-dir web/dist/pkg target/wasm32-unknown-unknown/web/omniform_web.wasm
+wasm-bindgen --target web --no-typescript --remove-name-section --remove-producers-section \
+  --out-dir web/dist/pkg target/wasm32-unknown-unknown/wasm/omniform_web.wasm
 cp web/www/*.html web/www/*.css web/www/*.js web/dist/
 cp formations/*.json web/dist/formations/
 # The presets' index: the shipped formations' names, sorted.

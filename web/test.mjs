@@ -5,6 +5,7 @@ import { chromium } from "playwright-core";
 import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
+import { siteXY } from "./www/lattice.js";
 
 const BASE = process.env.OMNIFORM_WEB_URL;
 const OUT = "target/web";
@@ -138,6 +139,29 @@ await test("clicking the 2x3 rectangle on the square lattice gives the CLI's opt
   metrics.edit_to_optimum_ms = { n: [7, 8, 9, 10, 11, 12], ms: latencies.map((v) => +v.toFixed(1)), max: +Math.max(...latencies).toFixed(1) };
   const grid = readJson(`${CLI}/grid-3x4.result.json`);
   check((await text(page, "#f")) === grid.optimization.objective.toFixed(6), "the 3x4 grid's f differs from the CLI's");
+  return page;
+});
+
+await test("the hexagonal lattice and free placement on faces build the triangle", async (keep) => {
+  const page = keep(await open());
+  const triangleF = readJson(`${CLI}/triangle.result.json`).optimization.objective.toFixed(6);
+  await page.locator("input[name=lattice][value=hex]").check();
+  for (const [q, r] of [[0, 0], [1, 0], [0, 1]]) {
+    const [x, y] = siteXY("hex", q, r, 0.1);
+    await page.locator(`[data-site="${x},${y}"]`).click();
+  }
+  await settled(page);
+  check((await text(page, "#f")) === triangleF, `hex: f = ${await text(page, "#f")}, the CLI's triangle ${triangleF}`);
+  await page.locator("#clear").click();
+  await page.locator("input[name=lattice][value=free]").check();
+  await page.locator('[data-site="0,0"]').click();
+  for (const face of [0, 4]) {
+    const t = (2 * Math.PI * face) / 24;
+    const [x, y] = [Number((0.1 * Math.cos(t)).toFixed(12)), Number((0.1 * Math.sin(t)).toFixed(12))];
+    await page.locator(`[data-site="${x},${y}"]`).click();
+  }
+  await settled(page);
+  check((await text(page, "#f")) === triangleF, `free: f = ${await text(page, "#f")}, the CLI's triangle ${triangleF}`);
   return page;
 });
 

@@ -258,7 +258,7 @@ async function drawDirections() {
     lineChart($("directions"), [
       { label: "Σω² per (m/s)² (translation)", points: pts },
       { label: "floor n/(2R²)", points: [[0, floor], [360, floor]], dashed: true },
-    ], { xLabel: "direction (deg, structure frame)", yLabel: "rad²/s per (m/s)²", yMin: 0 });
+    ], { xLabel: "direction (deg, structure frame)", yLabel: "rad²/s per (m/s)²" });
   } catch (e) {
     $("directions").replaceChildren();
   }
