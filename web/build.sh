@@ -15,12 +15,13 @@ rustup target list --installed 2>/dev/null | grep -qx wasm32-unknown-unknown || 
   echo "web/build.sh: the wasm32-unknown-unknown target is missing: rustup target add wasm32-unknown-unknown" >&2
   exit 2
 }
+target_dir=${CARGO_TARGET_DIR:-target}
 # getrandom's browser backend is chosen by a cfg flag (also in .cargo/config.toml).
 RUSTFLAGS='--cfg getrandom_backend="wasm_js"' cargo build --profile wasm --target wasm32-unknown-unknown -p omniform-web
 rm -rf web/dist
 mkdir -p web/dist/pkg web/dist/formations
 wasm-bindgen --target web --no-typescript --remove-name-section --remove-producers-section \
-  --out-dir web/dist/pkg target/wasm32-unknown-unknown/wasm/omniform_web.wasm
+  --out-dir web/dist/pkg "$target_dir/wasm32-unknown-unknown/wasm/omniform_web.wasm"
 cp web/www/*.html web/www/*.css web/www/*.js web/dist/
 cp formations/*.json web/dist/formations/
 # The presets' index: the shipped formations' names, sorted.
