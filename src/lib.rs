@@ -22,6 +22,7 @@
 //! The design notes are in docs/design.md.
 
 pub mod aggregate;
+pub mod clock;
 pub mod command;
 pub mod control;
 pub mod export;
