@@ -868,10 +868,10 @@ fn plots_are_written_whole_or_not_at_all() {
         .expect_code(0, "plot formation png");
     assert!(std::fs::read(&png2).unwrap().starts_with(b"\x89PNG"));
     let before = dir.entries();
-    // `optimize --plot` also draws the energy check beside the figure.
-    assert!(std::fs::read_to_string(dir.path("x-energy.svg"))
-        .unwrap()
-        .contains("cumulative energy"));
+    // `optimize --plot` also draws the energy check beside the figure (on the rectangle the two
+    // cumulative-energy curves coincide within 1 %, so their energies go into the legend).
+    let energy = std::fs::read_to_string(dir.path("x-energy.svg")).unwrap();
+    assert!(energy.contains("energy rate at unit speed") && energy.contains("task E ="));
     assert!(std::fs::read(dir.path("x-energy.png"))
         .unwrap()
         .starts_with(b"\x89PNG"));

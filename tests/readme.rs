@@ -1,5 +1,6 @@
-//! README.md's examples run as written: every command of every ```sh block, in order, in a
-//! scratch copy of `formations/` and `examples/` (what a fresh checkout has), through `sh` so
+//! README.md's and docs/*.md's examples run as written: every command of every ```sh block, in
+//! order (each document in its own scratch copy of `formations/` and `examples/`, what a fresh
+//! checkout has), through `sh` so
 //! globs and line continuations work as they do for a reader. `omniform …` and
 //! `cargo run --release -- …` both run the binary under test. A trailing `# exits N` comment
 //! gives the expected exit status (0 otherwise); a comment containing `not run by
@@ -141,8 +142,25 @@ fn run_sh(dir: &Path, command: &str) -> (Option<i32>, String, String) {
     )
 }
 
-fn readme() -> String {
-    std::fs::read_to_string(crate_path("README.md")).expect("read README.md")
+/// README.md, then every docs/*.md in name order, as (name, text).
+fn documents() -> Vec<(String, String)> {
+    let mut docs: Vec<_> = std::fs::read_dir(crate_path("docs"))
+        .expect("read docs/")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "md"))
+        .collect();
+    docs.sort();
+    std::iter::once(crate_path("README.md"))
+        .chain(docs)
+        .map(|p| {
+            let name = p
+                .strip_prefix(crate_path("."))
+                .unwrap_or(&p)
+                .display()
+                .to_string();
+            (name, std::fs::read_to_string(&p).expect("read a document"))
+        })
+        .collect()
 }
 
 #[test]
@@ -166,23 +184,37 @@ fn an_unknown_command_in_a_block_is_an_error() {
 }
 
 #[test]
-fn every_readme_command_runs_in_order_with_its_documented_exit_code() {
-    let all = examples(&readme());
-    let to_run: Vec<&Example> = all.iter().filter(|e| e.run).collect();
-    let skipped: Vec<&Example> = all
+fn every_readme_and_docs_command_runs_in_order_with_its_documented_exit_code() {
+    let docs: Vec<(String, Vec<Example>)> = documents()
+        .into_iter()
+        .map(|(name, text)| (name, examples(&text)))
+        .collect();
+    let all: Vec<&Example> = docs.iter().flat_map(|(_, e)| e).collect();
+    let readme_runs = docs[0].1.iter().filter(|e| e.run).count();
+    assert!(
+        readme_runs >= 9,
+        "README.md: only {readme_runs} commands found"
+    );
+    let skipped: Vec<&&Example> = all
         .iter()
         .filter(|e| !e.run && e.command.starts_with("omniform"))
         .collect();
-    assert!(to_run.len() >= 15, "only {} commands found", to_run.len());
     assert!(
         skipped.len() <= 3,
         "keep the list of skipped examples short: {skipped:?}"
     );
+    for (doc, examples) in &docs {
+        run_in_fresh_checkout(doc, examples);
+    }
+}
+
+/// Runs the commands of `doc` in order in a scratch copy of `formations/` and `examples/`.
+fn run_in_fresh_checkout(doc: &str, examples: &[Example]) {
     let scratch = Scratch::new("readme");
     for dir in ["formations", "examples"] {
         copy_dir(&crate_path(dir), &scratch.path(dir));
     }
-    for e in to_run {
+    for e in examples.iter().filter(|e| e.run) {
         let (code, stdout, stderr) = run_sh(&scratch.0, &e.command);
         let tail: String = stderr
             .chars()
@@ -195,7 +227,7 @@ fn every_readme_command_runs_in_order_with_its_documented_exit_code() {
         assert_eq!(
             code,
             Some(e.exit),
-            "README.md:{}: `{}` exited {code:?}, documented {}\n--- stdout (start) ---\n{}\n--- stderr (end) ---\n{tail}",
+            "{doc}:{}: `{}` exited {code:?}, documented {}\n--- stdout (start) ---\n{}\n--- stderr (end) ---\n{tail}",
             e.line,
             e.command,
             e.exit,
@@ -203,7 +235,7 @@ fn every_readme_command_runs_in_order_with_its_documented_exit_code() {
         );
         assert!(
             !stderr.contains("panicked"),
-            "README.md:{}: `{}` panicked\n{stderr}",
+            "{doc}:{}: `{}` panicked\n{stderr}",
             e.line,
             e.command
         );
@@ -237,7 +269,10 @@ fn formation_blocks(readme: &str) -> Vec<(usize, Value)> {
 
 #[test]
 fn the_schema_examples_are_valid_formations_that_match_their_names() {
-    let blocks = formation_blocks(&readme());
+    let blocks: Vec<(usize, Value)> = documents()
+        .iter()
+        .flat_map(|(_, text)| formation_blocks(text))
+        .collect();
     assert!(
         blocks.len() >= 2,
         "found {} formation examples",

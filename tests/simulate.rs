@@ -330,8 +330,9 @@ fn compare_takes_heading_files_and_skips_rank_deficient_ones() {
     let skipped = rep["skipped"].as_array().unwrap();
     assert_eq!(skipped[0]["configuration"], "radial");
     assert!(skipped[0]["reason"].as_str().unwrap().contains("rank 2"));
+    // One configuration left: its task energy is in the legend, not in a panel of one curve.
     let svg = std::fs::read_to_string(&plot).unwrap();
-    assert!(svg.contains("cumulative energy"));
+    assert!(svg.contains("task E =") && !svg.contains("cumulative energy"));
 }
 
 #[test]
