@@ -7,8 +7,9 @@ use std::collections::BTreeSet;
 
 use common::{crate_path, run_in};
 
-const SUBCOMMANDS: [&str; 9] = [
+const SUBCOMMANDS: [&str; 10] = [
     "optimize",
+    "export",
     "check",
     "plot",
     "sweep",
