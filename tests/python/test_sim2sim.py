@@ -123,6 +123,25 @@ def test_mujoco_and_omniform_agree_where_wheels_can_slip(work):
 
 
 @pytest.fixture(scope="module")
+def slippery(work):
+    tmp, result = work
+    return both_engines(tmp, result, 0.02)
+
+
+def test_at_mu_0_02_the_sum_of_squares_agrees_within_3_percent(slippery):
+    report, _, run = slippery
+    assert abs(run.energy / report["energy"] - 1.0) < 0.03, (run.energy, report["energy"])
+
+
+# Measured 2026-12-17: RMS tracking 1.41 mm in MuJoCo against 2.30 mm in omniform at μ = 0.02,
+# over the issue's 0.5 mm: where wheels slide, the two friction models still part.
+@pytest.mark.xfail(reason="at μ = 0.02 the RMS errors are 0.89 mm apart", strict=True)
+def test_at_mu_0_02_the_tracking_errors_agree_within_half_a_millimetre(slippery):
+    _, series, run = slippery
+    assert abs(run.rms_xy() - rms_xy(series)) < 0.5e-3, (run.rms_xy(), rms_xy(series))
+
+
+@pytest.fixture(scope="module")
 def fig4(work, grippy):
     """name → (omniform report, CSV, MuJoCo run) for the optimized, random and alternating
     headings at μ = 0.8, and compare's configurations."""
