@@ -15,8 +15,9 @@ from conftest import ROOT
 
 def readme_python() -> str:
     text = (ROOT / "README.md").read_text()
+    text = text[text.index("\n## Python\n") :]
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert blocks, "README.md has no ```python block"
+    assert blocks, "README.md's Python section has no ```python block"
     return blocks[0]
 
 
