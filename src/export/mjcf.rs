@@ -170,7 +170,7 @@ fn module(x: &mut Xml, model: &StructureModel, i: usize) {
         ],
     );
     let radius = 0.5 * model.module_diameter;
-    let zc = body_center_height(model);
+    let zc = model.body_height;
     let (ir, iz) = cylinder_inertia(model.body_mass, radius, MODULE_HEIGHT);
     x.empty(
         "inertial",
@@ -217,9 +217,9 @@ fn module(x: &mut Xml, model: &StructureModel, i: usize) {
             ("axisangle", nums(&[0.0, 0.0, 1.0, m.heading])),
         ],
     );
-    let (damping, armature) = match model.actuator {
-        Actuator::Velocity => (0.0, model.reflected_rotor_inertia),
-        Actuator::Motor => (model.motor.damping(), model.reflected_rotor_inertia),
+    let damping = match model.actuator {
+        Actuator::Velocity => 0.0,
+        Actuator::Motor => model.motor.damping(),
     };
     x.empty(
         "joint",
@@ -228,7 +228,7 @@ fn module(x: &mut Xml, model: &StructureModel, i: usize) {
             ("type", "hinge".into()),
             ("axis", "0 1 0".into()),
             ("damping", num(damping)),
-            ("armature", num(armature)),
+            ("armature", num(model.reflected_rotor_inertia)),
         ],
     );
     x.empty(
@@ -338,11 +338,6 @@ fn actuators(x: &mut Xml, model: &StructureModel) {
         }
     }
     x.close("actuator");
-}
-
-/// Height of a module body's centre above the floor, m (see [`StructureModel::body_height`]).
-pub(crate) fn body_center_height(model: &StructureModel) -> f64 {
-    model.body_height
 }
 
 /// (about a diameter, about the axis) of a solid cylinder of `mass` kg, `radius` and `height` m.

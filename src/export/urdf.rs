@@ -22,7 +22,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use super::mjcf::{body_center_height, cylinder_inertia};
+use super::mjcf::cylinder_inertia;
 use super::xml::{num, nums, Xml};
 use super::{
     caster_centers, roller_name, StructureModel, BASE_LINK_MASS, CASTER_RADIUS, MODULE_HEIGHT,
@@ -45,7 +45,7 @@ pub fn render(model: &StructureModel) -> String {
     x.comment(&model.title());
     x.comment("Conventions: the continuous joint ID_wheel drives module ID's omni-wheel; a positive joint speed rolls it along +e_i = (cos θ_i, sin θ_i) of the structure frame (base_link), as in Ω = M V. The roller joints ID_roller_K_joint are passive: in PyBullet switch off their default motors (VELOCITY_CONTROL, force=0).");
     x.open("robot", &[("name", model.name.clone())]);
-    let zc = body_center_height(model);
+    let zc = model.body_height;
     x.open("link", &[("name", "base_link".into())]);
     inertial(&mut x, [0.0; 3], BASE_LINK_MASS, [1e-6, 1e-6, 1e-6]);
     x.close("link");

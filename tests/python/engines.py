@@ -115,7 +115,7 @@ class PybulletRun:
                 p.setJointMotorControl2(
                     self.body, j, p.VELOCITY_CONTROL, force=0, physicsClientId=self.client
                 )
-            # The effort limit of each joint is the stall torque at the wheel.
+        # Each wheel joint's effort limit is the stall torque at the wheel.
         self.limits = {
             n: p.getJointInfo(self.body, j, physicsClientId=self.client)[10]
             for n, j in self.wheels.items()

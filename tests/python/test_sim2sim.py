@@ -94,23 +94,27 @@ def rms_xy(series):
     return float(np.sqrt(np.mean(series["e_x"] ** 2 + series["e_y"] ** 2)))
 
 
+def position_gap(series, run):
+    """Distance between the two runs' positions at every period, m."""
+    mj = np.array(run.poses)
+    return np.hypot(*(mj[:, :2] - np.c_[series["x"], series["y"]]).T)
+
+
 def test_mujoco_tracks_and_spends_like_omniform_at_grippy_friction(grippy):
     report, series, run = grippy
     assert abs(run.rms_xy() - rms_xy(series)) < 0.2e-3, (run.rms_xy(), rms_xy(series))
     assert abs(run.energy / report["energy"] - 1.0) < 0.01, (run.energy, report["energy"])
-    mj = np.array(run.poses)
-    gap = np.hypot(*(mj[:, :2] - np.c_[series["x"], series["y"]]).T)
+    gap = position_gap(series, run)
     assert gap.max() < 0.4e-3, f"max gap: {gap.max() * 1e3:.3f} mm"
 
 
-# Measured 2026-12-17: the two runs part by up to 0.34 mm during the start (the reference sets
+# Measured 2026-12-17: the two runs part by up to 0.30 mm during the start (the reference sets
 # off at 31 mm/s from rest and the engines share the wheels' fight differently) and by up to
 # 0.23 mm after it, over the issue's 0.2 mm. Strict: passing means the marker must go.
 @pytest.mark.xfail(reason="MuJoCo and omniform part by 0.23 mm after the start", strict=True)
 def test_mujoco_stays_within_0_2_mm_of_omniform_at_grippy_friction(grippy):
     _, series, run = grippy
-    mj = np.array(run.poses)
-    gap = np.hypot(*(mj[:, :2] - np.c_[series["x"], series["y"]]).T)
+    gap = position_gap(series, run)
     after = series["t"] >= START_S
     assert gap[after].max() < 0.2e-3, f"max gap after {START_S} s: {gap[after].max() * 1e3:.3f} mm"
 
