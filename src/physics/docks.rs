@@ -46,8 +46,10 @@ pub struct DockGraph {
     pub pairs: Vec<[usize; 2]>,
     /// Unit vectors from a to b in the structure frame.
     axes: Vec<[f64; 2]>,
-    /// −A⁺ with moment unknowns scaled back to N·m: 3E × 3n.
-    solve: DMatrix<f64>,
+    /// −A⁺ with moment unknowns scaled back to N·m (3E × 3n), [`DOCKS_PER_GROUP`] docks at a
+    /// time: entry `solve[g·3n + c][3d + r]` is row 3(g·DOCKS_PER_GROUP + d) + r, column c (zero
+    /// past the last dock), so a group's loads are a few vector operations per column.
+    solve: Vec<[f64; GROUP_ROWS]>,
 }
 
 /// Pairs of modules whose centres are one diameter apart within `tolerance`·d.
@@ -191,6 +193,7 @@ impl DockGraph {
             elastic_solve(&a, positions, bending, lever)
                 .ok_or_else(|| bad("dock statics: singular stiffness matrix".into()))?
         };
+        let solve = grouped(&solve);
         Ok(DockGraph {
             pairs: sorted,
             axes,
@@ -198,29 +201,72 @@ impl DockGraph {
         })
     }
 
-    /// Dock loads for node wrenches `wrenches` (structure frame: N, N, N·m about each centre); writes `out`.
+    /// Dock loads for node wrenches `wrenches` (structure frame: N, N, N·m about each centre, one
+    /// per module); writes `out`.
+    ///
+    /// Each unknown is Σ_j (s₀w_j,x + s₁w_j,y + s₂τ_j) summed in module order, the same operations
+    /// in every lane of a group (so the same bits as one row at a time).
     pub fn loads(&self, wrenches: &[[f64; 3]], out: &mut [DockLoad]) {
-        for (k, load) in out.iter_mut().enumerate() {
-            let mut w = [0.0; 3];
-            for (r, wk) in w.iter_mut().enumerate() {
-                let row = 3 * k + r;
-                *wk = wrenches
-                    .iter()
-                    .enumerate()
-                    .map(|(j, wj)| {
-                        self.solve[(row, 3 * j)] * wj[0]
-                            + self.solve[(row, 3 * j + 1)] * wj[1]
-                            + self.solve[(row, 3 * j + 2)] * wj[2]
-                    })
-                    .sum();
+        let width = 3 * wrenches.len();
+        if width == 0 {
+            return;
+        }
+        let groups = self.solve.chunks_exact(width);
+        for ((loads, axes), cols) in out
+            .chunks_mut(DOCKS_PER_GROUP)
+            .zip(self.axes.chunks(DOCKS_PER_GROUP))
+            .zip(groups)
+        {
+            let mut acc = column_terms(&cols[0..3], wrenches[0]);
+            for (wj, c) in wrenches.iter().zip(cols.chunks_exact(3)).skip(1) {
+                let t = column_terms(c, *wj);
+                for (a, t) in acc.iter_mut().zip(t) {
+                    *a += t;
+                }
             }
-            let u = self.axes[k];
-            *load = DockLoad {
-                tension: -(w[0] * u[0] + w[1] * u[1]),
-                shear_torque: w[2].abs(),
-            };
+            for ((load, u), w) in loads.iter_mut().zip(axes).zip(acc.chunks_exact(3)) {
+                *load = DockLoad {
+                    tension: -(w[0] * u[0] + w[1] * u[1]),
+                    shear_torque: w[2].abs(),
+                };
+            }
         }
     }
+}
+
+/// Docks per group of [`DockGraph`]'s solve (12 unknowns: three AVX2 registers of f64).
+const DOCKS_PER_GROUP: usize = 4;
+
+/// Unknowns per group.
+const GROUP_ROWS: usize = 3 * DOCKS_PER_GROUP;
+
+/// One module's terms s₀w_x + s₁w_y + s₂τ in every lane of a group (`c`: its three columns).
+#[inline(always)]
+fn column_terms(c: &[[f64; GROUP_ROWS]], w: [f64; 3]) -> [f64; GROUP_ROWS] {
+    let mut t = [0.0; GROUP_ROWS];
+    for l in 0..GROUP_ROWS {
+        t[l] = c[0][l] * w[0] + c[1][l] * w[1] + c[2][l] * w[2];
+    }
+    t
+}
+
+/// The 3E × 3n solve matrix in [`DockGraph::solve`]'s grouped layout.
+fn grouped(solve: &DMatrix<f64>) -> Vec<[f64; GROUP_ROWS]> {
+    let (rows, cols) = (solve.nrows(), solve.ncols());
+    let mut out = Vec::new();
+    for g in 0..rows.div_ceil(GROUP_ROWS) {
+        for c in 0..cols {
+            let mut lane = [0.0; GROUP_ROWS];
+            for (l, v) in lane.iter_mut().enumerate() {
+                let row = g * GROUP_ROWS + l;
+                if row < rows {
+                    *v = solve[(row, c)];
+                }
+            }
+            out.push(lane);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -370,5 +416,56 @@ mod tests {
         let far = [[0.0, 0.0], [0.1, 0.0], [0.5, 0.0]];
         assert!(DockGraph::new(&far, &infer_docks(&far, 0.1, 0.01), 0.1, LEAST_NORM).is_err());
         assert!(DockGraph::new(&p, &pairs, d, [1.0, 0.0]).is_err());
+    }
+
+    /// Entry (row, c) of the solve matrix, read back from the grouped layout.
+    fn entry(g: &DockGraph, n: usize, row: usize, c: usize) -> f64 {
+        g.solve[(row / GROUP_ROWS) * 3 * n + c][row % GROUP_ROWS]
+    }
+
+    #[test]
+    fn grouped_loads_equal_the_row_by_row_sums_bit_for_bit() {
+        // A 3×4 grid (17 docks: five groups, the last one short), the 2×3 rectangle (7) and a
+        // chain of three (2): each unknown summed one row at a time in module order.
+        let grid = |rows: usize, cols: usize| -> Vec<[f64; 2]> {
+            (0..rows * cols)
+                .map(|i| [0.1 * (i % cols) as f64, 0.1 * (i / cols) as f64])
+                .collect()
+        };
+        for p in [grid(3, 4), grid(2, 3), grid(1, 3)] {
+            let n = p.len();
+            let pairs = infer_docks(&p, 0.1, 0.01);
+            let g = DockGraph::new(&p, &pairs, 0.1, [1.0e4, 0.42]).unwrap();
+            let w = balanced(&p);
+            let mut out = vec![DockLoad::default(); g.pairs.len()];
+            g.loads(&w, &mut out);
+            for (k, load) in out.iter().enumerate() {
+                let u: [f64; 3] = std::array::from_fn(|r| {
+                    (0..n)
+                        .map(|j| {
+                            entry(&g, n, 3 * k + r, 3 * j) * w[j][0]
+                                + entry(&g, n, 3 * k + r, 3 * j + 1) * w[j][1]
+                                + entry(&g, n, 3 * k + r, 3 * j + 2) * w[j][2]
+                        })
+                        .sum()
+                });
+                let axis = g.axes[k];
+                assert_eq!(load.tension, -(u[0] * axis[0] + u[1] * axis[1]), "dock {k}");
+                assert_eq!(load.shear_torque, u[2].abs(), "dock {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_grouped_layout_keeps_every_entry_and_pads_with_zeros() {
+        let m = DMatrix::<f64>::from_fn(7, 5, |r, c| (r * 5 + c) as f64 + 0.5);
+        let g = grouped(&m);
+        assert_eq!(g.len(), 5);
+        for r in 0..GROUP_ROWS {
+            for c in 0..5 {
+                let want = if r < 7 { m[(r, c)] } else { 0.0 };
+                assert_eq!(g[c][r], want);
+            }
+        }
     }
 }

@@ -271,6 +271,9 @@ impl DynamicStructure {
                 [mp.local_com.x, mp.local_com.y],
             )
         };
+        if object.is_none() {
+            Self::drop_module_colliders(&mut world, body, &mut module_colliders);
+        }
         let loads = WheelLoads::new(positions, settings.gravity * mass, com);
         let mut normal = vec![0.0; n];
         loads.at([0.0; 2], &mut normal);
@@ -313,6 +316,30 @@ impl DynamicStructure {
             wheels: Vec::with_capacity(n),
             wrenches: vec![[0.0; 3]; n],
         })
+    }
+
+    /// With nothing to touch, the module colliders only carry mass: the body takes their mass
+    /// properties as its own (an exact copy: rapier adds them to a zero mass, which returns them
+    /// unchanged) and the colliders go, so a step skips the broad and narrow phases; with no
+    /// contact to solve, the solver's constraint passes go too. The integration (rapier's
+    /// substeps) is the same bit for bit.
+    fn drop_module_colliders(
+        world: &mut PhysicsWorld,
+        body: RigidBodyHandle,
+        colliders: &mut Vec<ColliderHandle>,
+    ) {
+        let own = world.bodies[body].mass_properties().local_mprops;
+        world.bodies[body].set_additional_mass_properties(own, false);
+        for c in colliders.drain(..) {
+            world.remove_collider(c);
+        }
+        let set = &world.colliders;
+        world.bodies[body].recompute_mass_properties_from_colliders(set);
+        world.integration_parameters.num_internal_pgs_iterations = 0;
+        world
+            .integration_parameters
+            .num_internal_stabilization_iterations = 0;
+        debug_assert_eq!(world.bodies[body].mass_properties().local_mprops, own);
     }
 
     fn insert_object(

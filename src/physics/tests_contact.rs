@@ -177,3 +177,21 @@ fn runs_with_contacts_repeat_bit_for_bit() {
     };
     assert_eq!(run(), run());
 }
+
+#[test]
+fn a_structure_alone_moves_bit_for_bit_as_with_an_untouched_object() {
+    // Alone, the ring carries no colliders and its world no constraint passes; with an object
+    // far away it keeps both. Until they touch, the two must integrate identically.
+    let (p, th) = ring();
+    let s = PhysicsSettings::default();
+    let mut alone = DynamicStructure::new(&p, &th, R, &s, [0.0; 3], 0.0, None).unwrap();
+    let mut far = ring_with(cylinder([5.0, 5.0]));
+    for k in 0..400 {
+        let t = k as f64 * DT;
+        let w = speeds(&p, &th, [0.05 * t.cos(), 0.04 * t.sin(), 0.3]);
+        let (a, b) = (alone.advance(&w, DT).unwrap(), far.advance(&w, DT).unwrap());
+        assert_eq!((a.pose, a.twist), (b.pose, b.twist), "period {k}");
+        assert_eq!(a.wheel_speeds, b.wheel_speeds, "period {k}");
+        assert_eq!(a.figures.dock_failures, b.figures.dock_failures);
+    }
+}
