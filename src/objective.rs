@@ -299,6 +299,20 @@ fn sin_cos_block(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
     sin_cos_block_portable(theta, s, c);
 }
 
+/// (sin x, cos x) of each `theta` into `s` and `c`, each exactly as [`crate::optimize`]'s scalar
+/// rule gives it: the polynomial [`sin_cos`] where |x| < 1e5, the standard library otherwise (a
+/// block of small angles takes the vectorized path, with the same bits).
+#[inline]
+pub(crate) fn sin_cos_many(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
+    if theta.iter().all(|t| t.abs() < 1e5) {
+        sin_cos_block(theta, s, c);
+    } else {
+        for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
+            (*s, *c) = crate::optimize::sin_cos(*t);
+        }
+    }
+}
+
 #[inline(always)]
 fn sin_cos_block_portable(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
     for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {

@@ -216,3 +216,25 @@ fn polynomial_sin_cos_is_within_a_few_ulp_near_zero_and_at_quadrant_edges() {
         }
     }
 }
+
+#[test]
+fn sin_cos_many_is_the_scalar_rule_angle_by_angle() {
+    // Blocks of small angles (vectorized), blocks with one large angle or a NaN (angle by angle):
+    // every value as `optimize::sin_cos` gives it, bit for bit.
+    for n in [1, 3, 4, 7, 16] {
+        let base: Vec<f64> = (0..n).map(|k| 0.37 * k as f64 - 2.0).collect();
+        for odd in [None, Some(2.5e5), Some(f64::NAN), Some(-1e5)] {
+            let mut t = base.clone();
+            if let Some(x) = odd {
+                t[n - 1] = x;
+            }
+            let (mut s, mut c) = (vec![0.0; n], vec![0.0; n]);
+            sin_cos_many(&t, &mut s, &mut c);
+            for k in 0..n {
+                let (s0, c0) = crate::optimize::sin_cos(t[k]);
+                assert_eq!(s[k].to_bits(), s0.to_bits(), "n {n}, {odd:?}, sin {k}");
+                assert_eq!(c[k].to_bits(), c0.to_bits(), "n {n}, {odd:?}, cos {k}");
+            }
+        }
+    }
+}

@@ -126,6 +126,9 @@ impl SeparableProblem for FloorProblem {
     }
 }
 
+/// Angles per block of sines and cosines in [`FloorProblem`]'s sums.
+const SIN_COS_BLOCK: usize = 16;
+
 /// Module i's contribution to φ and the constraints, with derivatives in u_i.
 struct Term {
     phi: f64,
@@ -146,13 +149,20 @@ impl FloorProblem {
     ) -> (f64, [f64; MAX_CONSTRAINTS]) {
         let mut c = self.constraint_offsets();
         let mut phi = 0.0;
-        for i in 0..self.pc.len() {
-            let t = self.term(i, u[i]);
-            phi += t.phi;
-            for k in 0..MAX_CONSTRAINTS {
-                c[k] += t.c[k];
+        // The sines and cosines a block at a time (a loop that vectorizes), then the terms.
+        let (mut sb, mut cb) = ([0.0; SIN_COS_BLOCK], [0.0; SIN_COS_BLOCK]);
+        for (b, block) in u.chunks(SIN_COS_BLOCK).enumerate() {
+            let (sb, cb) = (&mut sb[..block.len()], &mut cb[..block.len()]);
+            crate::objective::sin_cos_many(block, sb, cb);
+            for (k, ((&ui, &s), &co)) in block.iter().zip(sb.iter()).zip(cb.iter()).enumerate() {
+                let i = b * SIN_COS_BLOCK + k;
+                let t = self.term(i, ui, s, co);
+                phi += t.phi;
+                for k in 0..MAX_CONSTRAINTS {
+                    c[k] += t.c[k];
+                }
+                each(i, &t);
             }
-            each(i, &t);
         }
         (phi, c)
     }
@@ -179,9 +189,9 @@ impl FloorProblem {
         ]
     }
 
+    /// Module i's term at u_i, given (s, co) = [`super::sin_cos`]`(u_i)`.
     #[inline]
-    fn term(&self, i: usize, ui: f64) -> Term {
-        let (s, co) = super::sin_cos(ui);
+    fn term(&self, i: usize, ui: f64, s: f64, co: f64) -> Term {
         let w = C::from_sin_cos(s, co);
         let pw = self.pc[i] * w;
         let aw = self.a[i] * w;
