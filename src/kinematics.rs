@@ -16,6 +16,7 @@
 //! vector Rot(ψ)·v ([`structure_to_world`]) and a structure-frame point r to the world point
 //! (x, y) + Rot(ψ)·r ([`structure_point_to_world`]); the inverses rotate by −ψ.
 
+use crate::math;
 use faer::Mat;
 
 use crate::linalg::{sym3_add_outer, Sym3};
@@ -35,7 +36,7 @@ pub fn unit_row_derivative(r: [f64; 2], sin: f64, cos: f64) -> [f64; 3] {
 /// Row i of M (units 1/m, 1/m, 1): wheel speed per unit twist for a module at `r` with heading `theta`.
 #[inline]
 pub fn row(r: [f64; 2], theta: f64, wheel_radius: f64) -> [f64; 3] {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = math::sin_cos(theta);
     let k = 1.0 / wheel_radius;
     unit_row(r, s, c).map(|u| k * u)
 }
@@ -43,7 +44,7 @@ pub fn row(r: [f64; 2], theta: f64, wheel_radius: f64) -> [f64; 3] {
 /// ∂m_i/∂θ_i, the derivative of row i of M with respect to its heading (per radian).
 #[inline]
 pub fn row_derivative(r: [f64; 2], theta: f64, wheel_radius: f64) -> [f64; 3] {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = math::sin_cos(theta);
     let k = 1.0 / wheel_radius;
     unit_row_derivative(r, s, c).map(|u| k * u)
 }
@@ -85,7 +86,7 @@ pub fn tangential_headings(positions: &[[f64; 2]]) -> Vec<f64> {
             if r[0] == 0.0 && r[1] == 0.0 {
                 0.0
             } else {
-                r[1].atan2(r[0]) + std::f64::consts::FRAC_PI_2
+                math::atan2(r[1], r[0]) + std::f64::consts::FRAC_PI_2
             }
         })
         .collect()
@@ -119,21 +120,21 @@ pub fn wheel_speeds(
 /// Rotates a world-frame vector (m/s) into the structure frame of a structure at heading `psi` (rad).
 #[inline]
 pub fn world_to_structure(v: [f64; 2], psi: f64) -> [f64; 2] {
-    let (s, c) = psi.sin_cos();
+    let (s, c) = math::sin_cos(psi);
     [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
 }
 
 /// Rotates a structure-frame vector into the world frame for a structure at heading `psi` (rad).
 #[inline]
 pub fn structure_to_world(v: [f64; 2], psi: f64) -> [f64; 2] {
-    let (s, c) = psi.sin_cos();
+    let (s, c) = math::sin_cos(psi);
     [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
 /// The world point (m) of structure-frame point `r` (m) for a structure at world `pose` (x m, y m, ψ rad).
 #[inline]
 pub fn structure_point_to_world(pose: [f64; 3], r: [f64; 2]) -> [f64; 2] {
-    let (s, c) = pose[2].sin_cos();
+    let (s, c) = math::sin_cos(pose[2]);
     [pose[0] + c * r[0] - s * r[1], pose[1] + s * r[0] + c * r[1]]
 }
 

@@ -14,8 +14,9 @@
 //! lone modules around an object, docks them, turns their wheels and carries the object, as a
 //! pipeline of stages; [`reproduce`] reruns the paper's study. [`params`] is the one home of the
 //! paper's Table I and the simulation defaults.
-//! [`linalg`] holds the small dense linear algebra the numerical code shares and [`spec`] the one
-//! parser of `name:key=value` command-line specs. SI units throughout: metres, radians, seconds.
+//! [`linalg`] holds the small dense linear algebra the numerical code shares, [`math`] the one
+//! implementation of the elementary functions (the same bits on every target, the browser's too)
+//! and [`spec`] the one parser of `name:key=value` command-line specs. SI units throughout: metres, radians, seconds.
 //! [`command`] holds one request type and one run function per subcommand (what the command line
 //! and the Python package call) and [`io`] the all-or-nothing output sets they write through.
 //! [`export`] writes a structure as MJCF (MuJoCo) or URDF (ROS 2, Gazebo, Isaac Sim, PyBullet).
@@ -30,6 +31,7 @@ pub mod formation;
 pub mod io;
 pub mod kinematics;
 pub mod linalg;
+pub mod math;
 pub mod objective;
 pub mod optimize;
 pub mod params;

@@ -9,7 +9,8 @@
 //! - **fast path**: the 3×3 Gram matrix G = MᵀM = (1/R²) Σ m̂_i m̂_iᵀ accumulated in one pass, its
 //!   eigenvalues λ₁ ≥ λ₂ ≥ λ₃ in closed form, σ_k = √λ_k. Squaring M loses accuracy in σ_min as
 //!   ε·cond², so the fast path is used only when cond < [`FAST_PATH_MAX_COND`];
-//! - **SVD**: faer's singular values of the n × 3 matrix M, used near rank loss and for reports.
+//! - **SVD**: the singular values of the n × 3 matrix M by one-sided Jacobi ([`svd3`], the same
+//!   bits on every target), used near rank loss and for reports.
 //!
 //! Rank rule: rank M < 3 when σ_min ≤ max(n, 3)·ε·σ_max (the LAPACK/numpy rule; [`numerical_rank`]);
 //! f = ∞ then. The fast path never decides rank: below cond 100 M is full rank by a wide margin.
@@ -17,7 +18,7 @@
 use faer::Mat;
 
 use crate::kinematics;
-use crate::linalg::{sym3_add_outer, sym3_eigenvalues, Sym3};
+use crate::linalg::{svd3, sym3_add_outer, sym3_eigenvalues, Sym3};
 
 /// Above this condition number the fast Gram path hands over to the SVD (relative error ≲ 1e-11).
 pub const FAST_PATH_MAX_COND: f64 = 100.0;
@@ -41,7 +42,7 @@ pub const RANK_PENALTY: f64 = 1.0e12;
 pub enum Method {
     /// Closed-form eigenvalues of the 3×3 Gram matrix.
     Gram,
-    /// faer singular value decomposition of M.
+    /// Singular value decomposition of M ([`svd3`]).
     Svd,
 }
 
@@ -212,21 +213,28 @@ impl Objective {
         }
     }
 
-    /// f(θ) and its parts from faer's SVD of M (the reference computation).
+    /// f(θ) and its parts from the SVD of M (the reference computation).
     pub fn evaluate_svd(&self, theta: &[f64]) -> Evaluation {
         let s = self.singular_values(theta);
         let rank = numerical_rank(s, self.x.len());
         Evaluation::from_sigmas(s[0], s[2], rank, Method::Svd, self.sigma_weight)
     }
 
-    /// The three singular values of M (1/m), descending, from faer; NaN if the SVD fails or M has
-    /// fewer than three rows.
+    /// The three singular values of M (1/m), descending, by the one-sided Jacobi SVD of
+    /// [`svd3`] (the same bits on every target); NaN if M has fewer than three rows or a
+    /// non-finite entry.
     pub fn singular_values(&self, theta: &[f64]) -> [f64; 3] {
-        let m = kinematics::matrix(&self.positions(), theta, self.wheel_radius);
-        match m.singular_values() {
-            Ok(s) if s.len() == 3 => [s[0], s[1], s[2]],
-            _ => [f64::NAN; 3],
+        assert_eq!(theta.len(), self.x.len(), "one heading per module");
+        if theta.len() < 3 {
+            return [f64::NAN; 3];
         }
+        let rows: Vec<[f64; 3]> = self
+            .positions()
+            .iter()
+            .zip(theta)
+            .map(|(&r, &t)| kinematics::row(r, t, self.wheel_radius))
+            .collect();
+        svd3::singular_values(&rows)
     }
 
     /// f(θ) with ∞ for rank-deficient M (fast path where valid).

@@ -16,6 +16,7 @@ use super::{
 };
 use crate::control::module::ModuleReference;
 use crate::formation::{Formation, FACES};
+use crate::math;
 use crate::sim::ModuleSim;
 
 /// One planned trip to a slot.
@@ -42,7 +43,7 @@ struct Progress<'p> {
 
 /// `v` scaled to unit length (None when it is shorter than 1 nm).
 fn unit(v: [f64; 2]) -> Option<[f64; 2]> {
-    let l = v[0].hypot(v[1]);
+    let l = math::hypot(v[0], v[1]);
     (l > 1e-9).then(|| [v[0] / l, v[1] / l])
 }
 
@@ -79,8 +80,8 @@ impl Progress<'_> {
             .collect();
         let positions = formation.positions();
         out.sort_by(|&a, &b| {
-            let ra = (positions[a][0].hypot(positions[a][1]) * 1e3).round();
-            let rb = (positions[b][0].hypot(positions[b][1]) * 1e3).round();
+            let ra = (math::hypot(positions[a][0], positions[a][1]) * 1e3).round();
+            let rb = (math::hypot(positions[b][0], positions[b][1]) * 1e3).round();
             ra.total_cmp(&rb)
                 .then(self.plan.distance(a).total_cmp(&self.plan.distance(b)))
                 .then(a.cmp(&b))
@@ -124,7 +125,7 @@ impl Progress<'_> {
         }
         for k in 0..FACES {
             let a = origin[2] + k as f64 * std::f64::consts::TAU / FACES as f64;
-            dirs.push([a.cos(), a.sin()]);
+            dirs.push([math::cos(a), math::sin(a)]);
         }
         dirs
     }
@@ -214,7 +215,7 @@ impl Progress<'_> {
         let t_start = world.t;
         follow(world, m, &reference);
         let ids = &self.placement.slot_ids;
-        let miss = (world.poses[m][0] - g[0]).hypot(world.poses[m][1] - g[1]);
+        let miss = math::hypot(world.poses[m][0] - g[0], world.poses[m][1] - g[1]);
         if miss > DOCK_ALIGN_RANGE {
             return Err(AggregateError::DockFailed {
                 module: world.ids[m].clone(),
@@ -234,7 +235,7 @@ impl Progress<'_> {
             module: world.ids[m].clone(),
             slot: ids[s].clone(),
             docked_to: trip.partners.iter().map(|&j| ids[j].clone()).collect(),
-            approach_heading: (-dir[1]).atan2(-dir[0]),
+            approach_heading: math::atan2(-dir[1], -dir[0]),
             start: t_start,
             final_approach: t_start + reference.final_leg_start,
             docked: world.t,

@@ -8,6 +8,7 @@
 //! [`assign_slots`] is the assign stage of the pipeline: it takes the placed slots and the
 //! modules' start positions and returns the [`SlotPlan`] the approach stage follows.
 
+use crate::math;
 use pathfinding::prelude::{kuhn_munkres_min, Matrix};
 
 use super::place::Placement;
@@ -81,7 +82,7 @@ pub fn distance_costs(slots: &[[f64; 2]], starts: &[[f64; 2]]) -> Vec<Vec<f64>> 
         .map(|g| {
             starts
                 .iter()
-                .map(|s| (g[0] - s[0]).hypot(g[1] - s[1]))
+                .map(|s| math::hypot(g[0] - s[0], g[1] - s[1]))
                 .collect()
         })
         .collect()

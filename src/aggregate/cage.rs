@@ -14,6 +14,7 @@
 //! around the origin gives the smallest possible widest gap of any surrounding ring (the
 //! bottleneck); the object is caged when that gap is narrower than the object.
 
+use crate::math;
 use serde::Serialize;
 
 use super::Object;
@@ -111,7 +112,7 @@ pub fn cage_of(
     let (nearest, dist) = positions
         .iter()
         .enumerate()
-        .map(|(i, r)| (i, r[0].hypot(r[1])))
+        .map(|(i, r)| (i, math::hypot(r[0], r[1])))
         .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
     let inner_clearance_radius = dist - 0.5 * diameter;
     let clearance = inner_clearance_radius - outer;
@@ -129,7 +130,7 @@ pub fn cage_of(
             let gap = if docked(i, j) {
                 0.0
             } else {
-                ((a[0] - b[0]).hypot(a[1] - b[1]) - diameter).max(0.0)
+                (math::hypot(a[0] - b[0], a[1] - b[1]) - diameter).max(0.0)
             };
             edges.push((gap, i, j));
         }
@@ -139,7 +140,7 @@ pub fn cage_of(
     let mut escape_gap = None;
     for &(gap, i, j) in &edges {
         let (a, b) = (positions[i], positions[j]);
-        let angle = wrap_angle(b[1].atan2(b[0]) - a[1].atan2(a[0]));
+        let angle = wrap_angle(math::atan2(b[1], b[0]) - math::atan2(a[1], a[0]));
         if w.add(i, j, angle) {
             escape_gap = Some(gap);
             break;

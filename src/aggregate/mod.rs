@@ -39,6 +39,7 @@ pub mod transport_dynamic;
 pub mod world;
 
 use crate::clock::Instant;
+use crate::math;
 
 use serde::Serialize;
 
@@ -331,7 +332,7 @@ pub fn resolve_start(
             let reach = formation
                 .positions()
                 .iter()
-                .map(|r| r[0].hypot(r[1]))
+                .map(|r| math::hypot(r[0], r[1]))
                 .fold(0.0, f64::max);
             let d = formation.module_diameter;
             let inner = reach + 0.5 * d + 0.15 + 0.5 * d;

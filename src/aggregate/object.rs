@@ -6,6 +6,7 @@
 
 use super::AggregateError;
 use crate::kinematics::{structure_point_to_world, world_point_to_structure};
+use crate::math;
 use crate::spec::{numbers, split_name, Domain, ParamError, Params};
 
 /// The object to cage.
@@ -50,7 +51,7 @@ pub(crate) fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     } else {
         0.0
     };
-    (p[0] - a[0] - t * abx).hypot(p[1] - a[1] - t * aby)
+    math::hypot(p[0] - a[0] - t * abx, p[1] - a[1] - t * aby)
 }
 
 /// Whether `p` is inside the polygon (even-odd rule).
@@ -161,7 +162,7 @@ impl Object {
             Object::Cylinder { radius } => *radius,
             Object::Polygon { vertices } => vertices
                 .iter()
-                .map(|v| v[0].hypot(v[1]))
+                .map(|v| math::hypot(v[0], v[1]))
                 .fold(0.0, f64::max),
         }
     }
@@ -171,7 +172,7 @@ impl Object {
     pub fn signed_distance(&self, p: [f64; 2], pose: [f64; 3]) -> f64 {
         let q = world_point_to_structure(pose, p);
         match self {
-            Object::Cylinder { radius } => q[0].hypot(q[1]) - radius,
+            Object::Cylinder { radius } => math::hypot(q[0], q[1]) - radius,
             Object::Polygon { vertices } => {
                 let n = vertices.len();
                 let d = (0..n)
@@ -193,7 +194,7 @@ impl Object {
             Object::Cylinder { radius } => (0..48)
                 .map(|k| {
                     let a = k as f64 * std::f64::consts::TAU / 48.0;
-                    place([radius * a.cos(), radius * a.sin()])
+                    place([radius * math::cos(a), radius * math::sin(a)])
                 })
                 .collect(),
             Object::Polygon { vertices } => vertices.iter().map(|&v| place(v)).collect(),

@@ -8,6 +8,7 @@
 //! can, without moving the base) and drives each straight leg with a trapezoidal speed profile,
 //! so the tracked path stays on the planned polyline up to the small tracking error.
 
+use crate::math;
 use pathfinding::prelude::astar;
 
 use super::object::segment_distance;
@@ -39,7 +40,7 @@ pub struct Disk {
 pub fn clearance(p: [f64; 2], obstacles: &[Disk]) -> f64 {
     obstacles
         .iter()
-        .map(|d| (p[0] - d.centre[0]).hypot(p[1] - d.centre[1]) - d.radius)
+        .map(|d| math::hypot(p[0] - d.centre[0], p[1] - d.centre[1]) - d.radius)
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -60,8 +61,8 @@ struct Space<'a> {
 
 impl Space<'_> {
     fn required(&self, p: [f64; 2]) -> f64 {
-        let ds = (p[0] - self.start[0]).hypot(p[1] - self.start[1]);
-        let dg = (p[0] - self.goal[0]).hypot(p[1] - self.goal[1]);
+        let ds = math::hypot(p[0] - self.start[0], p[1] - self.start[1]);
+        let dg = math::hypot(p[0] - self.goal[0], p[1] - self.goal[1]);
         self.margin * ((ds.min(dg) - TAPER) / TAPER).clamp(0.0, 1.0)
     }
 
@@ -71,7 +72,7 @@ impl Space<'_> {
 
     /// Whether the segment ab is free, sampled every `step` m (both ends included).
     fn segment_free(&self, a: [f64; 2], b: [f64; 2], step: f64) -> bool {
-        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let len = math::hypot(b[0] - a[0], b[1] - a[1]);
         // Fast accept: the whole segment clears the margin.
         if segment_clearance(a, b, self.obstacles) >= self.margin {
             return true;
@@ -141,9 +142,8 @@ pub fn plan_path(
             .collect();
         v.sort_by(|a, b| {
             let (pa, pb) = (point(*a), point(*b));
-            (pa[0] - p[0])
-                .hypot(pa[1] - p[1])
-                .total_cmp(&(pb[0] - p[0]).hypot(pb[1] - p[1]))
+            math::hypot(pa[0] - p[0], pa[1] - p[1])
+                .total_cmp(&math::hypot(pb[0] - p[0], pb[1] - p[1]))
         });
         v
     };
@@ -225,7 +225,7 @@ impl Piece {
             Piece::Drive {
                 from, to, speed, ..
             } => {
-                let len = (to[0] - from[0]).hypot(to[1] - from[1]);
+                let len = math::hypot(to[0] - from[0], to[1] - from[1]);
                 let a = ACCELERATION;
                 if len >= speed * speed / a {
                     len / speed + speed / a
@@ -257,7 +257,7 @@ impl Piece {
                 speed,
                 heading,
             } => {
-                let len = (to[0] - from[0]).hypot(to[1] - from[1]);
+                let len = math::hypot(to[0] - from[0], to[1] - from[1]);
                 let a = ACCELERATION;
                 let (peak, t_acc, total) = if len >= speed * speed / a {
                     (speed, speed / a, len / speed + speed / a)
@@ -316,14 +316,14 @@ impl ApproachPlan {
         }
         let n_legs = legs.len();
         for (k, (a, b, speed)) in legs.into_iter().enumerate() {
-            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+            let len = math::hypot(b[0] - a[0], b[1] - a[1]);
             if k + 1 == n_legs {
                 final_leg_start = t;
             }
             if len < 1e-9 {
                 continue;
             }
-            let dir = (b[1] - a[1]).atan2(b[0] - a[0]);
+            let dir = math::atan2(b[1] - a[1], b[0] - a[0]);
             let to = theta + wrap_angle(dir - theta);
             if (to - theta).abs() > 1e-12 {
                 let p = Piece::Turn {

@@ -10,6 +10,7 @@ use super::timeline::Phase;
 use super::world::World;
 use super::{Stage, SETTLE_TIME};
 use crate::control::module::ModuleReference;
+use crate::math;
 use crate::sim::ModuleSim;
 use crate::trajectory::wrap_angle;
 
@@ -72,7 +73,7 @@ pub fn reorient(world: &mut World, placement: &Placement, plan: &SlotPlan) -> Re
             sim.step(&turn.at(local), dt);
             let p = sim.pose();
             world.poses[*m] = p;
-            base_motion = base_motion.max((p[0] - base[*m][0]).hypot(p[1] - base[*m][1]));
+            base_motion = base_motion.max(math::hypot(p[0] - base[*m][0], p[1] - base[*m][1]));
         }
         world.t = start + (k + 1) as f64 * dt;
         world.steps += 1;

@@ -4,6 +4,7 @@
 //! frame, metres and radians (`theta`, the wheel heading, defaults to 0; `id` to the index). Unknown
 //! fields are an error. On the command line: `FILE` or `random:seed=S[,n=N]`.
 
+use crate::math;
 use std::path::{Path, PathBuf};
 
 use rand::{Rng, SeedableRng};
@@ -160,10 +161,10 @@ pub fn random_start(
         let u: f64 = rng.random();
         let r = (inner * inner + u * (outer * outer - inner * inner)).sqrt();
         let a = rng.random::<f64>() * std::f64::consts::TAU;
-        let p = [centre[0] + r * a.cos(), centre[1] + r * a.sin()];
+        let p = [centre[0] + r * math::cos(a), centre[1] + r * math::sin(a)];
         if out
             .iter()
-            .any(|s| (s.pose[0] - p[0]).hypot(s.pose[1] - p[1]) < spacing)
+            .any(|s| math::hypot(s.pose[0] - p[0], s.pose[1] - p[1]) < spacing)
         {
             continue;
         }
@@ -188,7 +189,7 @@ pub fn validate_start(
     let tol = DOCK_TOLERANCE * diameter;
     for (i, a) in starts.iter().enumerate() {
         for b in &starts[i + 1..] {
-            let dist = (a.pose[0] - b.pose[0]).hypot(a.pose[1] - b.pose[1]);
+            let dist = math::hypot(a.pose[0] - b.pose[0], a.pose[1] - b.pose[1]);
             if dist < diameter - tol {
                 return Err(AggregateError::StartOverlap {
                     origin: source.to_string(),

@@ -14,6 +14,7 @@
 //! slip fraction of the run.
 
 use super::{AggregateError, AggregateSettings, Object, TransportPhysics};
+use crate::math;
 use crate::physics::{ObjectShape, ObjectSpec};
 use crate::sim::engine::Plant;
 use crate::sim::plant::{DynamicPlant, WheelStep};
@@ -76,7 +77,7 @@ pub fn relative_centre(pose: [f64; 3], object: [f64; 3]) -> [f64; 2] {
 /// The module centres (m) in angular order about the structure origin: the cage polygon.
 fn centre_ring(centres: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let mut ring: Vec<[f64; 2]> = centres.to_vec();
-    ring.sort_by(|a, b| a[1].atan2(a[0]).total_cmp(&b[1].atan2(b[0])));
+    ring.sort_by(|a, b| math::atan2(a[1], a[0]).total_cmp(&math::atan2(b[1], b[0])));
     ring
 }
 
@@ -135,7 +136,7 @@ pub fn run_dynamic(
     let (mut escaped, mut max_offset) = (false, 0.0f64);
     for (p, o) in trace.pose.iter().zip(&rec.object) {
         let q = relative_centre(*p, *o);
-        let offset = q[0].hypot(q[1]);
+        let offset = math::hypot(q[0], q[1]);
         max_offset = max_offset.max(offset);
         escaped |= offset > escape_distance || !inside_ring(q, &ring);
     }

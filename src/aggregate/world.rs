@@ -10,6 +10,7 @@ use super::{
     AggregateSettings, ClearanceAt, Object, Stage, StageSpan, StartPose, OVERLAP_TOLERANCE,
 };
 use crate::formation::Formation;
+use crate::math;
 use crate::trajectory::Trajectory;
 
 /// The smallest clearances seen so far, between module pairs and between modules and the object
@@ -64,8 +65,8 @@ impl ClearanceTracker {
         let n = poses.len();
         for i in 0..n {
             for j in i + 1..n {
-                let c =
-                    (poses[i][0] - poses[j][0]).hypot(poses[i][1] - poses[j][1]) - self.diameter;
+                let c = math::hypot(poses[i][0] - poses[j][0], poses[i][1] - poses[j][1])
+                    - self.diameter;
                 self.min_all = self.min_all.min(c);
                 if !self.docked[i][j] && c < self.min_undocked.clearance {
                     self.min_undocked = ClearanceAt {

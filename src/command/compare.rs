@@ -1,6 +1,7 @@
 //! `compare`: one task under several heading configurations (the paper's Fig. 4 study), with the
 //! verdict on what beat the optimized headings and whether that is possible.
 
+use crate::math;
 use std::path::{Path, PathBuf};
 
 use serde::{Serialize, Serializer};
@@ -404,7 +405,7 @@ fn table_row(r: &ConfigurationRow, marker: &str) -> String {
         r.structure.evaluation().cond,
         r.structure.sigma_max_sq(),
         rep.energy,
-        rep.rms_error.x.hypot(rep.rms_error.y) * 1e3,
+        math::hypot(rep.rms_error.x, rep.rms_error.y) * 1e3,
         rep.rms_error.heading.to_degrees(),
         100.0 * rep.saturated_fraction,
         r.sweep.translation_max_exact,

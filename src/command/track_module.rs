@@ -1,6 +1,7 @@
 //! `track-module`: one lone module tracking a reference path with the module controller (the
 //! paper's Case 1).
 
+use crate::math;
 use serde::{Serialize, Serializer};
 use serde_json::{json, Map, Value};
 
@@ -168,7 +169,7 @@ impl TrackModuleReport {
             self.trajectory, rep.duration, rep.dt, rep.delay, self.settings.initial_offset,
             100.0 * SETTLING_FRACTION, rep.rms_error.x * 1e3, rep.rms_error.y * 1e3,
             rep.rms_error.heading.to_degrees(), rep.max_error.x * 1e3, rep.max_error.y * 1e3,
-            rep.max_error.heading.to_degrees(), rep.final_error.x.hypot(rep.final_error.y) * 1e3,
+            rep.max_error.heading.to_degrees(), math::hypot(rep.final_error.x, rep.final_error.y) * 1e3,
             rep.max_speed, rep.max_steering_rate, 100.0 * rep.saturated_fraction,
         )
     }

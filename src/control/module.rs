@@ -19,6 +19,7 @@
 //! each input is clipped on its own. The lone-module simulation (delay, noise, the unicycle's
 //! motion) is [`crate::sim::simulate_module`].
 
+use crate::math;
 use serde::Serialize;
 
 use super::{check_gain, ControlError};
@@ -98,13 +99,13 @@ impl UnicycleReference {
         let v2 = vx * vx + vy * vy;
         let v = v2.sqrt();
         let (theta, omega) = if v < 1e-12 {
-            if ax.hypot(ay) > 1e-12 {
-                (ay.atan2(ax), 0.0)
+            if math::hypot(ax, ay) > 1e-12 {
+                (math::atan2(ay, ax), 0.0)
             } else {
                 (s.pose[2], 0.0)
             }
         } else {
-            (vy.atan2(vx), (vx * ay - vy * ax) / v2)
+            (math::atan2(vy, vx), (vx * ay - vy * ax) / v2)
         };
         UnicycleReference {
             x: s.pose[0],
@@ -203,7 +204,7 @@ pub struct ModuleController {
 impl ModuleController {
     /// Errors (e_x, e_y, e_θ) of `pose` (x m, y m, θ rad) against `r`, in the module's frame.
     pub fn errors(r: &UnicycleReference, pose: [f64; 3]) -> [f64; 3] {
-        let (s, c) = pose[2].sin_cos();
+        let (s, c) = math::sin_cos(pose[2]);
         let (dx, dy) = (r.x - pose[0], r.y - pose[1]);
         [
             c * dx + s * dy,
@@ -216,8 +217,8 @@ impl ModuleController {
     pub fn desired(&self, r: &UnicycleReference, pose: [f64; 3]) -> [f64; 2] {
         let [ex, ey, et] = Self::errors(r, pose);
         let g = &self.gains;
-        let v = r.v * et.cos() + g.k1 * ex;
-        let steer = r.omega + g.k2 * r.v * ey + (g.k3 * r.v + g.k4) * et.sin();
+        let v = r.v * math::cos(et) + g.k1 * ex;
+        let steer = r.omega + g.k2 * r.v * ey + (g.k3 * r.v + g.k4) * math::sin(et);
         [v, steer]
     }
 

@@ -28,6 +28,7 @@ mod xml;
 
 use crate::formation::Formation;
 use crate::kinematics;
+use crate::math;
 use crate::physics::motor::MotorModel;
 use crate::physics::PhysicsSettings;
 
@@ -162,7 +163,11 @@ pub fn caster_centers(module_diameter: f64) -> Vec<[f64; 3]> {
             let a = std::f64::consts::FRAC_PI_2
                 + 2.0 * std::f64::consts::PI * k as f64 / CASTERS as f64;
             let r = CASTER_REACH * module_diameter;
-            [r * a.cos(), r * a.sin(), CASTER_CLEARANCE + CASTER_RADIUS]
+            [
+                r * math::cos(a),
+                r * math::sin(a),
+                CASTER_CLEARANCE + CASTER_RADIUS,
+            ]
         })
         .collect()
 }
@@ -193,7 +198,7 @@ pub struct ExportModule {
 impl ExportModule {
     /// Drive direction e_i = (cos θ_i, sin θ_i).
     pub fn drive(&self) -> [f64; 2] {
-        [self.heading.cos(), self.heading.sin()]
+        [math::cos(self.heading), math::sin(self.heading)]
     }
 
     /// The comment that names the module, its centre and heading (rad, and degrees labelled).
@@ -210,7 +215,7 @@ impl ExportModule {
 
     /// Axle direction a_i = (−sin θ_i, cos θ_i): a positive rotation about it rolls along +e_i.
     pub fn axle(&self) -> [f64; 2] {
-        [-self.heading.sin(), self.heading.cos()]
+        [-math::sin(self.heading), math::cos(self.heading)]
     }
 }
 

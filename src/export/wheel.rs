@@ -25,6 +25,7 @@
 //! axle inertia J; 30 % of it is in the rollers, and the hub's axle inertia is J less the
 //! rollers' share, so the whole wheel has exactly J about its axle.
 
+use crate::math;
 use std::f64::consts::PI;
 
 /// One passive roller in the wheel frame.
@@ -111,14 +112,14 @@ impl WheelModel {
         let count = design.rollers();
         let r = design.radius_share() * radius;
         let a = PI / count as f64;
-        let c = (radius - r) * a / a.sin();
+        let c = (radius - r) * a / math::sin(a);
         let roller_mass = Self::ROLLER_MASS_SHARE * mass / count as f64;
         let roller_axial = count as f64 * roller_mass * (c * c + 0.4 * r * r);
         let hub_axial = inertia - roller_axial;
         let rollers = (0..count)
             .map(|k| {
                 let beta = 2.0 * PI * k as f64 / count as f64;
-                let (s, co) = beta.sin_cos();
+                let (s, co) = math::sin_cos(beta);
                 Roller {
                     center: [c * s, 0.0, -c * co],
                     axis: [co, 0.0, s],
@@ -161,8 +162,8 @@ impl WheelModel {
             .iter()
             .map(|ro| {
                 // Rotating the wheel by φ about its axle (y) moves the roller's angle by φ.
-                let beta = ro.center[0].atan2(-ro.center[2]) + phi;
-                self.roller_orbit * beta.cos()
+                let beta = math::atan2(ro.center[0], -ro.center[2]) + phi;
+                self.roller_orbit * math::cos(beta)
             })
             .fold(f64::NEG_INFINITY, f64::max)
             + self.roller_radius

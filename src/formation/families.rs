@@ -3,14 +3,15 @@
 //! All use the default module (R = 0.028 m, d = 0.100 m) and return validated formations.
 
 use super::{Formation, FormationError, DEFAULT_MODULE_DIAMETER as D};
+use crate::math;
 
 /// n modules on a circle, neighbours docked: radius d / (2 sin(π/n)), metres.
 pub fn ring(n: usize) -> Result<Formation, FormationError> {
-    let r = D / (2.0 * (std::f64::consts::PI / n as f64).sin());
+    let r = D / (2.0 * math::sin(std::f64::consts::PI / n as f64));
     let centers: Vec<[f64; 2]> = (0..n)
         .map(|i| {
             let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
-            [r * a.cos(), r * a.sin()]
+            [r * math::cos(a), r * math::sin(a)]
         })
         .collect();
     Formation::from_centers(&format!("ring-{n}"), &centers)
@@ -54,7 +55,12 @@ pub fn compact_disc(n: usize) -> Result<Formation, FormationError> {
         radius += 1;
     }
     let mut p = hexdisc(radius)?.positions();
-    let key = |q: &[f64; 2]| ((q[0].hypot(q[1]) * 1e9).round() as i64, q[1].atan2(q[0]));
+    let key = |q: &[f64; 2]| {
+        (
+            (math::hypot(q[0], q[1]) * 1e9).round() as i64,
+            math::atan2(q[1], q[0]),
+        )
+    };
     p.sort_by(|a, b| {
         let (ka, kb) = (key(a), key(b));
         ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))

@@ -6,6 +6,7 @@
 //! meaningful number. A value outside is rejected naming the file and the field.
 
 use super::{field_err, FormationError, Module};
+use crate::math;
 
 /// Accepted omni-wheel radius R, metres (0.1 mm to 100 m; the paper's module has 0.028 m).
 pub const WHEEL_RADIUS_RANGE: (f64, f64) = (1e-4, 1e2);
@@ -99,10 +100,10 @@ pub(super) fn check_origin_distance(
 ) -> Result<(), FormationError> {
     let rho = modules
         .iter()
-        .map(|m| (m.x - centroid[0]).hypot(m.y - centroid[1]))
+        .map(|m| math::hypot(m.x - centroid[0], m.y - centroid[1]))
         .fold(0.0, f64::max);
     let limit = MAX_ORIGIN_DISTANCE_RADII * (rho + diameter);
-    let dist = (origin[0] - centroid[0]).hypot(origin[1] - centroid[1]);
+    let dist = math::hypot(origin[0] - centroid[0], origin[1] - centroid[1]);
     if dist <= limit {
         Ok(())
     } else {

@@ -2,6 +2,7 @@
 //! earlier module), overlaps, docks (declared or inferred from contact) and connectivity. Every
 //! error names the file and the field.
 
+use crate::math;
 use std::collections::{HashMap, HashSet};
 
 use super::file::{FormationFile, ModuleEntry, SCHEMA_VERSION};
@@ -317,13 +318,13 @@ fn finite(file: &str, field: &str, v: f64) -> Result<f64, FormationError> {
 }
 
 fn distance(a: &Module, b: &Module) -> f64 {
-    (a.x - b.x).hypot(a.y - b.y)
+    math::hypot(a.x - b.x, a.y - b.y)
 }
 
 /// Center of a module docked on face `face` (every 15° CCW from +x) of a module at (x, y), metres.
 pub fn face_position(x: f64, y: f64, face: i64, diameter: f64) -> (f64, f64) {
     let a = (face.rem_euclid(FACES) as f64) * std::f64::consts::PI / 12.0;
-    (x + diameter * a.cos(), y + diameter * a.sin())
+    (x + diameter * math::cos(a), y + diameter * math::sin(a))
 }
 
 /// Docks inferred from contact: pairs (i < j, in lexicographic order) whose centers are d apart
@@ -370,7 +371,7 @@ fn millimetre_hint(modules: &[Module], diameter: f64) -> String {
             .iter()
             .enumerate()
             .filter(|&(j, _)| j != i)
-            .map(|(_, b)| (a.x - b.x).hypot(a.y - b.y))
+            .map(|(_, b)| math::hypot(a.x - b.x, a.y - b.y))
             .fold(f64::INFINITY, f64::min)
     };
     let near_mm = |i: usize| {

@@ -6,7 +6,8 @@
 //! - [`Complex`]: the few complex operations the floor problem needs;
 //! - [`solve`]: Gaussian elimination with partial pivoting, Cholesky factorizations (shifted, or
 //!   with a floored pivot) and their triangular solves;
-//! - [`householder`]: the Householder QR of a dim × K matrix and products with Q and Qᵀ.
+//! - [`householder`]: the Householder QR of a dim × K matrix and products with Q and Qᵀ;
+//! - [`svd3`]: the singular values of an n × 3 matrix by one-sided Jacobi (the result files').
 //!
 //! Every routine fixes its order of floating-point operations: the optimizer's results are
 //! reproducible bit for bit, and changing an order here changes them. faer's SVD and nalgebra
@@ -18,6 +19,7 @@
 pub mod complex;
 pub mod householder;
 pub mod solve;
+pub mod svd3;
 
 pub use complex::Complex;
 pub use householder::Householder;

@@ -27,6 +27,7 @@
 
 use super::sqp::{SeparableEval, SeparableProblem, MAX_CONSTRAINTS};
 use crate::linalg::{gauss_solve, Complex as C};
+use crate::math;
 
 /// What the floor problem optimizes.
 #[derive(Debug, Clone)]
@@ -331,7 +332,7 @@ pub fn dual_solution(problem: &FloorProblem, iterations: &mut u64) -> Option<Dua
     let u = (0..n)
         .map(|i| {
             let g = problem.dual_g(i, &y);
-            g.im.atan2(-g.re)
+            math::atan2(g.im, -g.re)
         })
         .collect();
     Some(DualSolution {

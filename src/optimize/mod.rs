@@ -20,6 +20,7 @@ pub mod problem;
 pub mod sqp;
 
 use crate::clock::Instant;
+use crate::math;
 use std::f64::consts::PI;
 
 use argmin::core::{Executor, State};
@@ -403,7 +404,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() < 1e5 {
         crate::objective::sin_cos(x)
     } else {
-        x.sin_cos()
+        math::sin_cos(x)
     }
 }
 

@@ -26,6 +26,7 @@
 //! bending ("shear") moment |τ|, and compare them with the paper's 1.29 N and 8.39 N·mm.
 //! The shear *force* along the face has no limit in the paper and is not checked.
 
+use crate::math;
 use nalgebra::DMatrix;
 
 use super::PhysicsError;
@@ -55,7 +56,10 @@ pub fn infer_docks(positions: &[[f64; 2]], diameter: f64, tolerance: f64) -> Vec
     let mut pairs = Vec::new();
     for a in 0..positions.len() {
         for b in a + 1..positions.len() {
-            let d = (positions[b][0] - positions[a][0]).hypot(positions[b][1] - positions[a][1]);
+            let d = math::hypot(
+                positions[b][0] - positions[a][0],
+                positions[b][1] - positions[a][1],
+            );
             if (d - diameter).abs() <= tolerance * diameter {
                 pairs.push([a, b]);
             }
@@ -182,7 +186,7 @@ impl DockGraph {
                 a[(3 * node + 2, 3 * k + 1)] = sign * arm[0];
                 a[(3 * node + 2, 3 * k + 2)] = sign * lever;
             }
-            let len = (rb[0] - ra[0]).hypot(rb[1] - ra[1]);
+            let len = math::hypot(rb[0] - ra[0], rb[1] - ra[1]);
             axes.push([(rb[0] - ra[0]) / len, (rb[1] - ra[1]) / len]);
         }
         let solve = if e == 0 {

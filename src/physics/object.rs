@@ -21,6 +21,7 @@
 //! Translation and spin are resisted independently (the coupling of a sliding, spinning
 //! patch is neglected).
 
+use crate::math;
 use serde::{Deserialize, Serialize};
 
 use super::PhysicsError;
@@ -139,10 +140,10 @@ pub fn ground_friction(
 ) -> ([f64; 2], f64) {
     let normal = spec.mass * gravity;
     let mu_n = spec.ground_friction * normal;
-    let c = mu_n / velocity[0].hypot(velocity[1]).hypot(speed_scale);
+    let c = mu_n / math::hypot(math::hypot(velocity[0], velocity[1]), speed_scale);
     let k = c / (1.0 + c * h / spec.mass);
     let rho = 2.0 / 3.0 * spec.equivalent_radius();
-    let c_spin = mu_n * rho * rho / (rho * spin).hypot(speed_scale);
+    let c_spin = mu_n * rho * rho / math::hypot(rho * spin, speed_scale);
     let torque = -c_spin * spin / (1.0 + c_spin * h / inertia);
     ([-k * velocity[0], -k * velocity[1]], torque)
 }

@@ -12,6 +12,7 @@
 //! A dock that exceeds a magnet limit is marked failed and counted once; the structure is kept
 //! rigid afterwards (the run is flagged, not re-simulated as two bodies).
 
+use crate::math;
 use rapier2d_f64::math::Vector;
 
 use super::ledger::{DynamicStep, PeriodFigures};
@@ -52,7 +53,7 @@ struct BodyState {
 
 /// World position, drive and lateral directions of the wheel at `r` (structure frame) driving along `drive`.
 fn wheel_frame(st: &BodyState, r: [f64; 2], drive: [f64; 2]) -> ([f64; 2], [f64; 2], [f64; 2]) {
-    let (s, c) = st.angle.sin_cos();
+    let (s, c) = math::sin_cos(st.angle);
     let arm = rotate(r, s, c);
     let e = rotate(drive, s, c);
     (
@@ -158,7 +159,7 @@ impl DynamicStructure {
                 limit,
                 stiffness: s.traction_stiffness * self.normal[i],
                 lateral_damping: s.rolling_resistance * self.normal[i]
-                    / lateral_speed.hypot(s.rolling_speed_scale),
+                    / math::hypot(lateral_speed, s.rolling_speed_scale),
                 free_speed: self.motor.free_speed(self.omega[i], u, h),
                 compliance: self.motor.compliance(self.radius, h),
             });
@@ -332,7 +333,7 @@ impl DynamicStructure {
         let mut wrenches = std::mem::take(&mut self.wrenches);
         self.contact_wrenches(&mut wrenches);
         let h = self.h;
-        let (s, c) = after.angle.sin_cos();
+        let (s, c) = math::sin_cos(after.angle);
         let to_structure = |v: [f64; 2]| [c * v[0] + s * v[1], -s * v[0] + c * v[1]];
         let acc = to_structure([
             (after.twist[0] - before.twist[0]) / h,

@@ -9,6 +9,7 @@
 //! from the centre of mass by the spring model of [`super::loads`]. The world is top-down
 //! (gravity zero in the plane); ground forces are ours (see `step.rs`).
 
+use crate::math;
 use rapier2d_f64::math::{Pose, Vector};
 use rapier2d_f64::prelude::{
     ColliderBuilder, ColliderHandle, IntegrationParameters, MassProperties, PhysicsWorld,
@@ -107,7 +108,10 @@ fn check_modules(
     }
     for a in 0..positions.len() {
         for b in a + 1..positions.len() {
-            let dist = (positions[b][0] - positions[a][0]).hypot(positions[b][1] - positions[a][1]);
+            let dist = math::hypot(
+                positions[b][0] - positions[a][0],
+                positions[b][1] - positions[a][1],
+            );
             if dist < diameter * (1.0 - DOCK_TOLERANCE) {
                 return Err(bad(format!(
                     "modules {a} and {b} overlap: centres {dist:.4} m apart, closer than the diameter {diameter} m"
@@ -164,12 +168,12 @@ fn footprint_inertia(positions: &[[f64; 2]], share: f64, rho: f64) -> f64 {
 
 /// Distance from point `p` to the object's outline (0 inside), m; `pose` the object's pose.
 fn distance_to_object(spec: &ObjectSpec, p: [f64; 2]) -> f64 {
-    let (s, c) = spec.pose[2].sin_cos();
+    let (s, c) = math::sin_cos(spec.pose[2]);
     let dx = p[0] - spec.pose[0];
     let dy = p[1] - spec.pose[1];
     let q = [c * dx + s * dy, -s * dx + c * dy];
     match &spec.shape {
-        ObjectShape::Cylinder { radius } => (q[0].hypot(q[1]) - radius).max(0.0),
+        ObjectShape::Cylinder { radius } => (math::hypot(q[0], q[1]) - radius).max(0.0),
         ObjectShape::Polygon { vertices } => {
             let hull = ColliderBuilder::convex_hull(
                 &vertices
@@ -287,7 +291,10 @@ impl DynamicStructure {
             module_colliders,
             object,
             positions: positions.to_vec(),
-            drive: headings.iter().map(|t| [t.cos(), t.sin()]).collect(),
+            drive: headings
+                .iter()
+                .map(|&t| [math::cos(t), math::sin(t)])
+                .collect(),
             radius: wheel_radius,
             settings: settings.clone(),
             motor: MotorModel::from_settings(settings),
@@ -323,7 +330,7 @@ impl DynamicStructure {
         pose: [f64; 3],
     ) -> Result<ObjectBody, PhysicsError> {
         spec.validate()?;
-        let (s, c) = pose[2].sin_cos();
+        let (s, c) = math::sin_cos(pose[2]);
         for (i, r) in positions.iter().enumerate() {
             let p = [pose[0] + c * r[0] - s * r[1], pose[1] + s * r[0] + c * r[1]];
             if distance_to_object(&spec, p)
@@ -415,7 +422,7 @@ impl DynamicStructure {
     /// Sets the body's twist: (v_x, v_y) m/s of the structure-frame origin and ψ̇ rad/s, structure frame.
     pub fn set_twist(&mut self, twist: [f64; 3]) {
         let b = &mut self.world.bodies[self.body];
-        let (s, c) = b.rotation().angle().sin_cos();
+        let (s, c) = math::sin_cos(b.rotation().angle());
         let v_origin = [c * twist[0] - s * twist[1], s * twist[0] + c * twist[1]];
         let arm = b.center_of_mass() - b.translation();
         let v_com = [
@@ -436,7 +443,7 @@ impl DynamicStructure {
     pub fn twist(&self) -> [f64; 3] {
         let b = &self.world.bodies[self.body];
         let v = b.velocity_at_point(b.translation());
-        let (s, c) = b.rotation().angle().sin_cos();
+        let (s, c) = math::sin_cos(b.rotation().angle());
         [c * v.x + s * v.y, -s * v.x + c * v.y, b.angvel()]
     }
 

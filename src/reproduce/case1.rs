@@ -2,6 +2,7 @@
 //! the 0.25 m circle from an offset.
 
 use super::{mm_deg, offset_text, param, step, Context, ErrorRow, ReproduceError, Section};
+use crate::math;
 use crate::sim::{simulate_module, ErrorStats, ModuleSettings};
 use crate::trajectory::Trajectory;
 
@@ -46,7 +47,7 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
         param(&circle, "speed"),
         rep.duration,
         rep.delay * 1e3,
-        rep.final_error.x.hypot(rep.final_error.y),
+        math::hypot(rep.final_error.x, rep.final_error.y),
     );
     Ok(sec)
 }

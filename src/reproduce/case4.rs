@@ -1,6 +1,7 @@
 //! Report section, Case 4 (paper Fig. 8): the optimized hexagon cage on the s-curve carrying no
 //! payload and each of the paper's payloads; tracking degrades with the load.
 
+use crate::math;
 use std::fmt::Write as _;
 
 use serde_json::{json, Value};
@@ -39,7 +40,7 @@ pub(super) fn section(ctx: &mut Context) -> Result<Section, ReproduceError> {
             rep.rms_error[0] * 1e3,
             rep.rms_error[1] * 1e3,
             rep.rms_error[2].to_degrees(),
-            rep.max_error[0].hypot(rep.max_error[1]) * 1e3,
+            math::hypot(rep.max_error[0], rep.max_error[1]) * 1e3,
             rep.energy
         );
         if mass > 0.0 {

@@ -2,6 +2,7 @@
 //! configurations on one transport task (paper Fig. 4): energy, tracking and the energy sweep of
 //! each, and whether the optimized one uses the least energy on this path.
 
+use crate::math;
 use std::fmt::Write as _;
 
 use serde_json::json;
@@ -24,7 +25,7 @@ fn table(sec: &mut Section, duration: f64, rows: &[ConfigurationRow], skipped: &
         let (name, rep, sweep) = (&r.configuration.name, &r.report, &r.sweep);
         let cond = r.structure.evaluation().cond;
         let sigma2 = r.structure.sigma_max_sq();
-        let rms_xy = rep.rms_error[0].hypot(rep.rms_error[1]) * 1e3;
+        let rms_xy = math::hypot(rep.rms_error[0], rep.rms_error[1]) * 1e3;
         let _ = writeln!(
             sec.body,
             "| {name} | {cond:.3} | {sigma2:.1} | {:.2} | {rms_xy:.3} | {:.1} | {:.1} | {:.2} |",

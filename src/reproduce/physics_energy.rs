@@ -7,6 +7,7 @@
 //!
 //! Every number in the section's text and summary comes from the runs made here.
 
+use crate::math;
 use std::fmt::Write as _;
 
 use serde_json::{json, Value};
@@ -112,7 +113,7 @@ fn comparison(sec: &mut Section, rows: &[ConfigurationRow], mu: f64) -> Result<(
     let mut entries = Vec::new();
     for r in rows {
         let (j, cu, slip, docks) = physics_of(&r.report);
-        let rms = r.report.rms_error[0].hypot(r.report.rms_error[1]);
+        let rms = math::hypot(r.report.rms_error[0], r.report.rms_error[1]);
         let _ = writeln!(
             sec.body,
             "| {} | {:.2} | {j:.3} | {cu:.3} | {:.3} | {:.2} | {docks} |",
@@ -287,7 +288,7 @@ fn payloads(sec: &mut Section, ctx: &Context) -> Result<(), ReproduceError> {
         rows.push(json!({"payload_kg": mass, "rms_error": e,
             "electrical_energy_j": j, "slip_fraction": slip, "dock_failures": docks}));
         let peak = rep.extras.as_ref().map_or(0.0, |x| x.peak_current);
-        ends.push((mass, e[0].hypot(e[1]), j, peak, slip));
+        ends.push((mass, math::hypot(e[0], e[1]), j, peak, slip));
     }
     if let (Some(first), Some(last)) = (ends.first(), ends.last()) {
         let s = PhysicsSettings::default();

@@ -4,6 +4,7 @@
 //! unit twist; it does not minimize the energy of every path. A configuration specialised to one
 //! direction can beat it on a straight line in that direction; the rows show that when it happens.
 
+use crate::math;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use rand::{Rng, SeedableRng};
@@ -32,7 +33,7 @@ pub struct Configuration {
 pub fn tangential(positions: &[[f64; 2]]) -> Vec<f64> {
     let mut headings = tangential_headings(positions);
     for (h, r) in headings.iter_mut().zip(positions) {
-        if r[0].hypot(r[1]) < 1e-12 {
+        if math::hypot(r[0], r[1]) < 1e-12 {
             *h = 0.0;
         }
     }

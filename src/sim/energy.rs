@@ -9,6 +9,7 @@
 use super::engine::{Observer, StepView};
 use super::plant::{PlantExtras, WheelStep};
 use super::Structure;
+use crate::math;
 use crate::physics::EnergyLedger;
 
 /// The energy account of a structure run: E = Σ Σω² Δt and the bound Σω² ≤ σ_max²‖V‖² checked at
@@ -156,7 +157,7 @@ pub fn direction_sweep(structure: &Structure, directions: usize) -> DirectionSwe
     let mut sum = 0.0;
     for k in 0..directions {
         let phi = std::f64::consts::TAU * k as f64 / directions as f64;
-        let (s, c) = phi.sin_cos();
+        let (s, c) = math::sin_cos(phi);
         let e = power(structure, [c, s, 0.0]);
         sum += e;
         if e > max {

@@ -1,6 +1,8 @@
 //! The signal path between a controller and a plant: the seeded measurement noise, the input
 //! saturation and the command delay line. Each is written once and used by every run.
 
+use crate::math;
+
 /// Standard normal deviates by the Box–Muller transform from a seeded RNG (deterministic).
 #[derive(Debug, Clone)]
 pub struct Gaussian {
@@ -27,8 +29,8 @@ impl Gaussian {
         // u1 in (0, 1] so the logarithm is finite.
         let u1: f64 = 1.0 - self.rng.random::<f64>();
         let u2: f64 = self.rng.random::<f64>();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        let r = (-2.0 * math::ln(u1)).sqrt();
+        let (s, c) = math::sin_cos(std::f64::consts::TAU * u2);
         self.spare = Some(r * s);
         r * c
     }

@@ -523,21 +523,21 @@ mod tests {
         };
         let (r, _) = simulate(&s, &circle, &noisy).unwrap();
         assert_eq!((r.steps, r.bound_min_slack), (4712, 0.0));
-        assert_eq!(r.energy, 286.9349222926012);
-        assert_eq!(r.bound_min_relative_slack, 3.432891791590753e-05);
+        assert_eq!(r.energy, 286.9349222926013);
+        assert_eq!(r.bound_min_relative_slack, 3.432891791503737e-05);
         assert_eq!(
             r.rms_error,
             DofError::from([
                 0.005134808190305746,
-                8.837554609187244e-05,
+                8.83755460918694e-05,
                 0.020802559826147003
             ])
         );
         assert_eq!(
             r.final_error,
             DofError::from([
-                0.00013589129461310297,
-                3.7431614994858995e-05,
+                0.00013589129461310783,
+                3.743161499486206e-05,
                 0.0010459918212899488
             ])
         );

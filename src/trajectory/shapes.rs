@@ -1,12 +1,13 @@
 //! The analytic references: pose, velocity and acceleration in closed form at time t (s).
 
+use crate::math;
 use std::f64::consts::TAU;
 
 use super::Sample;
 
 /// Straight line from the origin at `speed` (m/s) along `direction` (rad), constant `heading` (rad).
 pub(super) fn line(speed: f64, direction: f64, heading: f64, t: f64) -> Sample {
-    let (s, c) = direction.sin_cos();
+    let (s, c) = math::sin_cos(direction);
     Sample {
         pose: [speed * t * c, speed * t * s, heading],
         velocity: [speed * c, speed * s, 0.0],
@@ -18,7 +19,7 @@ pub(super) fn line(speed: f64, direction: f64, heading: f64, t: f64) -> Sample {
 /// (m/s); ψ = `heading` + `spin`·t (rad, rad/s).
 pub(super) fn circle(radius: f64, speed: f64, heading: f64, spin: f64, t: f64) -> Sample {
     let w = speed / radius;
-    let (s, c) = (w * t).sin_cos();
+    let (s, c) = math::sin_cos(w * t);
     Sample {
         pose: [radius * s, radius * (1.0 - c), heading + spin * t],
         velocity: [speed * c, speed * s, spin],
@@ -30,8 +31,8 @@ pub(super) fn circle(radius: f64, speed: f64, heading: f64, spin: f64, t: f64) -
 /// ψ = `heading_amplitude`·sin ωt (rad).
 pub(super) fn figure8(size: f64, period: f64, heading_amplitude: f64, t: f64) -> Sample {
     let w = TAU / period;
-    let (s1, c1) = (w * t).sin_cos();
-    let (s2, c2) = (2.0 * w * t).sin_cos();
+    let (s1, c1) = math::sin_cos(w * t);
+    let (s2, c2) = math::sin_cos(2.0 * w * t);
     Sample {
         pose: [size * s1, 0.5 * size * s2, heading_amplitude * s1],
         velocity: [size * w * c1, size * w * c2, heading_amplitude * w * c1],
@@ -45,7 +46,7 @@ pub(super) fn figure8(size: f64, period: f64, heading_amplitude: f64, t: f64) ->
 
 /// Straight line at `speed` (m/s) along `direction` (rad) while ψ = `rate`·t (rad/s).
 pub(super) fn spin_translate(speed: f64, direction: f64, rate: f64, t: f64) -> Sample {
-    let (s, c) = direction.sin_cos();
+    let (s, c) = math::sin_cos(direction);
     Sample {
         pose: [speed * t * c, speed * t * s, rate * t],
         velocity: [speed * c, speed * s, rate],
@@ -58,14 +59,14 @@ pub(super) fn spin_translate(speed: f64, direction: f64, rate: f64, t: f64) -> S
 pub(super) fn s_curve(speed: f64, amplitude: f64, wavelength: f64, t: f64) -> Sample {
     let k = TAU / wavelength;
     let x = speed * t;
-    let (s, c) = (k * x).sin_cos();
+    let (s, c) = math::sin_cos(k * x);
     // g = dy/dx and its x-derivatives; ψ = atan g.
     let g = amplitude * k * c;
     let g1 = -amplitude * k * k * s;
     let g2 = -amplitude * k * k * k * c;
     let q = 1.0 + g * g;
     Sample {
-        pose: [x, amplitude * s, g.atan()],
+        pose: [x, amplitude * s, math::atan(g)],
         velocity: [speed, speed * g, speed * g1 / q],
         acceleration: [
             0.0,

@@ -3,6 +3,7 @@
 //! the body twist is integrated exactly on SE(2).
 
 use super::WheelStep;
+use crate::math;
 use crate::params::{MODULE_MASS, MODULE_MAX_PAYLOAD, PAYLOAD_LAG, PAYLOAD_SPEED_LOSS};
 use crate::sim::engine::Plant;
 use crate::sim::Structure;
@@ -30,12 +31,12 @@ pub(crate) fn integrate(pose: [f64; 3], v: [f64; 3], h: f64) -> [f64; 3] {
         let a2 = a * a;
         (1.0 - a2 / 6.0, a / 2.0 - a * a2 / 24.0)
     } else {
-        let (s, c) = a.sin_cos();
+        let (s, c) = math::sin_cos(a);
         (s / a, (1.0 - c) / a)
     };
     let bx = h * (s_a * v[0] - c_a * v[1]);
     let by = h * (c_a * v[0] + s_a * v[1]);
-    let (s, c) = pose[2].sin_cos();
+    let (s, c) = math::sin_cos(pose[2]);
     [
         pose[0] + c * bx - s * by,
         pose[1] + s * bx + c * by,
@@ -72,7 +73,7 @@ impl<'a> KinematicPlant<'a> {
     fn blend(&mut self, dt: f64) -> f64 {
         if self.blend.0 != dt {
             let b = if self.tau > 0.0 {
-                1.0 - (-dt / self.tau).exp()
+                1.0 - math::exp(-dt / self.tau)
             } else {
                 1.0
             };

@@ -1,5 +1,6 @@
 //! The lone module's plant: a unicycle driven by its wheel speed and steering rate.
 
+use crate::math;
 use crate::sim::engine::Plant;
 
 /// Advances a unicycle pose (x, y, θ) by speed `v` (m/s) and turn rate `w` (rad/s) held for `dt`
@@ -9,15 +10,15 @@ pub fn integrate_unicycle(pose: [f64; 3], v: f64, w: f64, dt: f64) -> [f64; 3] {
     if (w * dt).abs() < 1e-9 {
         let mid = pose[2] + 0.5 * w * dt;
         [
-            pose[0] + v * dt * mid.cos(),
-            pose[1] + v * dt * mid.sin(),
+            pose[0] + v * dt * math::cos(mid),
+            pose[1] + v * dt * math::sin(mid),
             th1,
         ]
     } else {
         let r = v / w;
         [
-            pose[0] + r * (th1.sin() - pose[2].sin()),
-            pose[1] - r * (th1.cos() - pose[2].cos()),
+            pose[0] + r * (math::sin(th1) - math::sin(pose[2])),
+            pose[1] - r * (math::cos(th1) - math::cos(pose[2])),
             th1,
         ]
     }
