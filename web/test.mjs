@@ -282,6 +282,20 @@ await test("the downloaded result is the CLI's file apart from elapsed_s and las
   return page;
 });
 
+await test("the downloaded MJCF and URDF are the CLI's export of its result, byte for byte", async (keep) => {
+  const page = keep(await open("?preset=rectangle-2x3"));
+  await settled(page);
+  for (const [format, name] of [["mjcf", "rectangle-2x3.xml"], ["urdf", "rectangle-2x3.urdf"]]) {
+    const [file] = await Promise.all([page.waitForEvent("download"), page.locator(`#download-${format}`).click()]);
+    check(file.suggestedFilename() === name, `${format}: ${file.suggestedFilename()}`);
+    await file.saveAs(`${OUT}/${name}`);
+    const mine = fs.readFileSync(`${OUT}/${name}`, "utf8");
+    const cli = fs.readFileSync(`${CLI}/rectangle-2x3.${format}`, "utf8");
+    check(mine.length > 1000 && mine === cli, `the downloaded ${format} (${mine.length} bytes) differs from \`omniform export --format ${format}\`'s (${cli.length} bytes)`);
+  }
+  return page;
+});
+
 await test("the sweep viewer shows, filters and sorts a sweep", async (keep) => {
   const page = keep(await open());
   await page.locator("#sweep-open").setInputFiles(`${CLI}/sweep.csv`);

@@ -15,6 +15,10 @@ mkdir -p target/web/cli
 rm -f target/web/*.png
 $cli optimize formations/rectangle-2x3.json --out target/web/cli/rectangle-2x3.result.json \
   --ros-params target/web/cli/rectangle-2x3.ros.yaml 2>/dev/null
+for format in mjcf urdf; do
+  $cli export target/web/cli/rectangle-2x3.result.json --format $format \
+    --out target/web/cli/rectangle-2x3.$format 2>/dev/null
+done
 $cli optimize formations/triangle.json --energy-check none --out target/web/cli/triangle.result.json 2>/dev/null
 $cli optimize formations/grid-3x4.json --energy-check none --out target/web/cli/grid-3x4.result.json 2>/dev/null
 $cli simulate target/web/cli/rectangle-2x3.result.json --trajectory circle --duration 20 \

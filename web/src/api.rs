@@ -3,8 +3,9 @@
 
 use serde_json::{json, Map, Value};
 
-use crate::options::{self, OptimizeOptions, SimulationOptions};
+use crate::options::{self, ExportOptions, OptimizeOptions, SimulationOptions};
 use omniform::command::compare as compare_cmd;
+use omniform::command::export as export_cmd;
 use omniform::command::optimize as optimize_cmd;
 use omniform::command::simulate::{self as simulate_cmd, SimulateRequest};
 use omniform::report;
@@ -178,6 +179,24 @@ pub fn compare(text: &str, source: &str, options: &str) -> Result<String, String
     ))
 }
 
+/// `export`: `text` is the file `omniform export FILE --format F` writes (MJCF or URDF), `file_name`
+/// the suggested name (`NAME.xml` or `NAME.urdf`), with the model's actuator, module count and
+/// total mass (kg).
+pub fn export(text: &str, source: &str, options: &str) -> Result<String, String> {
+    let opts = ExportOptions::parse(options)?;
+    let formation = load(text, source)?;
+    let rep = export_cmd::run_formation(&formation, source, &opts.request(source)).map_err(err)?;
+    let extension = if rep.format == "urdf" { "urdf" } else { "xml" };
+    Ok(to_text(&json!({
+        "text": rep.text,
+        "file_name": format!("{}.{extension}", rep.name),
+        "format": rep.format,
+        "actuator": rep.actuator,
+        "modules": rep.modules,
+        "total_mass": rep.total_mass,
+    })))
+}
+
 /// Σω² per unit translation speed (rad²/s per (m/s)²) at `count` directions evenly spaced over
 /// [0, 2π) (structure frame, rad), for the file's headings; with the exact maximum λ_max, the
 /// mean n/(2R²) and the pure rotation's rate.
@@ -194,7 +213,7 @@ pub fn directions(text: &str, source: &str, count: usize) -> Result<String, Stri
     let rate: Vec<f64> = phi
         .iter()
         .map(|p| {
-            let (s, c) = p.sin_cos();
+            let (s, c) = omniform::math::sin_cos(*p);
             energy::power(&structure, [c, s, 0.0])
         })
         .collect();
@@ -267,6 +286,13 @@ mod tests {
         serde_json::from_str(text).unwrap()
     }
 
+    /// The result file of a shipped formation, optimized without the energy check.
+    fn quick_result(name: &str) -> String {
+        let options = r#"{"energy_check": "none"}"#;
+        let opt = parse(&optimize(&shipped(name), &format!("{name}.json"), options).unwrap());
+        opt["result_file"].as_str().unwrap().to_string()
+    }
+
     #[test]
     fn stems_are_file_names_without_extension() {
         assert_eq!(stem("formations/ring-12.json"), "ring-12");
@@ -317,15 +343,7 @@ mod tests {
 
     #[test]
     fn simulation_report_is_the_command_report_and_the_trace_is_thinned() {
-        let opt = parse(
-            &optimize(
-                &shipped("triangle"),
-                "triangle.json",
-                r#"{"energy_check": "none"}"#,
-            )
-            .unwrap(),
-        );
-        let result = opt["result_file"].as_str().unwrap();
+        let result = &quick_result("triangle");
         let out = parse(
             &simulate(
                 result,
@@ -362,15 +380,7 @@ mod tests {
 
     #[test]
     fn directions_average_to_the_floor() {
-        let opt = parse(
-            &optimize(
-                &shipped("rectangle-2x3"),
-                "r.json",
-                r#"{"energy_check": "none"}"#,
-            )
-            .unwrap(),
-        );
-        let result = opt["result_file"].as_str().unwrap();
+        let result = &quick_result("rectangle-2x3");
         let out = parse(&directions(result, "r.json", 360).unwrap());
         let rate: Vec<f64> = out["rate"]
             .as_array()
@@ -406,6 +416,71 @@ mod tests {
         assert_eq!(out["ring-5"].as_array().unwrap().len(), 5);
         assert!(out.get("mine").is_none());
         assert!(shapes("{").unwrap_err().starts_with("names"));
+    }
+
+    #[test]
+    fn exports_are_the_cli_files_of_the_result() {
+        let result = &quick_result("rectangle-2x3");
+        let path = std::env::temp_dir().join(format!(
+            "omniform-web-export-{}.result.json",
+            std::process::id()
+        ));
+        std::fs::write(&path, result).unwrap();
+        for (format, ext, root) in [("mjcf", "xml", "<mujoco"), ("urdf", "urdf", "<robot")] {
+            let out =
+                parse(&export(result, "r.json", &format!(r#"{{"format": "{format}"}}"#)).unwrap());
+            let cli = export_cmd::run(&export_cmd::ExportRequest {
+                file: path.clone(),
+                format: Some(format.into()),
+                ..Default::default()
+            })
+            .unwrap();
+            let text = out["text"].as_str().unwrap();
+            assert_eq!(text, cli.text, "{format}");
+            assert!(text.contains(root), "{format}");
+            assert_eq!(out["file_name"], format!("rectangle-2x3.{ext}"));
+            assert_eq!(out["modules"], 6);
+            assert_eq!(out["actuator"], "velocity");
+        }
+        std::fs::remove_file(&path).unwrap();
+        // The page's μ reaches the floor's friction; the default μ is the default file.
+        let default = parse(&export(result, "r.json", r#"{"format": "mjcf"}"#).unwrap());
+        let mu = |m: f64| {
+            let o = format!(r#"{{"format": "mjcf", "physics": {{"wheel_friction": {m}}}}}"#);
+            parse(&export(result, "r.json", &o).unwrap())["text"].clone()
+        };
+        let d = omniform::physics::PhysicsSettings::default().wheel_friction;
+        assert_eq!(mu(d), default["text"]);
+        let slippery = mu(0.25);
+        assert!(slippery.as_str().unwrap().contains(r#"friction="0.25 "#));
+        assert_ne!(slippery, default["text"]);
+    }
+
+    #[test]
+    fn export_errors_name_the_field() {
+        let e = export(&shipped("triangle"), "t.json", r#"{"format": "mjcf"}"#).unwrap_err();
+        assert!(e.contains("t.json") && e.contains("heading"), "{e}");
+        let result = &quick_result("triangle");
+        // Each bad options object and what its message must name.
+        for (options, names) in [
+            (r#"{"format": "sdf"}"#, ["--format", "sdf"]),
+            ("{}", ["options", "format"]),
+            (
+                r#"{"format": "urdf", "actuater": "motor"}"#,
+                ["options", "actuater"],
+            ),
+            (
+                r#"{"format": "urdf", "actuator": "servo"}"#,
+                ["--actuator", "servo"],
+            ),
+            (
+                r#"{"format": "mjcf", "physics": {"wheel_friction": -1}}"#,
+                ["options.physics", "wheel_friction"],
+            ),
+        ] {
+            let e = export(result, "t.json", options).unwrap_err();
+            assert!(names.iter().all(|n| e.contains(n)), "{options}: {e}");
+        }
     }
 
     #[test]

@@ -44,6 +44,13 @@ pub fn compare(formation: &str, source: &str, options: &str) -> Result<String, S
     api::compare(formation, source, options)
 }
 
+/// `export` of a result file's text with `options` (JSON: `format`, `actuator`, `physics`): MJCF or
+/// URDF (`export` is a JavaScript keyword, hence the name).
+#[wasm_bindgen]
+pub fn export_model(result: &str, source: &str, options: &str) -> Result<String, String> {
+    api::export(result, source, options)
+}
+
 /// Σω² per unit speed (rad²/s per (m/s)²) against translation direction for the file's headings.
 #[wasm_bindgen]
 pub fn directions(result: &str, source: &str, count: usize) -> Result<String, String> {

@@ -4,6 +4,7 @@
 use serde::Deserialize;
 
 use omniform::command::compare::CompareRequest;
+use omniform::command::export::ExportRequest;
 use omniform::command::optimize::{self as optimize_cmd, OptimizeRequest, DEFAULT_ROS_NODE};
 use omniform::command::simulate::SimOptions;
 use omniform::optimize::certify::{DEFAULT_NODE_LIMIT, DEFAULT_TOLERANCE};
@@ -119,11 +120,7 @@ impl SimulationOptions {
         let Some(map) = value.as_object_mut() else {
             return Err("options: expected a JSON object".into());
         };
-        let physics = map
-            .remove("physics")
-            .map(|v| PhysicsSettings::from_json_str(&v.to_string(), "options.physics"))
-            .transpose()
-            .map_err(|e| e.to_string())?;
+        let physics = physics_settings(map.remove("physics"))?;
         let no_alternatives = match map.remove("no_alternatives") {
             None => false,
             Some(serde_json::Value::Bool(b)) => b,
@@ -149,6 +146,59 @@ impl SimulationOptions {
             no_alternatives: self.no_alternatives,
             json: true,
             ..CompareRequest::default()
+        }
+    }
+}
+
+/// The `physics` field of an options object (the `--physics` file's content), checked.
+fn physics_settings(value: Option<serde_json::Value>) -> Result<Option<PhysicsSettings>, String> {
+    value
+        .map(|v| PhysicsSettings::from_json_str(&v.to_string(), "options.physics"))
+        .transpose()
+        .map_err(|e| e.to_string())
+}
+
+/// `export`'s options (`--format`, `--actuator`, and `physics` as the `--physics` file's content).
+#[derive(Debug, Clone, Default)]
+pub struct ExportOptions {
+    /// `mjcf` or `urdf` (required).
+    pub format: String,
+    /// `velocity` or `motor` (None: `velocity`).
+    pub actuator: Option<String>,
+    /// The physics settings (None: the defaults).
+    pub physics: Option<PhysicsSettings>,
+}
+
+/// The JSON shape of [`ExportOptions`] before the physics settings are checked.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawExportOptions {
+    format: String,
+    #[serde(default)]
+    actuator: Option<String>,
+    #[serde(default)]
+    physics: Option<serde_json::Value>,
+}
+
+impl ExportOptions {
+    /// Parses the options object; errors name `options` and the field.
+    pub fn parse(text: &str) -> Result<ExportOptions, String> {
+        let raw: RawExportOptions = parse(text, "options")?;
+        Ok(ExportOptions {
+            format: raw.format,
+            actuator: raw.actuator,
+            physics: physics_settings(raw.physics)?,
+        })
+    }
+
+    /// The library's request for `source`.
+    pub fn request(&self, source: &str) -> ExportRequest {
+        ExportRequest {
+            file: source.into(),
+            format: Some(self.format.clone()),
+            actuator: self.actuator.clone(),
+            settings: self.physics.clone(),
+            ..ExportRequest::default()
         }
     }
 }

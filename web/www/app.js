@@ -324,6 +324,19 @@ async function downloadResult(ros) {
   }
 }
 
+// The result file exported as `omniform export RESULT --format FORMAT` writes it: velocity
+// actuators, the default physics settings with the simulation panel's μ (0.8 is the default).
+async function downloadExport(format) {
+  try {
+    const r = await fullResult();
+    const options = { format, physics: { wheel_friction: Number($("mu").value) } };
+    const { value } = await jobs.call("export_model", [r.result_file, r.formation.name + ".result.json", JSON.stringify(options)]);
+    download(value.file_name, value.text, "application/xml");
+  } catch (e) {
+    setStatus($("status"), e.message, "error");
+  }
+}
+
 function saveFormation() {
   const { text } = current();
   download(`${state.name || "formation"}.json`, text);
@@ -519,6 +532,8 @@ function wire() {
   $("save").onclick = saveFormation;
   $("download").onclick = () => downloadResult(false);
   $("download-ros").onclick = () => downloadResult(true);
+  $("download-mjcf").onclick = () => downloadExport("mjcf");
+  $("download-urdf").onclick = () => downloadExport("urdf");
   $("share").onclick = () => navigator.clipboard?.writeText(location.href).catch(() => {});
   $("prove").onclick = prove;
   $("cancel").onclick = cancelJobs;
