@@ -67,19 +67,13 @@ async function test(name, body) {
 
 const withoutElapsed = (s) => s.replace(/"elapsed_s": [^,\n]+/g, '"elapsed_s": 0');
 
-// Compares the page's JSON value with the CLI's: the same keys in the same order, the same
-// strings, booleans and integers, floats bit-identical or within 1e-9 relative (1e-12 absolute
-// for values at rounding-noise level). The wasm build's libm and faer's scalar code round
-// differently from the native build's glibc and SIMD kernels in the last bits. The direction of
-// the worst case (`*_direction_deg`) is not compared: it is the argmax of a curve that is flat at
-// an isotropic optimum (every direction ties), so it is decided by those last bits.
-// Returns {identical, close, skipped, far: [paths]}.
-function compareJson(mine, cli, path = "", out = { identical: 0, close: 0, skipped: 0, far: [] }) {
+// Compares the page's JSON value with the CLI's: the same keys in the same order and the same
+// values, every float bit for bit (the library computes with one implementation of the
+// elementary functions and of the SVD on every target, so the wasm build's numbers are the
+// native build's). Returns {identical, far: [paths]}.
+function compareJson(mine, cli, path = "", out = { identical: 0, far: [] }) {
   if (typeof mine === "number" && typeof cli === "number") {
-    const diff = Math.abs(mine - cli);
-    if (path.endsWith("_direction_deg")) out.skipped++;
-    else if (diff === 0) out.identical++;
-    else if (diff <= 1e-9 * Math.max(Math.abs(mine), Math.abs(cli)) || diff <= 1e-12) out.close++;
+    if (Object.is(mine, cli)) out.identical++;
     else out.far.push(`${path}: ${mine} vs ${cli}`);
   } else if (Array.isArray(mine) && Array.isArray(cli) && mine.length === cli.length) {
     mine.forEach((v, i) => compareJson(v, cli[i], `${path}[${i}]`, out));
@@ -182,9 +176,14 @@ await test("loading formations/hexagon-cage.json shows gap 0", async (keep) => {
   await page.locator("#open").setInputFiles("formations/hexagon-cage.json");
   await page.waitForFunction(() => window.omniform.state.source === "hexagon-cage.json");
   await settled(page);
-  const gap = await page.locator("#gap").getAttribute("data-value");
-  check(Number(gap) === 0, `gap = ${gap}`);
-  check((await text(page, "#gap")) === "0.000e+0", `gap shown as ${await text(page, "#gap")}`);
+  // The optimum is the tangential headings up to rounding: f − LB is a few ulp of f (the CLI's
+  // result file has the same bits), which the page shows as 0.
+  const gap = Number(await page.locator("#gap").getAttribute("data-value"));
+  const f = Number(await page.locator("#f").getAttribute("data-value"));
+  const cli = readJson(`${CLI}/hexagon-cage.result.json`).optimization;
+  check(gap === cli.gap && f === cli.objective, `gap ${gap}, f ${f}: the CLI's are ${cli.gap}, ${cli.objective}`);
+  check(Math.abs(gap) <= 8 * Number.EPSILON * f, `gap = ${gap} is more than rounding`);
+  check((await text(page, "#gap")) === "0", `gap shown as ${await text(page, "#gap")}`);
   return page;
 });
 
@@ -241,20 +240,20 @@ await test("a simulation animates and its RMS error equals simulate's", async (k
   const rms = JSON.parse(await page.locator("#sim-status").getAttribute("data-rms"));
   const cli = readJson(`${CLI}/rectangle-2x3.simulate.json`);
   const r = compareJson(rms, cli.rms_error);
-  check(r.far.length === 0, `RMS ${JSON.stringify(rms)} vs the CLI's ${JSON.stringify(cli.rms_error)}`);
+  check(r.far.length === 0 && r.identical === 3, `RMS ${JSON.stringify(rms)} is not the CLI's ${JSON.stringify(cli.rms_error)} exactly`);
   const summary = await text(page, "#sim-status");
   const mm = (v) => (v * 1e3).toFixed(3);
   check(summary.includes(`RMS error x ${mm(cli.rms_error.x)} mm, y ${mm(cli.rms_error.y)} mm`), `summary: ${summary}`);
   const report = JSON.parse(await page.locator("#sim-status").getAttribute("data-report"));
   const all = compareJson(report, cli);
   check(all.far.length === 0, `the simulation report differs from the CLI's: ${all.far.slice(0, 5).join("; ")}`);
-  metrics.simulate_report_floats = { identical: all.identical, within_1e_9: all.close };
+  metrics.simulate_report_floats = { identical: all.identical, differing: all.far.length };
   await page.locator("#compare").click();
   await page.waitForFunction(() => document.querySelectorAll("#compare-table tr").length >= 3, null, { timeout: 60000 });
   return page;
 });
 
-await test("the downloaded result is the CLI's file apart from elapsed_s and last-bit float digits", async (keep) => {
+await test("the downloaded result is the CLI's file byte for byte apart from elapsed_s", async (keep) => {
   const page = keep(await open("?preset=rectangle-2x3"));
   await settled(page);
   const [download] = await Promise.all([page.waitForEvent("download"), page.locator("#download").click()]);
@@ -264,17 +263,13 @@ await test("the downloaded result is the CLI's file apart from elapsed_s and las
   const cli = fs.readFileSync(`${CLI}/rectangle-2x3.result.json`, "utf8");
   check(download.suggestedFilename() === "rectangle-2x3.result.json", download.suggestedFilename());
   check(mine !== withoutElapsed(mine), "no elapsed_s in the result");
-  const same = compareJson(JSON.parse(withoutElapsed(mine)), JSON.parse(withoutElapsed(cli)));
-  check(same.far.length === 0, `the downloaded result differs from the CLI's: ${same.far.slice(0, 5).join("; ")}`);
-  // Byte for byte: the text differs only where a float's last digits do (never in headings).
-  const lines = [withoutElapsed(mine).split("\n"), withoutElapsed(cli).split("\n")];
-  check(lines[0].length === lines[1].length, "the files have different line counts");
+  const [a, b] = [withoutElapsed(mine), withoutElapsed(cli)];
+  const lines = [a.split("\n"), b.split("\n")];
   const differing = lines[0].filter((l, i) => l !== lines[1][i]);
-  check(differing.every((l) => /^\s*("[a-z_]+": )?-?[0-9.e+-]+,?$/.test(l)), `non-numeric lines differ: ${differing.slice(0, 3)}`);
-  const headings = (t) => JSON.parse(t).modules.map((m) => m.heading);
-  check(JSON.stringify(headings(mine)) === JSON.stringify(headings(cli)), "the headings are not bit-identical");
-  metrics.result_file = { lines: lines[0].length, lines_differing: differing.length, floats_identical: same.identical, floats_within_1e_9: same.close,
-    byte_identical_apart_from_elapsed: differing.length === 0 };
+  check(a === b, `the downloaded result differs from the CLI's (${a.length} vs ${b.length} bytes; ${differing.length} lines differ: ${differing.slice(0, 3).join(" | ")})`);
+  const same = compareJson(JSON.parse(a), JSON.parse(b));
+  metrics.result_file = { bytes: mine.length, lines: lines[0].length, lines_differing: differing.length, floats_identical: same.identical,
+    floats_differing: same.far.length, byte_identical_apart_from_elapsed: a === b };
   const [ros] = await Promise.all([page.waitForEvent("download"), page.locator("#download-ros").click()]);
   await ros.saveAs(`${OUT}/rectangle-2x3.ros.yaml`);
   check(fs.readFileSync(`${OUT}/rectangle-2x3.ros.yaml`, "utf8") === fs.readFileSync(`${CLI}/rectangle-2x3.ros.yaml`, "utf8"),

@@ -19,6 +19,7 @@ for format in mjcf urdf; do
   $cli export target/web/cli/rectangle-2x3.result.json --format $format \
     --out target/web/cli/rectangle-2x3.$format 2>/dev/null
 done
+$cli optimize formations/hexagon-cage.json --energy-check none --out target/web/cli/hexagon-cage.result.json 2>/dev/null
 $cli optimize formations/triangle.json --energy-check none --out target/web/cli/triangle.result.json 2>/dev/null
 $cli optimize formations/grid-3x4.json --energy-check none --out target/web/cli/grid-3x4.result.json 2>/dev/null
 $cli simulate target/web/cli/rectangle-2x3.result.json --trajectory circle --duration 20 \

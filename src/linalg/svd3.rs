@@ -22,18 +22,40 @@ pub fn singular_values(rows: &[[f64; 3]]) -> [f64; 3] {
         return [f64::NAN; 3];
     }
     let mut a: Vec<[f64; 3]> = rows.to_vec();
+    // The rotations' product V (rows of vᵀ here: v[j] is row j of V), so that M·V = A.
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
         for (p, q) in [(0, 1), (0, 2), (1, 2)] {
-            rotated |= orthogonalize(&mut a, p, q);
+            if let Some((c, s)) = orthogonalize(&mut a, p, q) {
+                rotate(&mut v, p, q, c, s);
+                rotated = true;
+            }
         }
         if !rotated {
             break;
         }
     }
-    let mut s = [0, 1, 2].map(|k| column_dot(&a, k, k).sqrt());
+    // σ_k = ‖M v_k‖/‖v_k‖ from M itself: one rounding per product instead of the rounding
+    // errors every rotation left in the columns of A.
+    let mut s = [0, 1, 2].map(|k| {
+        let w: Vec<[f64; 3]> = rows
+            .iter()
+            .map(|r| [r[0] * v[0][k] + r[1] * v[1][k] + r[2] * v[2][k], 0.0, 0.0])
+            .collect();
+        column_dot(&w, 0, 0).sqrt() / column_dot(&v, k, k).sqrt()
+    });
     s.sort_by(|x, y| y.total_cmp(x));
     s
+}
+
+/// Columns p and q of `a` ← (c·a_p − s·a_q, s·a_p + c·a_q).
+fn rotate(a: &mut [[f64; 3]], p: usize, q: usize, c: f64, s: f64) {
+    for r in a.iter_mut() {
+        let (x, y) = (r[p], r[q]);
+        r[p] = c * x - s * y;
+        r[q] = s * x + c * y;
+    }
 }
 
 /// Σᵢ a[i][p]·a[i][q], in row order.
@@ -42,13 +64,13 @@ fn column_dot(a: &[[f64; 3]], p: usize, q: usize) -> f64 {
 }
 
 /// Rotates columns p and q in their plane so that they become orthogonal (the Jacobi rotation of
-/// their 2 × 2 Gram matrix); false when they already are.
-fn orthogonalize(a: &mut [[f64; 3]], p: usize, q: usize) -> bool {
+/// their 2 × 2 Gram matrix) and returns its (cos, sin); None when they already are.
+fn orthogonalize(a: &mut [[f64; 3]], p: usize, q: usize) -> Option<(f64, f64)> {
     let alpha = column_dot(a, p, p);
     let beta = column_dot(a, q, q);
     let gamma = column_dot(a, p, q);
     if gamma == 0.0 || gamma.abs() <= TOL * alpha.sqrt() * beta.sqrt() {
-        return false;
+        return None;
     }
     // tan of the rotation angle, the smaller root of t² + 2ζt − 1 = 0.
     let zeta = (beta - alpha) / (2.0 * gamma);
@@ -59,12 +81,8 @@ fn orthogonalize(a: &mut [[f64; 3]], p: usize, q: usize) -> bool {
     };
     let c = 1.0 / (1.0 + t * t).sqrt();
     let s = c * t;
-    for r in a.iter_mut() {
-        let (x, y) = (r[p], r[q]);
-        r[p] = c * x - s * y;
-        r[q] = s * x + c * y;
-    }
-    true
+    rotate(a, p, q, c, s);
+    Some((c, s))
 }
 
 #[cfg(test)]

@@ -232,6 +232,9 @@ async function requestOptimum() {
   }
 }
 
+// A gap of at most this many units in the last place of f is rounding, shown as 0.
+const GAP_ROUNDING_ULPS = 8;
+
 function showResult() {
   const r = state.result.value;
   const set = (id, v, digits = 6) => { $(id).textContent = v.toFixed(digits); $(id).dataset.value = String(v); };
@@ -239,7 +242,11 @@ function showResult() {
   set("cond", r.cond);
   set("sigma2", r.sigma_max_squared, 4);
   set("lb", r.lower_bound);
-  $("gap").textContent = r.gap.toExponential(3);
+  // f and the bound are each known to a few units in the last place of f: a gap inside that
+  // (the hexagon cage's 3 ulp) is shown as 0, its exact value in the tooltip and data-value.
+  const atRounding = Math.abs(r.gap) <= GAP_ROUNDING_ULPS * Number.EPSILON * Math.abs(r.objective);
+  $("gap").textContent = atRounding ? "0" : r.gap.toExponential(3);
+  $("gap").title = `f − LB = ${r.gap}`;
   $("gap").dataset.value = String(r.gap);
   $("ms").textContent = `${state.result.ms.toFixed(1)} ms in the worker`;
   const degs = r.formation.modules.map((m) => `${m.id} ${(m.heading * 180 / Math.PI).toFixed(2)}°`);
