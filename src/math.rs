@@ -26,10 +26,10 @@ pub fn cos(x: f64) -> f64 {
     libm::cos(x)
 }
 
-/// (sin x, cos x) (x in rad), the same values as [`sin`] and [`cos`].
+/// (sin x, cos x) (x in rad) with one argument reduction, the same values as [`sin`] and [`cos`].
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    (libm::sin(x), libm::cos(x))
+    libm::sincos(x)
 }
 
 /// tan x (x in rad).
