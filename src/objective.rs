@@ -439,7 +439,7 @@ mod tests {
     }
 
     #[test]
-    fn fast_path_agrees_with_faer() {
+    fn fast_path_agrees_with_the_svd() {
         let f = families::grid(2, 3).unwrap();
         let obj = Objective::new(&f.positions(), f.wheel_radius);
         let mut th = vec![0.0; 6];

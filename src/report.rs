@@ -304,7 +304,7 @@ pub struct CheckRow {
     pub name: String,
     /// Number of modules.
     pub n: usize,
-    /// f, cond and singular values of M from faer's SVD.
+    /// f, cond and singular values of M from its SVD ([`crate::linalg::svd3`]).
     pub evaluation: Evaluation,
     /// Whether a recorded `energy_check` says its bound held (None when the file has none).
     pub bound_holds: Option<bool>,
