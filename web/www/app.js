@@ -232,6 +232,9 @@ async function requestOptimum() {
   }
 }
 
+// A gap of at most this many units in the last place of f is rounding, shown as 0.
+const GAP_ROUNDING_ULPS = 8;
+
 function showResult() {
   const r = state.result.value;
   const set = (id, v, digits = 6) => { $(id).textContent = v.toFixed(digits); $(id).dataset.value = String(v); };
@@ -239,7 +242,11 @@ function showResult() {
   set("cond", r.cond);
   set("sigma2", r.sigma_max_squared, 4);
   set("lb", r.lower_bound);
-  $("gap").textContent = r.gap.toExponential(3);
+  // f and the bound are each known to a few units in the last place of f: a gap inside that
+  // (the hexagon cage's 3 ulp) is shown as 0, its exact value in the tooltip and data-value.
+  const atRounding = Math.abs(r.gap) <= GAP_ROUNDING_ULPS * Number.EPSILON * Math.abs(r.objective);
+  $("gap").textContent = atRounding ? "0" : r.gap.toExponential(3);
+  $("gap").title = `f − LB = ${r.gap}`;
   $("gap").dataset.value = String(r.gap);
   $("ms").textContent = `${state.result.ms.toFixed(1)} ms in the worker`;
   const degs = r.formation.modules.map((m) => `${m.id} ${(m.heading * 180 / Math.PI).toFixed(2)}°`);
@@ -319,6 +326,19 @@ async function downloadResult(ros) {
     const stem = r.formation.name;
     if (ros) download(`${stem}.ros.yaml`, r.ros_params, "text/yaml");
     else download(`${stem}.result.json`, r.result_file);
+  } catch (e) {
+    setStatus($("status"), e.message, "error");
+  }
+}
+
+// The result file exported as `omniform export RESULT --format FORMAT` writes it: velocity
+// actuators, the default physics settings with the simulation panel's μ (0.8 is the default).
+async function downloadExport(format) {
+  try {
+    const r = await fullResult();
+    const options = { format, physics: { wheel_friction: Number($("mu").value) } };
+    const { value } = await jobs.call("export_model", [r.result_file, r.formation.name + ".result.json", JSON.stringify(options)]);
+    download(value.file_name, value.text, "application/xml");
   } catch (e) {
     setStatus($("status"), e.message, "error");
   }
@@ -519,6 +539,8 @@ function wire() {
   $("save").onclick = saveFormation;
   $("download").onclick = () => downloadResult(false);
   $("download-ros").onclick = () => downloadResult(true);
+  $("download-mjcf").onclick = () => downloadExport("mjcf");
+  $("download-urdf").onclick = () => downloadExport("urdf");
   $("share").onclick = () => navigator.clipboard?.writeText(location.href).catch(() => {});
   $("prove").onclick = prove;
   $("cancel").onclick = cancelJobs;
