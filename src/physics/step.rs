@@ -47,13 +47,15 @@ fn rotate(v: [f64; 2], s: f64, c: f64) -> [f64; 2] {
 struct BodyState {
     origin: [f64; 2],
     angle: f64,
+    /// (sin, cos) of `angle`, by [`math::sin_cos`] (once per state, for every wheel).
+    turn: (f64, f64),
     com: [f64; 2],
     twist: [f64; 3],
 }
 
 /// World position, drive and lateral directions of the wheel at `r` (structure frame) driving along `drive`.
 fn wheel_frame(st: &BodyState, r: [f64; 2], drive: [f64; 2]) -> ([f64; 2], [f64; 2], [f64; 2]) {
-    let (s, c) = math::sin_cos(st.angle);
+    let (s, c) = st.turn;
     let arm = rotate(r, s, c);
     let e = rotate(drive, s, c);
     (
@@ -118,9 +120,11 @@ impl DynamicStructure {
     fn body_state(&self) -> BodyState {
         let b = &self.world.bodies[self.body];
         let (t, com, v) = (b.translation(), b.center_of_mass(), b.linvel());
+        let angle = b.rotation().angle();
         BodyState {
             origin: [t.x, t.y],
-            angle: b.rotation().angle(),
+            angle,
+            turn: math::sin_cos(angle),
             com: [com.x, com.y],
             twist: [v.x, v.y, b.angvel()],
         }
@@ -333,7 +337,7 @@ impl DynamicStructure {
         let mut wrenches = std::mem::take(&mut self.wrenches);
         self.contact_wrenches(&mut wrenches);
         let h = self.h;
-        let (s, c) = math::sin_cos(after.angle);
+        let (s, c) = after.turn;
         let to_structure = |v: [f64; 2]| [c * v[0] + s * v[1], -s * v[0] + c * v[1]];
         let acc = to_structure([
             (after.twist[0] - before.twist[0]) / h,
