@@ -17,7 +17,17 @@
 //! - Casters `ID_caster_K`: frictionless (condim 1, priority over the floor) balls 1 mm above
 //!   the floor that only catch a structure that tips ([`super::CASTERS`]).
 //! - Roller joints `ID_roller_K_joint`: passive hinges whose `frictionloss` is the rolling
-//!   resistance c_rr·N·r of a roller carrying the wheel's static load N.
+//!   resistance c_rr·N·r of a roller carrying the wheel's static load N. MuJoCo's dry friction is
+//!   a soft constraint whose regularizer grows with the joint's inverse inertia: with the default
+//!   `solimpfriction` a roller of 3·10⁻⁹ kg·m² delivered a tenth of that torque (and the floor
+//!   contacts crept sideways instead), so the rollers' friction constraints are made nearly hard
+//!   ([`FRICTION_IMPEDANCE`], time constant two timesteps).
+//! - Suspension `ID_suspension`: a vertical slide joint between module and wheel, a spring that
+//!   sinks [`SUSPENSION_DEFLECTION`] under the wheel's share of the weight (preloaded so the
+//!   structure stands at its nominal height) with a light damper ([`SUSPENSION_DAMPING_RATIO`]).
+//!   These are the dynamic model's equal vertical springs under a rigid structure. Without them
+//!   the stiff floor contacts (a wheel sinks 0.05 mm) shared the weight by the rollers' phase
+//!   (the ride ripples by 0.19 mm): on the 2×3 rectangle two wheels carried 6.7 N and four 0.4 N.
 //! - Sensors `ID_wheel_speed`: the wheel joints' velocities, rad/s. `<custom>` numerics
 //!   `ID_heading` hold θ_i (rad) and `ID_position` hold (x_i, y_i) (m), so scripts read them back.
 
@@ -26,6 +36,18 @@ use super::{caster_centers, roller_name, Actuator, StructureModel, CASTER_RADIUS
 
 /// Contact time constant of the wheels on the floor, s.
 const CONTACT_TIMECONST: f64 = 0.004;
+
+/// Impedance (MuJoCo's `solimpfriction` d) of the rollers' dry-friction constraints, 1: close to
+/// 1, so the regularizer (1 − d)/d times the roller's inverse inertia leaves the friction hard.
+pub const FRICTION_IMPEDANCE: f64 = 0.9999;
+
+/// Static sinking of a wheel's suspension spring under its share of the weight, m: ten times the
+/// roller ripple, so a roller's phase moves the wheel's load by about ±5 %.
+pub const SUSPENSION_DEFLECTION: f64 = 0.002;
+
+/// Damping ratio of a module bouncing on its suspension spring, 1: light, so the damper takes
+/// little of the ripple's energy.
+pub const SUSPENSION_DAMPING_RATIO: f64 = 0.2;
 
 /// The MJCF text of `model`.
 pub fn render(model: &StructureModel) -> String {
@@ -221,6 +243,18 @@ fn module(x: &mut Xml, model: &StructureModel, i: usize) {
         Actuator::Velocity => 0.0,
         Actuator::Motor => model.motor.damping(),
     };
+    let (stiffness, preload, suspension_damping) = suspension(model);
+    x.empty(
+        "joint",
+        &[
+            ("name", format!("{}_suspension", m.id)),
+            ("type", "slide".into()),
+            ("axis", "0 0 1".into()),
+            ("stiffness", num(stiffness)),
+            ("springref", num(preload)),
+            ("damping", num(suspension_damping)),
+        ],
+    );
     x.empty(
         "joint",
         &[
@@ -276,6 +310,11 @@ fn module(x: &mut Xml, model: &StructureModel, i: usize) {
                 ("type", "hinge".into()),
                 ("axis", "0 0 1".into()),
                 ("frictionloss", num(frictionloss)),
+                ("solreffriction", nums(&[2.0 * model.timestep, 1.0])),
+                (
+                    "solimpfriction",
+                    nums(&[FRICTION_IMPEDANCE, FRICTION_IMPEDANCE, 0.001]),
+                ),
             ],
         );
         x.empty(
@@ -346,6 +385,17 @@ pub(crate) fn cylinder_inertia(mass: f64, radius: f64, height: f64) -> (f64, f64
         mass * (3.0 * radius * radius + height * height) / 12.0,
         0.5 * mass * radius * radius,
     )
+}
+
+/// A wheel's suspension: spring stiffness (N/m), its rest position (m, below the nominal one by
+/// the static deflection, so the static load holds the wheel at its nominal height) and the
+/// damping (N·s/m) for [`SUSPENSION_DAMPING_RATIO`] with the module's mass on the spring.
+pub(crate) fn suspension(model: &StructureModel) -> (f64, f64, f64) {
+    let load = model.wheel_load();
+    let stiffness = load / SUSPENSION_DEFLECTION;
+    let mass = load / model.gravity;
+    let damping = 2.0 * SUSPENSION_DAMPING_RATIO * (stiffness * mass).sqrt();
+    (stiffness, -SUSPENSION_DEFLECTION, damping)
 }
 
 /// A roller's axle friction torque, N·m: rolling resistance c_rr·N at its contact radius r.

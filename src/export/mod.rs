@@ -382,6 +382,7 @@ fn names_of(id: &str) -> Vec<String> {
         id.to_string(),
         format!("{id}_wheel"),
         format!("{id}_wheel_link"),
+        format!("{id}_suspension"),
         format!("{id}_dock"),
         format!("{id}_heading"),
         format!("{id}_wheel_speed"),

@@ -109,7 +109,8 @@ fn mjcf_has_one_wheel_joint_actuator_sensor_and_24_rollers_per_module() {
             .filter(|j| j.attribute("name").unwrap().ends_with("_wheel"))
             .collect();
         assert_eq!(wheels.len(), 6);
-        assert_eq!(joints.len(), 6 * 25);
+        // Per module: suspension, wheel and 24 roller joints.
+        assert_eq!(joints.len(), 6 * 26);
         for j in &wheels {
             assert_eq!(j.attribute("axis"), Some("0 1 0"));
         }
@@ -171,6 +172,50 @@ fn mjcf_wheel_frames_turn_by_the_heading_and_the_motor_is_the_dc_model() {
     assert_eq!(damping, m.motor.damping());
     let armature: f64 = joint.attribute("armature").unwrap().parse().unwrap();
     assert!((armature - 0.01).abs() < 1e-15, "G² J_rotor = 1000² · 1e-8");
+}
+
+#[test]
+fn mjcf_suspension_holds_the_static_load_at_the_nominal_height_and_roller_friction_is_hard() {
+    let m = model(Actuator::Motor, Format::Mjcf);
+    let text = mjcf::render(&m);
+    let doc = Document::parse(&text).unwrap();
+    let joints = elements(&doc, "joint");
+    let attr = |j: &Node, a: &str| -> f64 { j.attribute(a).unwrap().parse().unwrap() };
+    let springs: Vec<_> = joints
+        .iter()
+        .filter(|j| j.attribute("name").unwrap().ends_with("_suspension"))
+        .collect();
+    assert_eq!(springs.len(), 6);
+    for j in &springs {
+        assert_eq!(j.attribute("type"), Some("slide"));
+        assert_eq!(j.attribute("axis"), Some("0 0 1"));
+        // At the nominal height (q = 0) the spring pushes the wheel down with the wheel's share
+        // of the weight, so the structure stands where the kinematic model puts it.
+        let force = -attr(j, "stiffness") * (0.0 - attr(j, "springref"));
+        assert!((force + m.wheel_load()).abs() < 1e-12, "{force} N");
+        assert!((attr(j, "springref") + mjcf::SUSPENSION_DEFLECTION).abs() < 1e-15);
+        let mass = m.wheel_load() / m.gravity;
+        let zeta = attr(j, "damping") / (2.0 * (attr(j, "stiffness") * mass).sqrt());
+        assert!(
+            (zeta - mjcf::SUSPENSION_DAMPING_RATIO).abs() < 1e-12,
+            "ζ = {zeta}"
+        );
+    }
+    let rollers: Vec<_> = joints
+        .iter()
+        .filter(|j| j.attribute("frictionloss").is_some())
+        .collect();
+    assert_eq!(rollers.len(), 6 * 24);
+    for j in rollers {
+        let imp: Vec<f64> = j
+            .attribute("solimpfriction")
+            .unwrap()
+            .split_whitespace()
+            .map(|t| t.parse().unwrap())
+            .collect();
+        assert_eq!(imp[..2], [mjcf::FRICTION_IMPEDANCE; 2]);
+        assert!(attr(j, "frictionloss") > 0.0);
+    }
 }
 
 #[test]

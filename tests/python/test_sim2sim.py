@@ -18,8 +18,6 @@ from engines import engine
 from sim2sim import DT, figure8, run_closed_loop
 
 DURATION = 60.0
-# After the start (the reference sets off at 31 mm/s from rest) the engines agree more closely.
-START_S = 1.0
 
 
 def cli(*args):
@@ -104,19 +102,12 @@ def test_mujoco_tracks_and_spends_like_omniform_at_grippy_friction(grippy):
     report, series, run = grippy
     assert abs(run.rms_xy() - rms_xy(series)) < 0.2e-3, (run.rms_xy(), rms_xy(series))
     assert abs(run.energy / report["energy"] - 1.0) < 0.01, (run.energy, report["energy"])
-    gap = position_gap(series, run)
-    assert gap.max() < 0.4e-3, f"max gap: {gap.max() * 1e3:.3f} mm"
 
 
-# Measured 2026-12-17: the two runs part by up to 0.30 mm during the start (the reference sets
-# off at 31 mm/s from rest and the engines share the wheels' fight differently) and by up to
-# 0.23 mm after it, over the issue's 0.2 mm. Strict: passing means the marker must go.
-@pytest.mark.xfail(reason="MuJoCo and omniform part by 0.23 mm after the start", strict=True)
 def test_mujoco_stays_within_0_2_mm_of_omniform_at_grippy_friction(grippy):
     _, series, run = grippy
     gap = position_gap(series, run)
-    after = series["t"] >= START_S
-    assert gap[after].max() < 0.2e-3, f"max gap after {START_S} s: {gap[after].max() * 1e3:.3f} mm"
+    assert gap.max() < 0.2e-3, f"max gap: {gap.max() * 1e3:.3f} mm at t = {series['t'][gap.argmax()]} s"
 
 
 def test_mujoco_and_omniform_agree_where_wheels_can_slip(work):
@@ -137,9 +128,6 @@ def test_at_mu_0_02_the_sum_of_squares_agrees_within_3_percent(slippery):
     assert abs(run.energy / report["energy"] - 1.0) < 0.03, (run.energy, report["energy"])
 
 
-# Measured 2026-12-17: RMS tracking 1.41 mm in MuJoCo against 2.30 mm in omniform at μ = 0.02,
-# over the issue's 0.5 mm: where wheels slide, the two friction models still part.
-@pytest.mark.xfail(reason="at μ = 0.02 the RMS errors are 0.89 mm apart", strict=True)
 def test_at_mu_0_02_the_tracking_errors_agree_within_half_a_millimetre(slippery):
     _, series, run = slippery
     assert abs(run.rms_xy() - rms_xy(series)) < 0.5e-3, (run.rms_xy(), rms_xy(series))
@@ -176,10 +164,6 @@ def test_the_fig4_ranking_by_sum_of_squares_is_the_same_in_both_engines(fig4):
         assert abs(runs[name][2].energy / runs[name][0]["energy"] - 1.0) < 0.01, (name, figures)
 
 
-# Measured 2026-12-17: MuJoCo's joules are 2.2 % below omniform's for every configuration and put
-# random 0.07 % below optimized (13.103 vs 13.112 J) where omniform has optimized 0.35 % below
-# random (13.406 vs 13.454 J); alternating is the most expensive in both.
-@pytest.mark.xfail(reason="electrical ranking of optimized and random differs by < 0.4 %", strict=True)
 def test_the_fig4_ranking_by_electrical_energy_is_the_same_in_both_engines(fig4):
     runs, _ = fig4
     a, b, figures = ranking(runs, lambda r: r[0]["electrical_energy_j"], lambda r: r[2].electrical_j)
