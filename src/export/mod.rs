@@ -51,6 +51,16 @@ impl Format {
         }
     }
 
+    /// How far the format's floor contact sinks a wheel under its share of `settings`' weight, m
+    /// (the wheel is built that much taller): URDF's compliant PyBullet contact
+    /// ([`urdf::CONTACT_STIFFNESS`]); MJCF's stiff contacts sink a wheel 0.05 mm, left as it is.
+    pub fn contact_sink(self, settings: &PhysicsSettings) -> f64 {
+        match self {
+            Format::Mjcf => 0.0,
+            Format::Urdf => settings.gravity * settings.module_mass / urdf::CONTACT_STIFFNESS,
+        }
+    }
+
     /// Parses `mjcf` or `urdf`.
     pub fn parse(text: &str) -> Result<Format, ExportError> {
         match text {
@@ -285,6 +295,7 @@ impl StructureModel {
             formation.wheel_radius,
             settings.wheel_inertia,
             settings.module_mass,
+            format.contact_sink(settings),
         )
         .map_err(ExportError::Settings)?;
         let body_mass = settings.module_mass - wheel.mass();

@@ -29,10 +29,14 @@ use super::{
 };
 
 /// Vertical stiffness of a wheel's contact with the floor, N/m (ours: a 2.5 N wheel load sinks
-/// 0.12 mm). PyBullet's contacts are rigid by default, so of the wheels on a plane three carry
-/// the whole weight and the rest spin unloaded; this compliance shares the load among all wheels
-/// like equal springs under a rigid structure, as the dynamic model's wheels are loaded.
-pub const CONTACT_STIFFNESS: f64 = 2.0e4;
+/// 0.62 mm, more than the ball wheel's 0.38 mm ripple, and the wheel is built that much taller, see
+/// [`super::Format::contact_sink`]). PyBullet's contacts are rigid by default, so of the wheels on
+/// a plane three carry the whole weight and the rest spin unloaded; this compliance shares the
+/// load among all wheels like equal springs under a rigid structure, as the dynamic model's
+/// wheels are loaded. At a stiffer 2·10⁴ N/m (0.12 mm) the rollers' phase still set the loads and
+/// the line of four, with no other wheel to hold it, drifted 5 mm along its line in a sideways
+/// move.
+pub const CONTACT_STIFFNESS: f64 = 4.0e3;
 
 /// Contact damping, N·s/m: damping ratio 0.7 for one module's mass on [`CONTACT_STIFFNESS`].
 fn contact_damping(model: &StructureModel) -> f64 {

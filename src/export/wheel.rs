@@ -19,7 +19,11 @@
 //! floor and the wheel advances h·ω; over a revolution Δ sweeps [−π/K, π/K] evenly, so the mean
 //! of h is c·sin(a)/a + r with a = π/K. The orbit c = (R − r)·a/sin(a) makes that mean exactly R:
 //! a revolution rolls 2πR, as the kinematic model assumes; h ripples by c(1 − cos a) around it
-//! (0.19 mm for the rim design, 0.33 mm for the ball design, at R = 28 mm).
+//! (0.19 mm for the rim design, 0.33 mm for the ball design, at R = 28 mm; 0.38 mm for the ball
+//! design built 0.62 mm taller for URDF's contact sink). Where the consumer's
+//! floor contact is compliant enough to sink the wheel by a `sink` s under its load (URDF, see
+//! `urdf.rs`), the orbit is c = (R + s − r)·a/sin(a): the mean unloaded height is R + s and the
+//! loaded one R.
 //!
 //! Masses: the wheel (hub and rollers) weighs m_w = 2J/R², a disk of radius R with the settings'
 //! axle inertia J; 30 % of it is in the rollers, and the hub's axle inertia is J less the
@@ -90,14 +94,15 @@ impl WheelModel {
     /// Share of the wheel's mass carried by its rollers.
     pub const ROLLER_MASS_SHARE: f64 = 0.3;
 
-    /// The wheel of `design` with radius `radius` (m) and axle inertia `inertia` (kg·m²), on a
-    /// module of mass `module_mass` (kg); `Err` says why when the wheel would not fit in the
-    /// module's mass.
+    /// The wheel of `design` with rolling radius `radius` (m) under load, axle inertia `inertia`
+    /// (kg·m²), on a module of mass `module_mass` (kg), whose floor contact sinks by `sink` (m)
+    /// under the wheel's load; `Err` says why when the wheel would not fit in the module's mass.
     pub fn new(
         design: WheelDesign,
         radius: f64,
         inertia: f64,
         module_mass: f64,
+        sink: f64,
     ) -> Result<WheelModel, String> {
         if inertia <= 0.0 {
             return Err("wheel_inertia must be > 0 to export a wheel with mass".into());
@@ -111,7 +116,7 @@ impl WheelModel {
         let count = design.rollers();
         let r = design.radius_share() * radius;
         let a = PI / count as f64;
-        let c = (radius - r) * a / a.sin();
+        let c = (radius + sink - r) * a / a.sin();
         let roller_mass = Self::ROLLER_MASS_SHARE * mass / count as f64;
         let roller_axial = count as f64 * roller_mass * (c * c + 0.4 * r * r);
         let hub_axial = inertia - roller_axial;
@@ -176,19 +181,24 @@ mod tests {
     const DESIGNS: [WheelDesign; 2] = [WheelDesign::Rim, WheelDesign::Ball];
 
     fn wheel(design: WheelDesign) -> WheelModel {
-        WheelModel::new(design, 0.028, 8.0e-6, 0.253).unwrap()
+        WheelModel::new(design, 0.028, 8.0e-6, 0.253, 0.0).unwrap()
     }
 
     #[test]
-    fn the_mean_axle_height_over_a_revolution_is_the_wheel_radius() {
-        for (design, ripple) in DESIGNS.into_iter().zip([2.0e-4, 3.5e-4]) {
-            let w = wheel(design);
+    fn the_mean_axle_height_over_a_revolution_is_the_wheel_radius_plus_the_sink() {
+        for ((design, ripple), sink) in DESIGNS.into_iter().zip([2.0e-4, 4.0e-4]).zip([0.0, 6e-4]) {
+            let w = WheelModel::new(design, 0.028, 8.0e-6, 0.253, sink).unwrap();
+            assert!((w.axial_inertia() - 8.0e-6).abs() < 1e-18);
             let k = 100_000;
             let mean = (0..k)
                 .map(|i| w.axle_height(2.0 * PI * (i as f64 + 0.5) / k as f64))
                 .sum::<f64>()
                 / k as f64;
-            assert!((mean - 0.028).abs() < 1e-9, "mean rolling radius {mean}");
+            // Unloaded; the load sinks the wheel by `sink` and leaves R.
+            assert!(
+                (mean - 0.028 - sink).abs() < 1e-9,
+                "mean rolling radius {mean}"
+            );
             let half_pitch = PI / design.rollers() as f64;
             let (lo, hi) = (w.axle_height(half_pitch), w.axle_height(0.0));
             assert!(hi > lo && hi - lo < ripple, "ripple {} m", hi - lo);
@@ -237,9 +247,9 @@ mod tests {
 
     #[test]
     fn a_wheel_heavier_than_half_the_module_or_without_inertia_is_refused() {
-        let e = WheelModel::new(WheelDesign::Rim, 0.028, 1.0e-3, 0.253).unwrap_err();
+        let e = WheelModel::new(WheelDesign::Rim, 0.028, 1.0e-3, 0.253, 0.0).unwrap_err();
         assert!(e.contains("more than half of module_mass"), "{e}");
-        let e = WheelModel::new(WheelDesign::Ball, 0.028, 0.0, 0.253).unwrap_err();
+        let e = WheelModel::new(WheelDesign::Ball, 0.028, 0.0, 0.253, 0.0).unwrap_err();
         assert!(e.contains("wheel_inertia must be > 0"), "{e}");
     }
 }

@@ -8,7 +8,10 @@ MJCF (motor actuators) in MuJoCo, step for step as omniform runs it:
   k_i = 40 V/rad, clamped to the 6 V supply, the integrator held while it would push further into
   the clamp) sets the armature voltage U, the actuator's command;
 - recorded per period: the pose error, the wheel speeds averaged over the period (omniform's
-  Σω² uses them), and the electrical energy ∫ U i dt with i = (U − k_e G ω) / R_a.
+  Σω² uses them), and the electrical energy ∫ U i dt with i = (U − k_e G ω) / R_a;
+- the energy ledger by omniform's keys (docs/physics.md), per physics step: copper ∫ i² R_a dt,
+  drivetrain ∫ ((1 − η) k G i ω + b ω²) dt, and from MuJoCo's constraint forces the rollers'
+  friction loss (their dry-friction rows) and the floor contacts' loss (where omniform has slip).
 
 The reference is the figure-eight of src/trajectory (lemniscate of Gerono, size a = 0.3 m,
 period 60 s, heading amplitude 0.5 rad); the test checks it against omniform's CSV.
@@ -29,6 +32,7 @@ DT, DELAY, MOTOR_RATE = 0.01, 0.02, 500.0
 KP, KI = (1.0, 1.0, 1.0), (0.1, 0.1, 0.1)
 SPEED_KP, SPEED_KI, SUPPLY = 2.0, 40.0, 6.0
 RA, KT, GEAR = 3.75, 1.68e-3, 1000.0
+EFFICIENCY, AXLE_FRICTION = 0.33, 0.0165
 SETTLE_S = 0.3
 
 
@@ -74,6 +78,10 @@ class ClosedLoopRun:
     errors: List[np.ndarray] = field(default_factory=list)
     sum_w2: List[float] = field(default_factory=list)
     electrical_j: float = 0.0
+    copper_j: float = 0.0
+    drivetrain_j: float = 0.0
+    rolling_j: float = 0.0
+    contact_j: float = 0.0
 
     @property
     def energy(self) -> float:
@@ -100,6 +108,8 @@ def run_closed_loop(mjcf: str, ids: List[str], matrix: np.ndarray, duration: flo
     loops = [SpeedLoop() for _ in ids]
     integral = np.zeros(3)
     out = ClosedLoopRun()
+    kind = mj.mjtConstraint
+    contacts = (kind.mjCNSTR_CONTACT_ELLIPTIC, kind.mjCNSTR_CONTACT_PYRAMIDAL, kind.mjCNSTR_CONTACT_FRICTIONLESS)
     # Let the wheels settle onto the floor (the contacts start a fraction of a millimetre deep),
     # then measure from where the structure stands: omniform starts at rest on the reference.
     d.ctrl[acts] = 0.0
@@ -130,6 +140,14 @@ def run_closed_loop(mjcf: str, ids: List[str], matrix: np.ndarray, duration: flo
                 omega = d.qvel[dofs]
                 current = (u - KT * GEAR * omega) / RA
                 out.electrical_j += float(np.dot(u, current)) * m.opt.timestep
+                out.copper_j += float(np.dot(current, current)) * RA * m.opt.timestep
+                out.drivetrain_j += (
+                    (1.0 - EFFICIENCY) * KT * GEAR * float(np.dot(current, omega))
+                    + AXLE_FRICTION * float(np.dot(omega, omega))
+                ) * m.opt.timestep
+                power = d.efc_force * d.efc_vel
+                out.rolling_j -= float(power[d.efc_type == kind.mjCNSTR_FRICTION_DOF].sum()) * m.opt.timestep
+                out.contact_j -= float(power[np.isin(d.efc_type, contacts)].sum()) * m.opt.timestep
                 speeds += omega
                 samples += 1
         mean = speeds / samples

@@ -101,18 +101,10 @@ def test_mjcf_loads_steps_and_moves_as_commanded_in_mujoco(exported, name):
         assert abs(sensor - want) < 0.02 * np.abs(speeds).max(), (i, sensor, want)
 
 
-# The line's wheels all lie on one line: it stands on its anti-tip casters. In PyBullet its
-# sideways move after the forward one drifts 5 mm along the line (5.3 % of the command); MuJoCo
-# keeps it within 5 %. Strict: the day it passes, this marker must go.
-LINE_IN_PYBULLET = pytest.mark.xfail(
-    reason="line-4 in PyBullet: 5 mm drift along the line during the sideways move", strict=True
-)
-
-
-@pytest.mark.parametrize(
-    "name",
-    [pytest.param(p.stem, marks=LINE_IN_PYBULLET) if p.stem == "line-4" else p.stem for p in FORMATIONS],
-)
+# The line of four has all its wheels on one line and stands on its anti-tip casters; with the
+# URDF's stiffer former contact (2·10⁴ N/m) the rollers' phase set its wheel loads and it drifted
+# 5 mm along the line in the sideways move (6.1 %). It is held to the same 5 % as the others.
+@pytest.mark.parametrize("name", [p.stem for p in FORMATIONS])
 def test_urdf_loads_in_pybullet_and_moves_as_commanded(exported, name):
     result, _, urdf = exported[name]
     run = PybulletRun(urdf)

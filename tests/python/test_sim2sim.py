@@ -110,6 +110,21 @@ def test_mujoco_stays_within_0_2_mm_of_omniform_at_grippy_friction(grippy):
     assert gap.max() < 0.2e-3, f"max gap: {gap.max() * 1e3:.3f} mm at t = {series['t'][gap.argmax()]} s"
 
 
+def test_the_two_ledgers_agree_term_by_term_at_grippy_friction(grippy):
+    # The rollers' rolling resistance is the rim's main loss in both engines (MuJoCo's soft dry
+    # friction once delivered a tenth of it); copper and drivetrain losses follow the wheels.
+    report, _, run = grippy
+    terms = {
+        "rolling": (run.rolling_j, report["rolling_loss_j"], 0.2),
+        "copper": (run.copper_j, report["copper_loss_j"], 0.15),
+        "drivetrain": (run.drivetrain_j, report["drivetrain_loss_j"], 0.05),
+    }
+    for name, (mujoco, omni, tol) in terms.items():
+        assert abs(mujoco / omni - 1.0) < tol, (name, mujoco, omni)
+    # What MuJoCo loses in its floor contacts (the 24-roller wheel's bumps) stays a small part.
+    assert run.contact_j < 0.01 * run.electrical_j, (run.contact_j, run.electrical_j)
+
+
 def test_mujoco_and_omniform_agree_where_wheels_can_slip(work):
     tmp, result = work
     report, series, run = both_engines(tmp, result, 0.05)
