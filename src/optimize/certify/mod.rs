@@ -158,6 +158,7 @@ struct OpenBox {
     lo: Vec<f64>,
     hi: Vec<f64>,
     split: usize,
+    hint: node::Hint,
 }
 
 impl PartialEq for OpenBox {
@@ -201,14 +202,21 @@ impl Search<'_> {
     }
 
     /// Bounds the box (at least `parent`), tries its centre, and returns it if still open.
-    fn visit(&mut self, lo: Vec<f64>, hi: Vec<f64>, parent: f64, target: f64) -> Option<OpenBox> {
+    fn visit(
+        &mut self,
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+        parent: f64,
+        target: f64,
+        hint: Option<node::Hint>,
+    ) -> Option<OpenBox> {
         let centre: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
         let value = self.objective.value(&centre);
         if value < self.incumbent && self.best.as_ref().is_none_or(|b| value < b.1) {
             self.best = Some((centre.clone(), value));
         }
         let gram = self.objective.scaled_gram(&centre);
-        let r = self.bounder.bound(&lo, &hi, &centre, gram, target);
+        let r = self.bounder.bound(&lo, &hi, &centre, gram, target, hint);
         let bound = r.bound.max(parent);
         self.seq += 1;
         if bound >= target {
@@ -221,6 +229,7 @@ impl Search<'_> {
             lo,
             hi,
             split: r.split,
+            hint: r.hint,
         })
     }
 }
@@ -262,7 +271,7 @@ pub fn certify(
         left_hi[k] = mid;
         right_lo[k] = mid;
         for (lo, hi) in [(b.lo, left_hi), (right_lo, b.hi)] {
-            if let Some(child) = s.visit(lo, hi, b.bound, t) {
+            if let Some(child) = s.visit(lo, hi, b.bound, t, Some(b.hint)) {
                 heap.push(child);
             }
         }
@@ -293,6 +302,7 @@ fn seed(s: &mut Search, heap: &mut BinaryHeap<OpenBox>, tol: f64) -> Option<f64>
         vec![PI; n],
         f64::NEG_INFINITY,
         s.target(tol, 0.0),
+        None,
     )?;
     let budget = s.incumbent - s.bounder.c * s.bounder.half_n;
     let reduced = (n <= MAX_SYMMETRY_MODULES)
@@ -307,7 +317,7 @@ fn seed(s: &mut Search, heap: &mut BinaryHeap<OpenBox>, tol: f64) -> Option<f64>
     lo[r.module] = r.lo;
     hi[r.module] = r.hi;
     let t = s.target(tol, a + 8.0 * f64::EPSILON * s.incumbent.abs());
-    if let Some(root) = s.visit(lo, hi, full.bound, t) {
+    if let Some(root) = s.visit(lo, hi, full.bound, t, Some(full.hint)) {
         heap.push(root);
     }
     Some(a)

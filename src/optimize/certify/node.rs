@@ -1,6 +1,8 @@
 //! The lower bound of f = cond + W·σ_max² on one box of headings (see the parent module for the
 //! argument), and the coordinate to split next.
 
+use std::f64::consts::TAU;
+
 use nalgebra::SymmetricEigen;
 
 use super::bound::{Form, Modules};
@@ -18,8 +20,14 @@ const MIN_PHASE_STEP: f64 = 1e-4;
 /// (relative): farther boxes almost never close by it, and it costs as much as the other bounds.
 const LEVEL_GATE: f64 = 1e-8;
 
+/// Phases scanned by the separating-phase search (then refined by golden section).
+const PHASE_SCAN: usize = 12;
+
+/// Golden-section steps of the separating-phase search (the bracket shrinks by 0.618 each).
+const PHASE_GOLDEN_STEPS: usize = 14;
+
 /// Most evaluations of the box bound spent choosing the density matrix on one box.
-const MAX_DENSITY_EVALUATIONS: usize = 16;
+const MAX_DENSITY_EVALUATIONS: usize = 64;
 
 /// What the box bound needs from the objective.
 #[derive(Debug, Clone)]
@@ -41,6 +49,34 @@ pub(crate) struct BoxResult {
     pub(crate) bound: f64,
     /// The coordinate whose interval costs the bound most.
     pub(crate) split: usize,
+    /// The best top-pair density found, a start for the sub-boxes.
+    pub(crate) hint: Hint,
+}
+
+/// A top-pair density in absolute terms (the weight r ∈ [0, 1] and the unit axis v₊ of the
+/// heavier term), handed from a box to its sub-boxes, whose centres have other eigenvectors.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Hint {
+    r: f64,
+    axis: [f64; 3],
+}
+
+impl Hint {
+    /// The (r, φ) of this density on the centre's top pair (the axis projected onto it).
+    fn on(&self, c: &Centre) -> (f64, f64) {
+        let [e1, e2, _] = c.vectors;
+        (self.r, 2.0 * dot3(self.axis, e2).atan2(dot3(self.axis, e1)))
+    }
+
+    /// The density (r, φ) on the centre's top pair in absolute terms.
+    fn of(c: &Centre, r: f64, phi: f64) -> Hint {
+        let (s, co) = (0.5 * phi).sin_cos();
+        let [e1, e2, _] = c.vectors;
+        Hint {
+            r,
+            axis: [0, 1, 2].map(|k| co * e1[k] + s * e2[k]),
+        }
+    }
 }
 
 /// The eigen-pairs of R²MᵀM at a box centre, descending.
@@ -113,6 +149,7 @@ impl Bounder {
         centre: &[f64],
         gram: Sym3,
         target: f64,
+        hint: Option<Hint>,
     ) -> BoxResult {
         let c = Centre::new(gram);
         let e3 = c.vectors[2];
@@ -123,17 +160,20 @@ impl Bounder {
             self.modules.upper_sum(&rho_b, lo, hi),
         );
         let b0 = c.values[2];
-        let simple = self.simple(&c, b_range.1, lo, hi);
+        let hinted = hint.map(|h| h.on(&c));
+        let (phase, a_low) = self.separating_phase(&c, lo, hi, hinted.map(|h| h.1));
+        let simple = self.simple(a_low, b_range.1);
         let eval = |r: f64, phi: f64| {
             let (terms, rho_a) = top_density(&c, r, phi);
             self.joint(&rho_a, c.value(&terms), &rho_b, b_range, b0, lo, hi, None)
                 .0
         };
-        let start = self.stationary_density(&c, centre);
+        let mut starts = vec![self.stationary_density(&c, centre), (1.0, phase)];
+        starts.extend(hinted);
         let (r, phi, best) = if self.global.max(simple) >= target {
             (1.0, 0.0, f64::NEG_INFINITY)
         } else {
-            search_density(start, eval, target)
+            search_density(&starts, eval, target)
         };
         let mut per_module = vec![0.0; lo.len()];
         let mut split = widest(lo, hi);
@@ -151,7 +191,11 @@ impl Bounder {
         if bound < target && near && self.level_test(&c, centre, lo, hi, &rho_b, target) {
             bound = target;
         }
-        BoxResult { bound, split }
+        BoxResult {
+            bound,
+            split,
+            hint: Hint::of(&c, r, phi),
+        }
     }
 
     /// The top-pair density (r, φ) that makes the joint form stationary at the centre (least
@@ -199,12 +243,64 @@ impl Bounder {
         (x.hypot(y).min(1.0), y.atan2(x))
     }
 
-    /// f ≥ √(L₁/U₃) + c·L₁ from λ̂₁ ≥ L₁ = max(n/2, min ⟨e₁e₁ᵀ, Ĝ⟩) and λ̂₃ ≤ U₃ (f is increasing
-    /// in λ̂₁ and decreasing in λ̂₃).
-    fn simple(&self, c: &Centre, u3: f64, lo: &[f64], hi: &[f64]) -> f64 {
-        let e1 = c.vectors[0];
-        let rho = Form::single(1.0 / (dot3(e1, e1) * (1.0 + 16.0 * EPS)), e1);
-        let l1 = self.half_n.max(self.modules.lower_sum(&rho, lo, hi, None));
+    /// The phase φ of the pure top-pair density (r = 1) with the largest certified lower bound
+    /// A_L(φ) of ⟨ρ, Ĝ⟩ ≤ λ̂₁ on the box, and that bound: a scan of [`PHASE_SCAN`] phases, then a
+    /// golden-section search around the best. At a kink (λ̂₁ ≈ λ̂₂) the best phase is the
+    /// direction separating the box's top-pair off-diagonal part from zero, which the centre's
+    /// eigenvectors (φ = 0) miss once the box is as wide as the centre's eigenvalue split.
+    fn separating_phase(
+        &self,
+        c: &Centre,
+        lo: &[f64],
+        hi: &[f64],
+        around: Option<f64>,
+    ) -> (f64, f64) {
+        let a_low = |phi: f64| {
+            self.modules
+                .lower_sum(&top_density(c, 1.0, phi).1, lo, hi, None)
+        };
+        let step = TAU / PHASE_SCAN as f64;
+        let mut best = (0.0, a_low(0.0));
+        let scan = match around {
+            Some(phi) => vec![phi],
+            None => (1..PHASE_SCAN).map(|k| k as f64 * step).collect(),
+        };
+        for phi in scan {
+            let v = a_low(phi);
+            if v > best.1 {
+                best = (phi, v);
+            }
+        }
+        // Golden section on [φ − step, φ + step] (any phase is valid: this only tightens).
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut a, mut b) = (best.0 - step, best.0 + step);
+        let (mut x1, mut x2) = (b - g * (b - a), a + g * (b - a));
+        let (mut f1, mut f2) = (a_low(x1), a_low(x2));
+        for _ in 0..PHASE_GOLDEN_STEPS {
+            if f1 >= f2 {
+                b = x2;
+                (x2, f2) = (x1, f1);
+                x1 = b - g * (b - a);
+                f1 = a_low(x1);
+            } else {
+                a = x1;
+                (x1, f1) = (x2, f2);
+                x2 = a + g * (b - a);
+                f2 = a_low(x2);
+            }
+        }
+        for (x, v) in [(x1, f1), (x2, f2)] {
+            if v > best.1 {
+                best = (x, v);
+            }
+        }
+        best
+    }
+
+    /// f ≥ √(L₁/U₃) + c·L₁ from λ̂₁ ≥ L₁ = max(n/2, A_L) (A_L a certified lower bound of a
+    /// density's ⟨ρ, Ĝ⟩) and λ̂₃ ≤ U₃ (f is increasing in λ̂₁ and decreasing in λ̂₃).
+    fn simple(&self, a_low: f64, u3: f64) -> f64 {
+        let l1 = self.half_n.max(a_low);
         if !(u3 > 0.0 && l1 > 0.0) {
             return f64::NEG_INFINITY;
         }
@@ -299,18 +395,24 @@ fn widest(lo: &[f64], hi: &[f64]) -> usize {
     best
 }
 
-/// Maximizes `eval(r, φ)` over r ∈ [0, 1], φ ∈ ℝ: a few fixed starts, then a compass search;
-/// stops as soon as a value reaches `stop` (the box closes: a larger bound would not matter).
-fn search_density(start: (f64, f64), eval: impl Fn(f64, f64) -> f64, stop: f64) -> (f64, f64, f64) {
+/// Maximizes `eval(r, φ)` over r ∈ [0, 1], φ ∈ ℝ: the given starts and a few fixed ones, then
+/// a compass search from the best; stops as soon as a value reaches `stop` (the box closes: a
+/// larger bound would not matter).
+fn search_density(
+    starts: &[(f64, f64)],
+    eval: impl Fn(f64, f64) -> f64,
+    stop: f64,
+) -> (f64, f64, f64) {
     use std::f64::consts::FRAC_PI_4;
-    let mut best = (start.0, start.1, eval(start.0, start.1));
-    let mut count = 1;
-    for (r, phi) in [
+    let mut best = (1.0, 0.0, f64::NEG_INFINITY);
+    let mut count = 0;
+    let fixed = [
         (1.0, 0.0),
         (0.0, 0.0),
         (1.0, 2.0 * FRAC_PI_4),
         (1.0, -2.0 * FRAC_PI_4),
-    ] {
+    ];
+    for &(r, phi) in starts.iter().chain(&fixed) {
         if best.2 >= stop {
             return best;
         }
@@ -320,10 +422,12 @@ fn search_density(start: (f64, f64), eval: impl Fn(f64, f64) -> f64, stop: f64) 
             best = (r, phi, v);
         }
     }
+    // Compass search; a successful direction is tried first again with a doubled step.
     let (mut dr, mut dphi) = (0.0625, 0.125);
+    let mut dirs = [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)];
     while dphi >= MIN_PHASE_STEP && count < MAX_DENSITY_EVALUATIONS && best.2 < stop {
-        let mut improved = false;
-        for (sr, sp) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+        let mut improved = None;
+        for (k, &(sr, sp)) in dirs.iter().enumerate() {
             let r = (best.0 + sr * dr).clamp(0.0, 1.0);
             let phi = best.1 + sp * dphi;
             if (r, phi) == (best.0, best.1) {
@@ -333,14 +437,151 @@ fn search_density(start: (f64, f64), eval: impl Fn(f64, f64) -> f64, stop: f64) 
             count += 1;
             if v > best.2 {
                 best = (r, phi, v);
-                improved = true;
+                improved = Some(k);
                 break;
             }
         }
-        if !improved {
-            dr *= 0.5;
-            dphi *= 0.5;
+        match improved {
+            Some(k) => {
+                dirs.swap(0, k);
+                if dirs[0].0 != 0.0 {
+                    dr = (2.0 * dr).min(0.5);
+                } else {
+                    dphi = (2.0 * dphi).min(1.0);
+                }
+            }
+            None => {
+                dr *= 0.5;
+                dphi *= 0.5;
+            }
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use proptest::test_runner::Config;
+
+    /// The smallest f over the box's corners, centre and `samples` points (a deterministic
+    /// low-discrepancy walk): every one of them is at least a valid bound of the box.
+    fn sampled_min(obj: &Objective, lo: &[f64], hi: &[f64], samples: usize) -> f64 {
+        let n = lo.len();
+        let mut best = f64::INFINITY;
+        let mut theta = vec![0.0; n];
+        for k in 0..samples {
+            for i in 0..n {
+                // Additive recurrence with irrational steps, one per coordinate.
+                let frac =
+                    (0.5 + (k as f64) * (2f64.sqrt() + i as f64 * 0.7548776662466927)).fract();
+                theta[i] = lo[i] + (hi[i] - lo[i]) * frac;
+            }
+            best = best.min(obj.value(&theta));
+        }
+        let centre: Vec<f64> = lo.iter().zip(hi).map(|(a, b)| 0.5 * (a + b)).collect();
+        best.min(obj.value(&centre))
+    }
+
+    fn shape(cells: &[(i32, i32)]) -> Vec<[f64; 2]> {
+        // Triangular lattice, 0.1 m apart, centred on the centroid.
+        let p: Vec<[f64; 2]> = cells
+            .iter()
+            .map(|&(a, b)| {
+                [
+                    0.1 * (a as f64 + 0.5 * b as f64),
+                    0.1 * 0.75f64.sqrt() * b as f64,
+                ]
+            })
+            .collect();
+        let n = p.len() as f64;
+        let (cx, cy) = p
+            .iter()
+            .fold((0.0, 0.0), |s, q| (s.0 + q[0] / n, s.1 + q[1] / n));
+        p.iter().map(|q| [q[0] - cx, q[1] - cy]).collect()
+    }
+
+    proptest! {
+        #![proptest_config(Config { cases: 48, failure_persistence: None, ..Config::default() })]
+
+        /// The box bound (with and without a parent's density hint, and with a target just
+        /// above the sampled minimum, so that the level test is tried too) never exceeds f
+        /// anywhere on a dense sample of the box.
+        #[test]
+        fn the_box_bound_never_exceeds_a_dense_sample_of_f(
+            cells in proptest::sample::subsequence(
+                vec![(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (-1, 1), (0, 2), (3, 0)], 3..=6),
+            centre in proptest::collection::vec(0.0..std::f64::consts::PI, 6),
+            log_width in -7.0f64..0.0,
+            hint_r in 0.0f64..1.0,
+            hint_phi in -3.2f64..3.2,
+        ) {
+            let p = shape(&cells);
+            let obj = Objective::new(&p, 0.028);
+            let n = p.len();
+            let w = 10f64.powf(log_width);
+            let lo: Vec<f64> = centre[..n].iter().map(|c| c - 0.5 * w).collect();
+            let hi: Vec<f64> = centre[..n].iter().map(|c| c + 0.5 * w).collect();
+            let mid: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+            let fmin = sampled_min(&obj, &lo, &hi, 4000);
+            let bounder = Bounder::new(&obj);
+            let gram = obj.scaled_gram(&mid);
+            let c = Centre::new(gram);
+            let hint = Hint::of(&c, hint_r, hint_phi);
+            for target in [f64::INFINITY, fmin * (1.0 + 1e-12)] {
+                for h in [None, Some(hint)] {
+                    let r = bounder.bound(&lo, &hi, &mid, gram, target, h);
+                    prop_assert!(r.bound <= fmin, "bound {} > sampled {} (w {w}, target {target})", r.bound, fmin);
+                    prop_assert!(r.split < n);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_hint_survives_the_round_trip_through_the_centre_basis() {
+        let obj = Objective::new(&shape(&[(0, 0), (1, 0), (0, 1), (2, 0)]), 0.028);
+        let c = Centre::new(obj.scaled_gram(&[0.3, 1.2, 2.0, 2.9]));
+        for (r, phi) in [(1.0, 0.4), (0.3, -2.5), (0.0, 3.0)] {
+            let (r2, phi2) = Hint::of(&c, r, phi).on(&c);
+            let d = (phi2 - phi).rem_euclid(TAU);
+            assert!(
+                r2 == r && d.min(TAU - d) < 1e-12,
+                "{r} {phi} -> {r2} {phi2}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_separating_phase_beats_the_centre_eigenvectors_on_a_kink_box() {
+        // A square of four at tangential headings sits on a kink (λ̂₁ = λ̂₂): on a box beside it
+        // the best phase lower-bounds λ̂₁ above n/2 where the centre's e₁ (φ = 0) does not.
+        let p = shape(&[(0, 0), (1, 0), (0, 1), (1, 1)]);
+        let obj = Objective::new(&p, 0.028);
+        let b = Bounder::new(&obj);
+        let theta: Vec<f64> = p
+            .iter()
+            .map(|q| q[1].atan2(q[0]) + 0.5 * std::f64::consts::PI)
+            .collect();
+        let lo: Vec<f64> = theta
+            .iter()
+            .enumerate()
+            .map(|(i, t)| t + 2e-3 * i as f64)
+            .collect();
+        let hi: Vec<f64> = lo.iter().map(|t| t + 1e-3).collect();
+        let mid: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+        let c = Centre::new(obj.scaled_gram(&mid));
+        let (_, a_low) = b.separating_phase(&c, &lo, &hi, None);
+        let e1_only = b
+            .modules
+            .lower_sum(&top_density(&c, 1.0, 0.0).1, &lo, &hi, None);
+        assert!(a_low >= e1_only, "{a_low} < {e1_only}");
+        assert!(a_low > b.half_n, "{a_low} vs n/2 = {}", b.half_n);
+        // and it is still a lower bound of λ̂₁ on the box.
+        let lam1 = crate::linalg::sym3_eigenvalues(obj.scaled_gram(&lo))
+            .into_iter()
+            .fold(f64::MIN, f64::max);
+        assert!(a_low <= lam1, "{a_low} > {lam1}");
+    }
 }
