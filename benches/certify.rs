@@ -1,17 +1,24 @@
-//! Figures of the branch-and-bound certificate (`optimize --certify`), printed as a table: status,
-//! certified gap, boxes and time for the shipped formations, and the share of free polyhexes and
-//! polyominoes proven per n. Not criterion: each row is one deterministic run (the node counts are
-//! exact, the times are wall clock on one thread).
+//! Criterion benchmarks of the branch-and-bound certificate (`optimize --certify`): a group with
+//! a few shipped formations and one family sample (every 4th free polyhex of 5 modules), each at
+//! the sweep's default box limit, `sample_size(10)`. The incumbents are optimized once, outside
+//! the timed loop; the box counts (deterministic) are printed to stderr before the timings.
 //!
-//! `cargo bench --bench certify` prints a small default set: the shipped formations of at most 7
-//! modules and the families up to n = 5 (about a minute). `CERTIFY_FULL=1` prints the full tables:
-//! every shipped formation, polyhexes n ≤ 8 and polyominoes n ≤ 7, where `CERTIFY_SAMPLE=k` (default
-//! 1: every shape) keeps only every k-th shape of n ≥ 7 (a deterministic sample). `CERTIFY_NODES`
-//! changes the node limit (default: the library's 200,000 boxes per formation).
+//! `cargo bench -p omniform-benches --bench certify` runs the benchmarks; with `-- --table` it
+//! prints the figure tables of docs/certificate.md instead (status, certified gap, boxes and time
+//! for the shipped formations, and the share of free polyhexes and polyominoes proven per n; each
+//! row one deterministic run, wall clock on one thread): the shipped formations of at most 7
+//! modules and the families up to n = 5 by default, `CERTIFY_FULL=1` every shipped formation,
+//! polyhexes n ≤ 8 and polyominoes n ≤ 7, where `CERTIFY_SAMPLE=k` (default 1: every shape) keeps
+//! only every k-th shape of n ≥ 7 (a deterministic sample). `CERTIFY_NODES` changes the table's
+//! node limit (default: the library's 200,000 boxes per formation).
 
+use std::hint::black_box;
 use std::time::Instant;
 
-use omniform::optimize::certify::{CertificateStatus, CertifySettings, DEFAULT_NODE_LIMIT};
+use criterion::{Criterion, SamplingMode};
+use omniform::optimize::certify::{
+    certify, CertificateStatus, CertifySettings, DEFAULT_NODE_LIMIT, SWEEP_NODE_LIMIT,
+};
 use omniform::optimize::{certify_solution, optimize, OptimizeSettings};
 use omniform::sweep::enumerate::{centers, free_shapes, Lattice};
 use omniform::{Formation, Objective};
@@ -28,22 +35,31 @@ fn certified(f: &Formation, nodes: u64) -> (CertificateStatus, f64, u64, f64) {
     (c.status, c.gap, c.nodes, start.elapsed().as_secs_f64())
 }
 
+/// The repository's formations/ directory.
+fn formations_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../formations")
+}
+
+/// A shipped formation by file stem (formations/NAME.json).
+fn shipped_formation(name: &str) -> Formation {
+    let p = formations_dir().join(format!("{name}.json"));
+    let text = std::fs::read_to_string(&p).expect("readable formation");
+    Formation::from_json_str(&text, &p.display().to_string(), name)
+        .expect("shipped formations are valid")
+}
+
 fn shipped(nodes: u64, max_n: usize) {
     println!("| shipped formation | n | status | certified gap | boxes | time (s) |");
     println!("|---|---|---|---|---|---|");
-    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../formations");
-    let mut paths: Vec<_> = std::fs::read_dir(shipped)
+    let mut names: Vec<String> = std::fs::read_dir(formations_dir())
         .expect("the repository's formations/")
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
         .collect();
-    paths.sort();
-    for p in paths {
-        let text = std::fs::read_to_string(&p).expect("readable formation");
-        let name = p.file_stem().map(|s| s.to_string_lossy().into_owned());
-        let name = name.unwrap_or_default();
-        let f = Formation::from_json_str(&text, &p.display().to_string(), &name)
-            .expect("shipped formations are valid");
+    names.sort();
+    for name in names {
+        let f = shipped_formation(&name);
         if f.len() > max_n {
             continue;
         }
@@ -88,7 +104,77 @@ fn family(
     }
 }
 
+/// The objective and its optimized value (the incumbent the certificate is measured against).
+fn incumbent(f: &Formation) -> (Objective, f64) {
+    let obj = Objective::new(&f.positions(), f.wheel_radius);
+    let value = optimize(&obj, &OptimizeSettings::default()).objective;
+    (obj, value)
+}
+
+fn certify_benches(c: &mut Criterion) {
+    let settings = CertifySettings::new(1e-9, SWEEP_NODE_LIMIT).expect("valid settings");
+    let mut group = c.benchmark_group("certify");
+    group.sample_size(10).sampling_mode(SamplingMode::Flat);
+    for name in [
+        "line-4",
+        "chevron-faces",
+        "l-pentomino-faces",
+        "rectangle-2x3",
+    ] {
+        let (obj, value) = incumbent(&shipped_formation(name));
+        let cert = certify(&obj, value, &settings).certificate;
+        eprintln!(
+            "certify/{name}: {} in {} boxes",
+            cert.status.name(),
+            cert.nodes
+        );
+        group.bench_function(name, |b| {
+            b.iter(|| certify(black_box(&obj), value, &settings))
+        });
+    }
+    // One family sample: every 4th free polyhex of 5 modules (6 of 22), certified in order.
+    let sample: Vec<(Objective, f64)> = free_shapes(Lattice::Triangular, 5)
+        .iter()
+        .step_by(4)
+        .map(|cells| {
+            let f = Formation::from_centers("polyhex", &centers(Lattice::Triangular, cells, 0.1))
+                .expect("every polyhex is a valid formation");
+            incumbent(&f)
+        })
+        .collect();
+    let (proven, boxes) = sample.iter().fold((0, 0), |(p, b), (obj, value)| {
+        let cert = certify(obj, *value, &settings).certificate;
+        (
+            p + usize::from(cert.status == CertificateStatus::Proven),
+            b + cert.nodes,
+        )
+    });
+    eprintln!(
+        "certify/polyhex-5-every-4th: {proven} of {} proven in {boxes} boxes",
+        sample.len()
+    );
+    group.bench_function("polyhex-5-every-4th", |b| {
+        b.iter(|| {
+            for (obj, value) in &sample {
+                black_box(certify(obj, *value, &settings));
+            }
+        })
+    });
+    group.finish();
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "--table") {
+        tables();
+        return;
+    }
+    let mut c = Criterion::default().configure_from_args();
+    certify_benches(&mut c);
+    c.final_summary();
+}
+
+/// The figure tables (`-- --table`; see the module docs).
+fn tables() {
     let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
     let full = var("CERTIFY_FULL").is_some_and(|v| v != 0);
     let nodes = var("CERTIFY_NODES").unwrap_or(DEFAULT_NODE_LIMIT);

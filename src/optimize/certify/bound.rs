@@ -89,19 +89,76 @@ impl Form {
     }
 }
 
-/// min over u ∈ [lo, hi] of k + α cos u + β sin u (lo ≤ hi, radians), to rounding.
-fn arc_min([k, a, b]: [f64; 3], lo: f64, hi: f64, scale: f64) -> f64 {
-    let rad = a.hypot(b);
-    if hi - lo >= TAU - ARC_MARGIN || rad <= 1e-6 * scale {
+/// An arc [lo, hi] of u = 2θ (radians) with its end points' unit vectors, computed once per box.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Arc {
+    /// (cos lo, sin lo).
+    lo: [f64; 2],
+    /// (cos hi, sin hi).
+    hi: [f64; 2],
+    /// hi − lo ≥ 2π − [`ARC_MARGIN`]: the whole circle.
+    full: bool,
+    /// hi − lo > π: the arc is the complement of a short one.
+    wide: bool,
+}
+
+impl Arc {
+    /// The arc [lo, hi] of u (radians, lo ≤ hi).
+    pub(crate) fn new(lo: f64, hi: f64) -> Arc {
+        let (sl, cl) = lo.sin_cos();
+        let (sh, ch) = hi.sin_cos();
+        Arc {
+            lo: [cl, sl],
+            hi: [ch, sh],
+            full: hi - lo >= TAU - ARC_MARGIN,
+            wide: hi - lo > std::f64::consts::PI,
+        }
+    }
+}
+
+/// The arcs of u = 2θ of a box of headings θ ∈ [lo, hi] (radians), one per module.
+#[derive(Debug, Clone)]
+pub(crate) struct Arcs(Vec<Arc>);
+
+impl Arcs {
+    /// The arcs [2 lo_i, 2 hi_i].
+    pub(crate) fn new(lo: &[f64], hi: &[f64]) -> Arcs {
+        Arcs(
+            lo.iter()
+                .zip(hi)
+                .map(|(&l, &h)| Arc::new(2.0 * l, 2.0 * h))
+                .collect(),
+        )
+    }
+}
+
+/// z-component of the cross product of two plane vectors.
+fn cross(p: [f64; 2], q: [f64; 2]) -> f64 {
+    p[0] * q[1] - p[1] * q[0]
+}
+
+/// min over u ∈ arc of k + α cos u + β sin u, to rounding. The minimizer's direction
+/// d = −(α, β) is tested against the arc's ends by cross products with a margin of
+/// [`ARC_MARGIN`]·|d| (the sine of the angle, times |d|): a direction within that angle of the arc
+/// counts as inside, so the result is never above the true minimum.
+fn arc_min([k, a, b]: [f64; 3], arc: &Arc, scale: f64) -> f64 {
+    let rad = (a * a + b * b).sqrt();
+    if arc.full || rad <= 1e-6 * scale {
         return k - rad;
     }
-    let star = (-b).atan2(-a);
-    let u = lo + (star - lo).rem_euclid(TAU);
-    if u <= hi + ARC_MARGIN || u >= lo + TAU - ARC_MARGIN {
+    let d = [-a, -b];
+    let margin = ARC_MARGIN * rad;
+    let inside = if arc.wide {
+        // Outside only when strictly inside the short complementary arc (hi, lo + 2π).
+        !(cross(arc.hi, d) > margin && cross(d, arc.lo) > margin)
+    } else {
+        cross(arc.lo, d) >= -margin && cross(d, arc.hi) >= -margin
+    };
+    if inside {
         return k - rad;
     }
-    let (sl, cl) = lo.sin_cos();
-    let (sh, ch) = hi.sin_cos();
+    let [cl, sl] = arc.lo;
+    let [ch, sh] = arc.hi;
     (k + a * cl + b * sl).min(k + a * ch + b * sh)
 }
 
@@ -120,19 +177,19 @@ impl Modules {
         self.x.len()
     }
 
-    /// A rigorous lower bound of Σ_i m̂_i(θ_i)ᵀ Λ m̂_i(θ_i) over θ_i ∈ [lo_i, hi_i] (radians),
-    /// and each module's minimum (to rounding) for the branching rule when `per_module` is given.
+    /// A rigorous lower bound of Σ_i m̂_i(θ_i)ᵀ Λ m̂_i(θ_i) over θ_i ∈ [lo_i, hi_i] (radians;
+    /// `arcs` = [`Arcs::new`] of the box), and each module's minimum (to rounding) for the
+    /// branching rule when `per_module` is given.
     pub(crate) fn lower_sum(
         &self,
         form: &Form,
-        lo: &[f64],
-        hi: &[f64],
+        arcs: &Arcs,
         mut per_module: Option<&mut [f64]>,
     ) -> f64 {
         let (mut sum, mut abs_sum, mut err) = (0.0, 0.0, 0.0);
         for i in 0..self.len() {
             let (c, scale) = form.coefficients(self.x[i], self.y[i]);
-            let m = arc_min(c, 2.0 * lo[i], 2.0 * hi[i], scale);
+            let m = arc_min(c, &arcs.0[i], scale);
             if let Some(p) = per_module.as_deref_mut() {
                 p[i] = m;
             }
@@ -147,8 +204,8 @@ impl Modules {
     }
 
     /// A rigorous upper bound of the same sum over the box.
-    pub(crate) fn upper_sum(&self, form: &Form, lo: &[f64], hi: &[f64]) -> f64 {
-        -self.lower_sum(&form.scaled(-1.0), lo, hi, None)
+    pub(crate) fn upper_sum(&self, form: &Form, arcs: &Arcs) -> f64 {
+        -self.lower_sum(&form.scaled(-1.0), arcs, None)
     }
 }
 
@@ -156,6 +213,7 @@ impl Modules {
 mod tests {
     use super::*;
     use crate::kinematics::unit_row;
+    use std::f64::consts::PI;
 
     fn modules() -> Modules {
         Modules {
@@ -170,10 +228,8 @@ mod tests {
         let form = Form::single(0.7, [0.3, -0.8, 0.5]).plus(-0.4, [0.9, 0.1, -0.2]);
         let lo = [0.1, 1.0, 2.9, 0.0];
         let hi = [0.4, 1.05, 3.1, 3.2];
-        let (l, u) = (
-            m.lower_sum(&form, &lo, &hi, None),
-            m.upper_sum(&form, &lo, &hi),
-        );
+        let arcs = Arcs::new(&lo, &hi);
+        let (l, u) = (m.lower_sum(&form, &arcs, None), m.upper_sum(&form, &arcs));
         // The sum is separable: its extremes are the sums of each module's extremes, which a
         // fine 1-D grid per module finds (to 1e-7 here).
         let (mut grid_min, mut grid_max) = (0.0, 0.0);
@@ -200,10 +256,41 @@ mod tests {
     fn arc_minimum_is_interior_or_an_end() {
         // q = cos u: minimum −1 at u = π inside [3, 3.5], the end value cos 2 on [1, 2].
         let c = [0.0, 1.0, 0.0];
-        assert!((arc_min(c, 3.0, 3.5, 1.0) + 1.0).abs() < 1e-15);
-        assert!((arc_min(c, 1.0, 2.0, 1.0) - 2f64.cos()).abs() < 1e-15);
+        let m = |lo: f64, hi: f64| arc_min(c, &Arc::new(lo, hi), 1.0);
+        assert!((m(3.0, 3.5) + 1.0).abs() < 1e-15);
+        assert!((m(1.0, 2.0) - 2f64.cos()).abs() < 1e-15);
         // An arc past 2π wraps around: [6, 9.5] holds 3π, [6, 9.3] does not.
-        assert!((arc_min(c, 6.0, 9.5, 1.0) + 1.0).abs() < 1e-15);
-        assert!((arc_min(c, 6.0, 9.3, 1.0) - 9.3f64.cos()).abs() < 1e-15);
+        assert!((m(6.0, 9.5) + 1.0).abs() < 1e-15);
+        assert!((m(6.0, 9.3) - 9.3f64.cos()).abs() < 1e-15);
+        // Wide arcs (> π): [0.5, 5] holds π, [3.3, 7] (the complement of (7 − 2π, 3.3)) does not.
+        assert!((m(0.5, 5.0) + 1.0).abs() < 1e-15);
+        assert!((m(3.3, 7.0) - 3.3f64.cos().min(7f64.cos())).abs() < 1e-15);
+        // A minimizer just outside an end, within the margin, counts as inside (never too high).
+        assert!((m(PI + 1e-10, 4.0) + 1.0).abs() < 1e-15);
+        assert!((m(2.0, PI - 1e-10) + 1.0).abs() < 1e-15);
+        assert!((m(PI + 1e-6, 4.0) - (PI + 1e-6).cos()).abs() < 1e-15);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 256, failure_persistence: None, ..Default::default()
+        })]
+
+        /// The arc minimum is never above a dense sample of the arc and within 1e-7 of it
+        /// (short, wide and wrapping arcs alike).
+        #[test]
+        fn the_arc_minimum_is_never_above_a_dense_sample(
+            k in -1.0f64..1.0, a in -1.0f64..1.0, b in -1.0f64..1.0,
+            lo in -7.0f64..7.0, width in 0.0f64..6.5,
+        ) {
+            let arc_value = arc_min([k, a, b], &Arc::new(lo, lo + width), 1.0);
+            let sampled = (0..=20_000)
+                .map(|j| lo + width * j as f64 / 20_000.0)
+                .map(|u| k + a * u.cos() + b * u.sin())
+                .fold(f64::INFINITY, f64::min);
+            proptest::prop_assert!(arc_value <= sampled + 1e-15, "{arc_value} > {sampled}");
+            // The sample's spacing is 3.3e-4 rad: its minimum is within (spacing)²·|(a, b)| of the arc's.
+            proptest::prop_assert!(sampled - arc_value <= 1e-7, "{arc_value} ≪ {sampled}");
+        }
     }
 }

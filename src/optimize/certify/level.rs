@@ -10,7 +10,7 @@
 //! computed slope and offset are off from the exact ones at (a*, τ) by at most e·(g + s·a*), with
 //! e from the cancellation in τ − c·a*; the test requires that much margin on a ∈ [0, A_U].
 
-use super::bound::Form;
+use super::bound::{Arcs, Form};
 use super::node::{top_density, Bounder, Centre};
 
 /// Unit round-off of f64.
@@ -20,13 +20,12 @@ const EPS: f64 = f64::EPSILON;
 const MAX_EVALUATIONS: usize = 24;
 
 impl Bounder {
-    /// Whether f ≥ τ is proven on the box [lo, hi] (radians) by a tangent line of {φ < τ}.
+    /// Whether f ≥ τ is proven on the box with these `arcs` by a tangent line of {φ < τ}.
     pub(super) fn level_test(
         &self,
         c: &Centre,
         centre: &[f64],
-        lo: &[f64],
-        hi: &[f64],
+        arcs: &Arcs,
         rho_b: &Form,
         tau: f64,
     ) -> bool {
@@ -39,13 +38,11 @@ impl Bounder {
             let (_, rho_a) = top_density(c, r, phi);
             let g = astar / (d * d);
             let s = (tau + cl * astar) / (d * d * d);
-            let au = self.modules.upper_sum(&rho_a, lo, hi);
+            let au = self.modules.upper_sum(&rho_a, arcs);
             let e = 4.0 * EPS * (tau + cl * astar) / d + 16.0 * EPS;
             let delta = 2.0 * e * (s * au.abs() + g + s * astar);
             let k0 = g - s * astar;
-            let mx = self
-                .modules
-                .upper_sum(&rho_b.sum(&rho_a.scaled(-s)), lo, hi);
+            let mx = self.modules.upper_sum(&rho_b.sum(&rho_a.scaled(-s)), arcs);
             (k0 - delta) - mx - 4.0 * EPS * (k0.abs() + mx.abs())
         };
         // Start: the tangent point above the centre's A, the density stationary for its normal.

@@ -5,7 +5,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::SymmetricEigen;
 
-use super::bound::{Form, Modules};
+use super::bound::{Arcs, Form, Modules};
 use crate::kinematics::{unit_row, unit_row_derivative};
 use crate::linalg::{dot3, sym3_mul, sym3_to_matrix, Sym3};
 use crate::objective::Objective;
@@ -152,20 +152,21 @@ impl Bounder {
         hint: Option<Hint>,
     ) -> BoxResult {
         let c = Centre::new(gram);
+        let arcs = Arcs::new(lo, hi);
         let e3 = c.vectors[2];
         // λ̂₃ ≤ v₃ᵀĜv₃/|v₃|² ≤ B: γ rounded so that γ|v₃|² ≥ 1.
         let rho_b = Form::single(1.0 / (dot3(e3, e3) * (1.0 - 16.0 * EPS)), e3);
         let b_range = (
-            self.modules.lower_sum(&rho_b, lo, hi, None),
-            self.modules.upper_sum(&rho_b, lo, hi),
+            self.modules.lower_sum(&rho_b, &arcs, None),
+            self.modules.upper_sum(&rho_b, &arcs),
         );
         let b0 = c.values[2];
         let hinted = hint.map(|h| h.on(&c));
-        let (phase, a_low) = self.separating_phase(&c, lo, hi, hinted.map(|h| h.1));
+        let (phase, a_low) = self.separating_phase(&c, &arcs, hinted.map(|h| h.1));
         let simple = self.simple(a_low, b_range.1);
         let eval = |r: f64, phi: f64| {
             let (terms, rho_a) = top_density(&c, r, phi);
-            self.joint(&rho_a, c.value(&terms), &rho_b, b_range, b0, lo, hi, None)
+            self.joint(&rho_a, c.value(&terms), &rho_b, b_range, b0, &arcs, None)
                 .0
         };
         let mut starts = vec![self.stationary_density(&c, centre), (1.0, phase)];
@@ -181,14 +182,14 @@ impl Bounder {
             let (terms, rho_a) = top_density(&c, r, phi);
             let a0 = c.value(&terms);
             let pm = Some(per_module.as_mut_slice());
-            let (_, lin) = self.joint(&rho_a, a0, &rho_b, b_range, b0, lo, hi, pm);
+            let (_, lin) = self.joint(&rho_a, a0, &rho_b, b_range, b0, &arcs, pm);
             split = self
                 .costliest(&lin, lo, hi, centre, &per_module)
                 .unwrap_or(split);
         }
         let mut bound = self.global.max(simple).max(best);
         let near = target - bound <= LEVEL_GATE * target.abs();
-        if bound < target && near && self.level_test(&c, centre, lo, hi, &rho_b, target) {
+        if bound < target && near && self.level_test(&c, centre, &arcs, &rho_b, target) {
             bound = target;
         }
         BoxResult {
@@ -248,16 +249,10 @@ impl Bounder {
     /// golden-section search around the best. At a kink (λ̂₁ ≈ λ̂₂) the best phase is the
     /// direction separating the box's top-pair off-diagonal part from zero, which the centre's
     /// eigenvectors (φ = 0) miss once the box is as wide as the centre's eigenvalue split.
-    fn separating_phase(
-        &self,
-        c: &Centre,
-        lo: &[f64],
-        hi: &[f64],
-        around: Option<f64>,
-    ) -> (f64, f64) {
+    fn separating_phase(&self, c: &Centre, arcs: &Arcs, around: Option<f64>) -> (f64, f64) {
         let a_low = |phi: f64| {
             self.modules
-                .lower_sum(&top_density(c, 1.0, phi).1, lo, hi, None)
+                .lower_sum(&top_density(c, 1.0, phi).1, arcs, None)
         };
         let step = TAU / PHASE_SCAN as f64;
         let mut best = (0.0, a_low(0.0));
@@ -322,13 +317,12 @@ impl Bounder {
         rho_b: &Form,
         (bl, bu): (f64, f64),
         b0: f64,
-        lo: &[f64],
-        hi: &[f64],
+        arcs: &Arcs,
         per_module: Option<&mut [f64]>,
     ) -> (f64, Form) {
         let m = &self.modules;
-        let al = m.lower_sum(rho_a, lo, hi, None).min(a0);
-        let au = m.upper_sum(rho_a, lo, hi).max(a0);
+        let al = m.lower_sum(rho_a, arcs, None).min(a0);
+        let au = m.upper_sum(rho_a, arcs).max(a0);
         let (bl, bu) = (bl.min(b0), bu.max(b0));
         if !(al > 0.0 && bl > 0.0 && a0.is_finite() && b0.is_finite()) {
             return (f64::NEG_INFINITY, Form::default());
@@ -338,7 +332,7 @@ impl Bounder {
         let kappa = (1.0 / 3.0) / (al * al.sqrt() * bl.sqrt()) * (1.0 + 1e-12);
         let (wa, wb) = ((au - a0).max(a0 - al), (bu - b0).max(b0 - bl));
         let lin = rho_a.scaled(ha + self.c).sum(&rho_b.scaled(hb));
-        let sum = m.lower_sum(&lin, lo, hi, per_module);
+        let sum = m.lower_sum(&lin, arcs, per_module);
         let curvature = 0.5 * kappa * wa * wa;
         let constant = h0 - ha * a0 - hb * b0 - curvature;
         let err = 8.0
@@ -572,10 +566,11 @@ mod tests {
         let hi: Vec<f64> = lo.iter().map(|t| t + 1e-3).collect();
         let mid: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
         let c = Centre::new(obj.scaled_gram(&mid));
-        let (_, a_low) = b.separating_phase(&c, &lo, &hi, None);
+        let arcs = Arcs::new(&lo, &hi);
+        let (_, a_low) = b.separating_phase(&c, &arcs, None);
         let e1_only = b
             .modules
-            .lower_sum(&top_density(&c, 1.0, 0.0).1, &lo, &hi, None);
+            .lower_sum(&top_density(&c, 1.0, 0.0).1, &arcs, None);
         assert!(a_low >= e1_only, "{a_low} < {e1_only}");
         assert!(a_low > b.half_n, "{a_low} vs n/2 = {}", b.half_n);
         // and it is still a lower bound of λ̂₁ on the box.
