@@ -250,3 +250,39 @@ fn symmetric_formations_reduced_at_the_root_are_never_beaten_anywhere_in_the_cub
         assert_sampling_stays_above(&obj, &s.headings, &c, &mut rng, &f.name);
     }
 }
+
+/// The free polyhex `index` (from 1, as in sweep's names polyhex-N-IIII) of n modules.
+fn polyhex(n: usize, index: usize) -> Formation {
+    use omniform::sweep::enumerate::{centers, free_shapes, Lattice};
+    let cells = &free_shapes(Lattice::Triangular, n)[index - 1];
+    let name = format!("polyhex-{n}-{index:04}");
+    Formation::from_centers(&name, &centers(Lattice::Triangular, cells, 0.1)).unwrap()
+}
+
+#[test]
+fn shapes_that_were_open_at_the_sweep_limit_are_now_proven_and_never_beaten() {
+    use omniform::optimize::certify::SWEEP_NODE_LIMIT;
+    // Every polyhex of 3 and 4 modules (polyhex-4-0005 stayed open at 20,000 boxes with the
+    // centre-eigenvector densities; the separating phase proves it in under 1,000), and
+    // polyhex-6-0001 (open at 20,000 before, about 8,600 boxes now).
+    let mut shapes: Vec<Formation> = (1..=3).map(|k| polyhex(3, k)).collect();
+    shapes.extend((1..=7).map(|k| polyhex(4, k)));
+    shapes.push(polyhex(6, 1));
+    let mut rng = StdRng::seed_from_u64(25);
+    for f in &shapes {
+        let obj = objective_of(f);
+        let mut s = optimize(&obj, &OptimizeSettings::default());
+        let before = (s.headings.clone(), s.objective);
+        certify_solution(&obj, &mut s, &settings(SWEEP_NODE_LIMIT));
+        let c = s.certificate.clone().unwrap();
+        assert_eq!(c.status, CertificateStatus::Proven, "{}: {c:?}", f.name);
+        assert!(
+            c.nodes < SWEEP_NODE_LIMIT && c.gap <= 1e-9 * s.objective,
+            "{}: {c:?}",
+            f.name
+        );
+        // The optimizer's result is untouched (the certificate found nothing better).
+        assert_eq!((s.headings.clone(), s.objective), before, "{}", f.name);
+        assert_sampling_stays_above(&obj, &s.headings, &c, &mut rng, &f.name);
+    }
+}

@@ -25,8 +25,13 @@
 //!    h(A, B) ≥ h₀ + h_a(A − a₀) + h_b(B − b₀) − ½κ·max(A − a₀)². Hence
 //!    f ≥ const + ⟨(h_a + c)ρ + h_b ρ_B, Ĝ(θ)⟩, a separable sum again, minimized module by module.
 //!    At an optimum on a kink (λ̂₁ = λ̂₂) the right ρ mixes the top two eigenvectors; the box
-//!    bound maximizes over those mixtures (a 2-parameter compass search: any choice is valid,
-//!    the search only tightens it). The linearization point (a₀, b₀) is the box centre's.
+//!    bound maximizes over those mixtures (a 2-parameter compass search from the stationary
+//!    density, the separating phase below and the parent box's best density: any choice is
+//!    valid, the search only tightens it). The linearization point (a₀, b₀) is the box centre's.
+//!    The separating phase φ maximizes the box's lower bound of ⟨ρ, Ĝ⟩ for the pure density
+//!    r = 1 (a scan and a golden-section search); near a kink, where the top pair's
+//!    off-diagonal part turns across the box, it is far from the centre's φ = 0 and lifts the
+//!    simple bound's λ̂₁ ≥ max(n/2, A_L) by c·|z| (`node.rs`).
 //! 3. The box bound is the largest of LB, the simple and the joint bound, and of the parent box's
 //!    bound (a bound on a box holds on every sub-box). The level test (`level.rs`) runs only on
 //!    boxes within 1e-8 of the target, and the density search stops once the box closes.
