@@ -13,7 +13,7 @@
 //! node limit (default: the library's 200,000 boxes per formation).
 
 use std::hint::black_box;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use criterion::{Criterion, SamplingMode};
 use omniform::optimize::certify::{
@@ -132,7 +132,9 @@ fn certify_benches(c: &mut Criterion) {
             b.iter(|| certify(black_box(&obj), value, &settings))
         });
     }
-    // One family sample: every 4th free polyhex of 5 modules (6 of 22), certified in order.
+    // One family sample: every 4th free polyhex of 5 modules (6 of 22), certified in order
+    // (about 1.5 s per iteration: a longer measurement time than criterion's 5 s).
+    group.measurement_time(Duration::from_secs(20));
     let sample: Vec<(Objective, f64)> = free_shapes(Lattice::Triangular, 5)
         .iter()
         .step_by(4)
