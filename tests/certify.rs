@@ -264,7 +264,7 @@ fn shapes_that_were_open_at_the_sweep_limit_are_now_proven_and_never_beaten() {
     use omniform::optimize::certify::SWEEP_NODE_LIMIT;
     // Every polyhex of 3 and 4 modules (polyhex-4-0005 stayed open at 20,000 boxes with the
     // centre-eigenvector densities; the separating phase proves it in under 1,000), and
-    // polyhex-6-0001 (open at 20,000 before, about 8,600 boxes now).
+    // polyhex-6-0001 (open at 20,000 before, under 10,000 boxes now).
     let mut shapes: Vec<Formation> = (1..=3).map(|k| polyhex(3, k)).collect();
     shapes.extend((1..=7).map(|k| polyhex(4, k)));
     shapes.push(polyhex(6, 1));

@@ -375,8 +375,9 @@ impl Bounder {
     }
 }
 
-/// Coordinates narrower than the widest by more than this factor are not split first.
-const BALANCE: f64 = 8.0;
+/// Coordinates narrower than the widest by more than this factor are not split first (4 proves
+/// 76 of the 117 lattice shapes of 6 modules at the sweep's limit, 8 proved 53).
+const BALANCE: f64 = 4.0;
 
 /// The widest coordinate of a box (the first among equals).
 fn widest(lo: &[f64], hi: &[f64]) -> usize {
