@@ -25,8 +25,13 @@
 //!    h(A, B) ≥ h₀ + h_a(A − a₀) + h_b(B − b₀) − ½κ·max(A − a₀)². Hence
 //!    f ≥ const + ⟨(h_a + c)ρ + h_b ρ_B, Ĝ(θ)⟩, a separable sum again, minimized module by module.
 //!    At an optimum on a kink (λ̂₁ = λ̂₂) the right ρ mixes the top two eigenvectors; the box
-//!    bound maximizes over those mixtures (a 2-parameter compass search: any choice is valid,
-//!    the search only tightens it). The linearization point (a₀, b₀) is the box centre's.
+//!    bound maximizes over those mixtures (a 2-parameter compass search from the stationary
+//!    density, the separating phase below and the parent box's best density: any choice is
+//!    valid, the search only tightens it). The linearization point (a₀, b₀) is the box centre's.
+//!    The separating phase φ maximizes the box's lower bound of ⟨ρ, Ĝ⟩ for the pure density
+//!    r = 1 (a scan and a golden-section search); near a kink, where the top pair's
+//!    off-diagonal part turns across the box, it is far from the centre's φ = 0 and lifts the
+//!    simple bound's λ̂₁ ≥ max(n/2, A_L) by c·|z| (`node.rs`).
 //! 3. The box bound is the largest of LB, the simple and the joint bound, and of the parent box's
 //!    bound (a bound on a box holds on every sub-box). The level test (`level.rs`) runs only on
 //!    boxes within 1e-8 of the target, and the density search stops once the box closes.
@@ -158,6 +163,7 @@ struct OpenBox {
     lo: Vec<f64>,
     hi: Vec<f64>,
     split: usize,
+    hint: node::Hint,
 }
 
 impl PartialEq for OpenBox {
@@ -201,14 +207,21 @@ impl Search<'_> {
     }
 
     /// Bounds the box (at least `parent`), tries its centre, and returns it if still open.
-    fn visit(&mut self, lo: Vec<f64>, hi: Vec<f64>, parent: f64, target: f64) -> Option<OpenBox> {
+    fn visit(
+        &mut self,
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+        parent: f64,
+        target: f64,
+        hint: Option<node::Hint>,
+    ) -> Option<OpenBox> {
         let centre: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
         let value = self.objective.value(&centre);
         if value < self.incumbent && self.best.as_ref().is_none_or(|b| value < b.1) {
             self.best = Some((centre.clone(), value));
         }
         let gram = self.objective.scaled_gram(&centre);
-        let r = self.bounder.bound(&lo, &hi, &centre, gram, target);
+        let r = self.bounder.bound(&lo, &hi, &centre, gram, target, hint);
         let bound = r.bound.max(parent);
         self.seq += 1;
         if bound >= target {
@@ -221,6 +234,7 @@ impl Search<'_> {
             lo,
             hi,
             split: r.split,
+            hint: r.hint,
         })
     }
 }
@@ -262,7 +276,7 @@ pub fn certify(
         left_hi[k] = mid;
         right_lo[k] = mid;
         for (lo, hi) in [(b.lo, left_hi), (right_lo, b.hi)] {
-            if let Some(child) = s.visit(lo, hi, b.bound, t) {
+            if let Some(child) = s.visit(lo, hi, b.bound, t, Some(b.hint)) {
                 heap.push(child);
             }
         }
@@ -293,6 +307,7 @@ fn seed(s: &mut Search, heap: &mut BinaryHeap<OpenBox>, tol: f64) -> Option<f64>
         vec![PI; n],
         f64::NEG_INFINITY,
         s.target(tol, 0.0),
+        None,
     )?;
     let budget = s.incumbent - s.bounder.c * s.bounder.half_n;
     let reduced = (n <= MAX_SYMMETRY_MODULES)
@@ -307,7 +322,7 @@ fn seed(s: &mut Search, heap: &mut BinaryHeap<OpenBox>, tol: f64) -> Option<f64>
     lo[r.module] = r.lo;
     hi[r.module] = r.hi;
     let t = s.target(tol, a + 8.0 * f64::EPSILON * s.incumbent.abs());
-    if let Some(root) = s.visit(lo, hi, full.bound, t) {
+    if let Some(root) = s.visit(lo, hi, full.bound, t, Some(full.hint)) {
         heap.push(root);
     }
     Some(a)
