@@ -285,17 +285,41 @@ impl Objective {
 /// Angles per block of [`sin_cos_block`].
 const BLOCK: usize = 16;
 
+/// The polynomial [`sin_cos`] holds (a few ulp) for |x| below this, rad; larger angles take a
+/// library function.
+pub(crate) const SIN_COS_RANGE: f64 = 1e5;
+
 /// sin and cos of each angle in `theta` into `s` and `c`: the polynomial [`sin_cos`] where every
-/// |θ| < 1e5 (with AVX2 when the CPU has it; the operations and so the results are the same),
-/// the standard library otherwise.
+/// |θ| < [`SIN_COS_RANGE`], the standard library otherwise.
 #[inline]
 fn sin_cos_block(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
-    if !theta.iter().all(|t| t.abs() < 1e5) {
+    if theta.iter().all(|t| t.abs() < SIN_COS_RANGE) {
+        sin_cos_polynomial(theta, s, c);
+    } else {
         for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
             (*s, *c) = t.sin_cos();
         }
-        return;
     }
+}
+
+/// (sin x, cos x) of each `theta` into `s` and `c`, each exactly as [`crate::optimize`]'s scalar
+/// rule gives it: the polynomial [`sin_cos`] where |x| < [`SIN_COS_RANGE`], [`crate::math`]'s
+/// otherwise (a block of small angles takes the vectorized path, with the same bits).
+#[inline]
+pub(crate) fn sin_cos_many(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
+    if theta.iter().all(|t| t.abs() < SIN_COS_RANGE) {
+        sin_cos_polynomial(theta, s, c);
+    } else {
+        for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
+            (*s, *c) = crate::optimize::sin_cos(*t);
+        }
+    }
+}
+
+/// The polynomial [`sin_cos`] of every angle (each |θ| < [`SIN_COS_RANGE`]), with AVX2 when the
+/// CPU has it (the operations and so the results are the same).
+#[inline]
+fn sin_cos_polynomial(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -305,20 +329,6 @@ fn sin_cos_block(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
         }
     }
     sin_cos_block_portable(theta, s, c);
-}
-
-/// (sin x, cos x) of each `theta` into `s` and `c`, each exactly as [`crate::optimize`]'s scalar
-/// rule gives it: the polynomial [`sin_cos`] where |x| < 1e5, the standard library otherwise (a
-/// block of small angles takes the vectorized path, with the same bits).
-#[inline]
-pub(crate) fn sin_cos_many(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
-    if theta.iter().all(|t| t.abs() < 1e5) {
-        sin_cos_block(theta, s, c);
-    } else {
-        for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-            (*s, *c) = crate::optimize::sin_cos(*t);
-        }
-    }
 }
 
 #[inline(always)]

@@ -155,8 +155,8 @@ impl FloorProblem {
         for (b, block) in u.chunks(SIN_COS_BLOCK).enumerate() {
             let (sb, cb) = (&mut sb[..block.len()], &mut cb[..block.len()]);
             crate::objective::sin_cos_many(block, sb, cb);
-            for (k, ((&ui, &s), &co)) in block.iter().zip(sb.iter()).zip(cb.iter()).enumerate() {
-                let i = b * SIN_COS_BLOCK + k;
+            for (j, ((&ui, &s), &co)) in block.iter().zip(sb.iter()).zip(cb.iter()).enumerate() {
+                let i = b * SIN_COS_BLOCK + j;
                 let t = self.term(i, ui, s, co);
                 phi += t.phi;
                 for k in 0..MAX_CONSTRAINTS {

@@ -398,10 +398,10 @@ fn par_map<T: Sync, R: Send>(
 }
 
 /// (sin x, cos x): the branch-free polynomial of [`crate::objective::sin_cos`] (a few ulp) where
-/// |x| < 1e5, the standard library otherwise.
+/// |x| < [`crate::objective::SIN_COS_RANGE`], [`crate::math`]'s otherwise.
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() < 1e5 {
+    if x.abs() < crate::objective::SIN_COS_RANGE {
         crate::objective::sin_cos(x)
     } else {
         math::sin_cos(x)
