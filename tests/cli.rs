@@ -472,7 +472,7 @@ fn optimize_every_shipped_formation() {
         ] {
             assert!(opt[key].is_number(), "{name}: optimization.{key} missing");
         }
-        assert_eq!(opt["solver"].as_str(), Some("both"), "{name}: solver");
+        assert_eq!(opt["solver"].as_str(), Some("polish"), "{name}: solver");
         // Independent recomputation from the result's own modules.
         let r = num(&v, "wheel_radius");
         assert_eq!(r, R, "{name}: wheel_radius");
@@ -523,7 +523,7 @@ fn optimize_every_shipped_formation() {
 fn each_solver_reaches_the_closed_form_optimum() {
     let dir = Scratch::new("solvers");
     let path = formation("hexagon-cage.json").display().to_string();
-    for solver in ["nelder-mead", "pso", "both"] {
+    for solver in ["polish", "nelder-mead", "pso", "both"] {
         let run = dir.run(&["optimize", &path, "--solver", solver, "--starts", "3"]);
         run.expect_code(0, solver);
         let opt = run.json(solver)["optimization"].clone();

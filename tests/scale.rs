@@ -42,16 +42,24 @@ fn figures(r: &Value) -> (f64, f64, f64) {
     (get("objective"), get("lower_bound"), get("gap"))
 }
 
-/// Checks that a large result with 8 starts reached the bound and reports its searches.
+/// Checks that a large result of the default search (8 starts) reached the bound and reports that
+/// no derivative-free search ran.
 fn assert_large_result(r: &Value, n: usize) {
     let (f, lb, gap) = figures(r);
     assert_eq!(r["modules"].as_array().unwrap().len(), n);
     assert!(gap >= 0.0 && gap <= 1e-9 * f, "n = {n}: gap {gap}, f {f}");
     assert!((f - lb - gap).abs() <= 1e-12 * f, "gap is f − LB");
-    assert_search_report(r);
+    let s = &r["optimization"]["search"];
+    assert_eq!(s["budget"], "large-formation");
+    assert_eq!(r["optimization"]["solver"], "polish");
+    for (solver, count) in [("nelder_mead", "starts"), ("particle_swarm", "swarms")] {
+        assert_eq!(s[solver][count], 0, "{s}");
+        assert_eq!(s[solver]["evaluations"], 0, "{s}");
+        assert!(s[solver]["best_raw_objective"].is_null(), "{s}");
+    }
 }
 
-/// Checks the `search` report of a large result with 8 starts.
+/// Checks the `search` report of a large result with `--solver both` and 8 starts.
 fn assert_search_report(r: &Value) {
     let lb = figures(r).1;
     let s = &r["optimization"]["search"];
@@ -103,7 +111,7 @@ fn a_long_line_above_the_full_budget_gets_the_kink_polish_on_its_best_candidate(
     let dir = Scratch::new("scale-line");
     let line = Formation::from_centers("line-300", &centers).unwrap();
     let file = write(&dir, &line);
-    let (r, _) = optimize(&dir, &file, "2", &[]);
+    let (r, _) = optimize(&dir, &file, "2", &["--solver", "both"]);
     assert_search_report(&r);
     let (f, _, gap) = figures(&r);
     let s = &r["optimization"]["search"];

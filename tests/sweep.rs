@@ -300,3 +300,79 @@ fn plot_is_written() {
     assert!(best.contains("polyhex-4-"), "one panel per n");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// (name, objective) of every row of `tests/data/sweep-reference.csv`.
+fn reference_objectives() -> Vec<(String, f64)> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/sweep-reference.csv");
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .filter(|l| !l.starts_with('#') && *l != "name,objective")
+        .map(|l| {
+            let (name, f) = l.split_once(',').unwrap();
+            (name.to_string(), f.parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn the_default_search_is_never_worse_than_the_reference_search_and_threads_agree() {
+    // The reference: each shape's optimum under the search before its plan changed (4 Nelder-Mead
+    // starts, a swarm, 8 floor and 4 kink starts, six kink-polished candidates). The sample:
+    // every polyhex and polyomino of 3–7 modules, every 150th 10-module and every 1,500th
+    // 11-module polyhex.
+    let dir = temp_dir("reference");
+    let runs: [(&str, &[&str]); 3] = [
+        ("small", &["polyhex:n=3..7", "polyomino:n=3..7"]),
+        ("n10", &["polyhex:n=10", "--shard", "1/150"]),
+        ("n11", &["polyhex:n=11", "--shard", "1/1500"]),
+    ];
+    let mut found = std::collections::HashMap::new();
+    for (tag, args) in runs {
+        let mut outputs = Vec::new();
+        // The 10-module run on one thread and on two: the same rows and summary.
+        let threads: &[&str] = if tag == "n10" { &["1", "2"] } else { &["2"] };
+        for t in threads {
+            let out = dir.join(format!("{tag}-{t}.csv"));
+            let summary = dir.join(format!("{tag}-{t}.json"));
+            let o = sweep(
+                &[
+                    args,
+                    &[
+                        "--threads",
+                        t,
+                        "--out",
+                        out.to_str().unwrap(),
+                        "--summary",
+                        summary.to_str().unwrap(),
+                    ],
+                ]
+                .concat(),
+            );
+            assert!(o.status.success(), "{}", stderr(&o));
+            let rows: Vec<String> = rows(&out).iter().map(|r| without_elapsed(r)).collect();
+            outputs.push((rows, std::fs::read_to_string(&summary).unwrap()));
+        }
+        if let [one, two] = &outputs[..] {
+            assert_eq!(one.0, two.0, "{tag}: rows differ between 1 and 2 threads");
+            assert_eq!(
+                one.1, two.1,
+                "{tag}: summaries differ between 1 and 2 threads"
+            );
+        }
+        for row in &outputs[0].0 {
+            let fields: Vec<&str> = row.split(',').collect();
+            found.insert(fields[0].to_string(), fields[2].parse::<f64>().unwrap());
+        }
+    }
+    let reference = reference_objectives();
+    assert_eq!(reference.len(), 909);
+    let mut worse = Vec::new();
+    for (name, want) in &reference {
+        let got = found[name];
+        if got > want * (1.0 + 1e-12) {
+            worse.push(format!("{name}: {got} > {want}"));
+        }
+    }
+    assert!(worse.is_empty(), "worse than the reference: {worse:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -156,14 +156,14 @@ def optimize(
     *,
     seed: int = ...,
     starts: int = 8,
-    solver: str = "both",
+    solver: str = "polish",
     threads: Optional[int] = None,
     energy_check: str = "quick",
     certify: bool = False,
     certify_tol: float = 1e-9,
     certify_limit: Optional[int] = None,
 ) -> Result:
-    """Optimizes the wheel headings (solver: both, nelder-mead or pso; energy_check: none,
+    """Optimizes the wheel headings (solver: polish, both, nelder-mead or pso; energy_check: none,
     quick, full or dynamic); threads None or 0 uses every core, and the result is the same for
     any thread count. certify=True proves global optimality by branch and bound to relative
     tolerance certify_tol (at most certify_limit boxes, default 200,000): Result.certificate.

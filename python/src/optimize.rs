@@ -199,7 +199,7 @@ pub fn certify_arg(
 
 /// Optimizes the wheel headings of `formation` (minimize cond(M) + σ_max(M)²), GIL released.
 #[pyfunction]
-#[pyo3(signature = (formation, *, seed = DEFAULT_SEED, starts = command::DEFAULT_STARTS, solver = "both", threads = None,
+#[pyo3(signature = (formation, *, seed = DEFAULT_SEED, starts = command::DEFAULT_STARTS, solver = "polish", threads = None,
     energy_check = "quick", certify = false, certify_tol = DEFAULT_TOLERANCE, certify_limit = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn optimize(

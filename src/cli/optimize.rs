@@ -20,10 +20,27 @@ enum EnergyCheckMode {
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
-enum Solver {
-    Both,
+pub(super) enum Solver {
+    /// No derivative-free search: the polish's own random floor and kink starts.
+    Polish,
+    /// Also multi-start Nelder-Mead (argmin).
     NelderMead,
+    /// Also a particle swarm (argmin).
     Pso,
+    /// Also Nelder-Mead and particle swarm (the paper's pair).
+    Both,
+}
+
+impl Solver {
+    /// The library's choice.
+    pub(super) fn choice(self) -> SolverChoice {
+        match self {
+            Solver::Polish => SolverChoice::Polish,
+            Solver::NelderMead => SolverChoice::NelderMead,
+            Solver::Pso => SolverChoice::Pso,
+            Solver::Both => SolverChoice::Both,
+        }
+    }
 }
 
 /// The help text after the options: examples, outputs, exit status.
@@ -47,10 +64,11 @@ pub struct Args {
     /// Number of random starts.
     #[arg(long, default_value_t = DEFAULT_STARTS as u64, value_parser = clap::value_parser!(u64).range(1..=MAX_STARTS as u64))]
     starts: u64,
-    /// Global search solver(s) before the polish.
-    #[arg(long, value_enum, default_value_t = Solver::Both)]
+    /// Derivative-free search(es) before the polish (their end points become further starts).
+    #[arg(long, value_enum, default_value_t = Solver::Polish)]
     solver: Solver,
-    /// Worker threads (0, the default: every core; never changes the result).
+    /// Worker threads (0, the default: every core; formations under 64 modules run on one, where a
+    /// pool costs more than it saves; never changes the result).
     #[arg(long, default_value_t = 0, value_parser = super::threads_parser())]
     threads: u64,
     /// Also write the headings as a ROS 2 parameter YAML file.
@@ -74,11 +92,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         formation: args.formation,
         seed: args.seed,
         starts: args.starts as usize,
-        solver: match args.solver {
-            Solver::Both => SolverChoice::Both,
-            Solver::NelderMead => SolverChoice::NelderMead,
-            Solver::Pso => SolverChoice::Pso,
-        },
+        solver: args.solver.choice(),
         threads: args.threads as usize,
         energy_check: match args.energy_check {
             EnergyCheckMode::None => None,

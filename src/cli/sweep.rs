@@ -35,10 +35,13 @@ pub struct Args {
     /// Seed of every random choice (per formation; same seed, same rows).
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
-    /// Random starts per formation (half of `optimize`'s 8: on all 1,895 polyhexes n = 3..8 and
-    /// 763 sampled n = 10 ones, 4 starts found the same optimum as 8, to 1e-6).
+    /// Random starts per formation (as in `optimize`: 2× as many floor-polish starts, as many
+    /// kink-polish starts up to 8 modules, as many Nelder-Mead starts with --solver).
     #[arg(long, default_value_t = DEFAULT_STARTS as u64, value_parser = clap::value_parser!(u64).range(1..=MAX_STARTS as u64))]
     starts: u64,
+    /// Derivative-free search(es) before the polish, as in `optimize`.
+    #[arg(long, value_enum, default_value_t = super::optimize::Solver::Polish)]
+    solver: super::optimize::Solver,
     /// Worker threads (0, the default: every core; never changes the rows).
     #[arg(long, default_value_t = 0, value_parser = super::threads_parser())]
     threads: u64,
@@ -102,6 +105,7 @@ pub(super) fn run(args: Args) -> Result<(), Failure> {
         plot: args.plot,
         seed: args.seed,
         starts: args.starts as usize,
+        solver: args.solver.choice(),
         threads: args.threads as usize,
         resume: args.resume,
         shard: args.shard,

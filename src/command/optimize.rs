@@ -43,7 +43,7 @@ pub struct OptimizeRequest {
     pub seed: u64,
     /// Number of random starts (1..=100,000).
     pub starts: usize,
-    /// Global search solver(s) before the polish.
+    /// Derivative-free search(es) before the polish.
     pub solver: SolverChoice,
     /// Worker threads (0 = every core; never changes the result).
     pub threads: usize,
@@ -69,7 +69,7 @@ impl Default for OptimizeRequest {
             formation: PathBuf::from("-"),
             seed: DEFAULT_SEED,
             starts: DEFAULT_STARTS,
-            solver: SolverChoice::Both,
+            solver: SolverChoice::Polish,
             threads: 0,
             energy_check: Some(EnergyCheckLevel::Quick),
             out: None,
@@ -129,14 +129,15 @@ pub fn energy_check_level(name: &str) -> Result<Option<EnergyCheckLevel>, Comman
     }))
 }
 
-/// The solver named `both`, `nelder-mead` or `pso`.
+/// The solver named `polish`, `both`, `nelder-mead` or `pso`.
 pub fn solver_choice(name: &str) -> Result<SolverChoice, CommandError> {
     match name {
+        "polish" => Ok(SolverChoice::Polish),
         "both" => Ok(SolverChoice::Both),
         "nelder-mead" => Ok(SolverChoice::NelderMead),
         "pso" => Ok(SolverChoice::Pso),
         other => Err(bad(format!(
-            "--solver: unknown solver \"{other}\" (expected both, nelder-mead or pso)"
+            "--solver: unknown solver \"{other}\" (expected polish, both, nelder-mead or pso)"
         ))),
     }
 }

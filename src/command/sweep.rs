@@ -15,13 +15,13 @@ use super::{bad, worker_threads, CommandError, Context, Verdict};
 use crate::formation::{Formation, DEFAULT_WHEEL_RADIUS};
 use crate::io::{FigureName, OutputSet};
 use crate::objective::energy_floor;
-use crate::optimize::{OptimizeSettings, DEFAULT_SEED};
+use crate::optimize::{OptimizeSettings, SolverChoice, DEFAULT_SEED};
 use crate::sweep::row::{self, Format, Summary, SweepRow};
 use crate::sweep::{plot, run as sweep_run};
 
-/// Default random starts per formation (half of `optimize`'s 8: on all 1,895 polyhexes
-/// n = 3..8 and 763 sampled n = 10 ones, 4 starts found the same optimum as 8, to 1e-6).
-pub const DEFAULT_STARTS: usize = 4;
+/// Default random starts per formation: `optimize`'s 8 (16 floor-polish starts, 8 kink-polish
+/// starts up to 8 modules), the same search as a single `optimize`.
+pub const DEFAULT_STARTS: usize = crate::command::optimize::DEFAULT_STARTS;
 
 /// The inputs and settings of one `sweep` run.
 #[derive(Debug, Clone)]
@@ -40,6 +40,8 @@ pub struct SweepRequest {
     pub seed: u64,
     /// Random starts per formation.
     pub starts: usize,
+    /// Derivative-free search(es) before the polish, per formation.
+    pub solver: SolverChoice,
     /// Worker threads (0 = every core; never changes the rows).
     pub threads: usize,
     /// Continue an interrupted run: keep the rows already in `out`, append the missing ones.
@@ -63,6 +65,7 @@ impl Default for SweepRequest {
             plot: None,
             seed: DEFAULT_SEED,
             starts: DEFAULT_STARTS,
+            solver: SolverChoice::Polish,
             threads: 0,
             resume: false,
             shard: None,
@@ -180,6 +183,7 @@ impl SweepRequest {
     pub fn optimize_settings(&self) -> OptimizeSettings {
         OptimizeSettings {
             starts: self.starts,
+            solver: self.solver,
             seed: self.seed,
             threads: 1,
             ..OptimizeSettings::default()

@@ -3,27 +3,36 @@
 //!
 //! Cells are squares of side d·(1 + DOCK_TOLERANCE), the largest center distance either query
 //! looks for, so every pair they can report lies in the same or an adjacent cell. The answers are
-//! exactly those of the all-pairs loops they replace: the same pairs, in the same order.
+//! exactly those of the all-pairs loops they replace: the same pairs, in the same order. Up to
+//! [`ALL_PAIRS_MAX`] modules the grid is not built and every later module is a candidate (the
+//! hash lookups cost more than the few pairs).
 
 use std::collections::HashMap;
 
 use super::{Module, DOCK_TOLERANCE};
 
+/// Formations of at most this many modules test all pairs instead of building the grid.
+const ALL_PAIRS_MAX: usize = 32;
+
 /// Module indices by grid cell.
 pub(super) struct Grid<'a> {
     modules: &'a [Module],
     cell: f64,
-    cells: HashMap<(i64, i64), Vec<usize>>,
+    /// The cells; None for at most [`ALL_PAIRS_MAX`] modules (every pair is a candidate).
+    cells: Option<HashMap<(i64, i64), Vec<usize>>>,
 }
 
 impl<'a> Grid<'a> {
     /// The grid of `modules` for docked center distance `diameter` (metres).
     pub(super) fn new(modules: &'a [Module], diameter: f64) -> Grid<'a> {
         let cell = diameter * (1.0 + DOCK_TOLERANCE);
-        let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-        for (i, m) in modules.iter().enumerate() {
-            cells.entry(key(m, cell)).or_default().push(i);
-        }
+        let cells = (modules.len() > ALL_PAIRS_MAX).then(|| {
+            let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+            for (i, m) in modules.iter().enumerate() {
+                cells.entry(key(m, cell)).or_default().push(i);
+            }
+            cells
+        });
         Grid {
             modules,
             cell,
@@ -32,11 +41,15 @@ impl<'a> Grid<'a> {
     }
 
     /// Indices j > i whose centers are within the cell size of module i (unordered candidates).
-    fn candidates(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
+    fn candidates<'g>(
+        &'g self,
+        cells: &'g HashMap<(i64, i64), Vec<usize>>,
+        i: usize,
+    ) -> impl Iterator<Item = usize> + 'g {
         let (cx, cy) = key(&self.modules[i], self.cell);
         (-1..=1).flat_map(move |dx| {
             (-1..=1).flat_map(move |dy| {
-                self.cells
+                cells
                     .get(&(cx + dx, cy + dy))
                     .into_iter()
                     .flatten()
@@ -48,7 +61,12 @@ impl<'a> Grid<'a> {
 
     /// The j > i, ascending, for which `close(i, j)` holds.
     pub(super) fn partners(&self, i: usize, close: impl Fn(usize, usize) -> bool) -> Vec<usize> {
-        let mut js: Vec<usize> = self.candidates(i).filter(|&j| close(i, j)).collect();
+        let Some(cells) = &self.cells else {
+            return (i + 1..self.modules.len())
+                .filter(|&j| close(i, j))
+                .collect();
+        };
+        let mut js: Vec<usize> = self.candidates(cells, i).filter(|&j| close(i, j)).collect();
         js.sort_unstable();
         js
     }

@@ -53,6 +53,7 @@ pub enum Pivot {
 /// Column by column: d_j = a_jj + shift − Σ_{k<j} l_jk², l_jj = √d_j, and
 /// l_ij = (a_ij − Σ_{k<j} l_ik l_jk) / l_jj below the diagonal, each sum subtracted term by term.
 /// Entries of `l` above the diagonal are not written.
+#[inline]
 pub fn cholesky(a: &[f64], n: usize, shift: f64, pivot: Pivot, l: &mut [f64]) -> bool {
     for j in 0..n {
         let mut dj = a[j * n + j] + shift;
@@ -95,6 +96,7 @@ pub fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
 ///
 /// The substitutions subtract term by term in place (unlike [`cholesky_solve`]); both orders are
 /// kept as they are because the optimizer's results depend on them bit for bit.
+#[inline]
 pub fn spd_solve_ridged<const N: usize>(s: &[[f64; N]; N], mut b: [f64; N], m: usize) -> [f64; N] {
     let trace: f64 = (0..m).map(|k| s[k][k]).sum();
     let ridge = 1e-14 * trace.max(1e-300);

@@ -55,48 +55,77 @@ const FLOOR_STARTS_PER_START: u64 = 2;
 /// 1–2 above theirs.
 const KINK_MARGIN: f64 = 2.0;
 
-/// At most this many distinct candidates get the kink polish.
-const KINK_MAX_CANDIDATES: usize = 6;
+/// At most this many distinct polished candidates (floor points) get the kink polish, best first.
+/// Two suffice: on 3,557 polyhexes, polyominoes and shipped formations (n = 3..11) the optimum
+/// found was never worse than with six; kink-start results count neither way, they are kink-polish
+/// results already.
+const KINK_MAX_CANDIDATES: usize = 2;
 
-/// Random kink-polish starts per requested start (small formations have optima only on kinks).
+/// Random kink-polish starts per requested start, for formations of at most
+/// [`budget::KINK_START_MAX_MODULES`] modules (small formations have optima only on kinks).
 const KINK_STARTS_PER_START: u64 = 1;
+
+/// Smallest formation whose search runs on a thread pool when more than one thread is asked for:
+/// below it the tasks take tens of microseconds each, less than starting the pool's threads
+/// (the result is the same either way).
+pub const POOL_MIN_MODULES: usize = 64;
 
 /// Default seed (the paper's arXiv number).
 pub const DEFAULT_SEED: u64 = 2308_03328;
 
-/// Which derivative-free global search runs before the polish.
+/// Which derivative-free global search (argmin's) runs before the polish, if any.
+///
+/// The polish's own random starts (floor and kink) run with every choice; the derivative-free
+/// searches add their end points as further starts. On 3,557 polyhexes, polyominoes and shipped
+/// formations (n = 3..11) they never improved the optimum the polish's starts found, at 4–5× the
+/// cost, so the default runs none.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SolverChoice {
-    /// Multi-start Nelder-Mead only.
+    /// No derivative-free search: the polish's random starts only (default).
+    Polish,
+    /// Multi-start Nelder-Mead.
     NelderMead,
-    /// Particle swarm only.
+    /// Particle swarm.
     Pso,
-    /// Both (default).
+    /// Nelder-Mead and particle swarm (the paper's pair).
     Both,
 }
 
 impl SolverChoice {
-    /// Name used in reports: "nelder-mead", "pso" or "both".
+    /// Name used in reports and on the command line: "polish", "nelder-mead", "pso" or "both".
     pub fn name(self) -> &'static str {
         match self {
+            SolverChoice::Polish => "polish",
             SolverChoice::NelderMead => "nelder-mead",
             SolverChoice::Pso => "pso",
             SolverChoice::Both => "both",
         }
+    }
+
+    /// Whether Nelder-Mead starts run.
+    fn nelder_mead(self) -> bool {
+        matches!(self, SolverChoice::NelderMead | SolverChoice::Both)
+    }
+
+    /// Whether particle swarms run.
+    fn swarm(self) -> bool {
+        matches!(self, SolverChoice::Pso | SolverChoice::Both)
     }
 }
 
 /// Settings of [`optimize`].
 #[derive(Debug, Clone)]
 pub struct OptimizeSettings {
-    /// Global search solver(s).
+    /// Derivative-free search(es) before the polish.
     pub solver: SolverChoice,
-    /// Number of random starts: Nelder-Mead starts; 2× as many floor-polish starts; as many kink-polish
-    /// starts; ⌈starts/8⌉ swarms.
+    /// Number of random starts: 2× as many floor-polish starts; as many kink-polish starts (up to
+    /// [`budget::KINK_START_MAX_MODULES`] modules); as many Nelder-Mead starts and ⌈starts/8⌉ swarms
+    /// when `solver` runs them.
     pub starts: usize,
     /// Seed of every random choice.
     pub seed: u64,
-    /// Worker threads (1 = run on the caller's thread; the result never depends on it).
+    /// Worker threads (1 = run on the caller's thread; formations under [`POOL_MIN_MODULES`]
+    /// modules always do; the result never depends on it).
     pub threads: usize,
     /// Polish on the floor and refine (off gives the raw argmin result).
     pub polish: bool,
@@ -105,7 +134,7 @@ pub struct OptimizeSettings {
 impl Default for OptimizeSettings {
     fn default() -> Self {
         OptimizeSettings {
-            solver: SolverChoice::Both,
+            solver: SolverChoice::Polish,
             starts: 8,
             seed: DEFAULT_SEED,
             threads: 1,
@@ -211,7 +240,7 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     let floor = FloorProblem::new(&objective.positions());
     let budget = Budget::for_modules(objective.len());
     let tasks = plan_tasks(options, &budget);
-    let pool = if options.threads > 1 {
+    let pool = if options.threads > 1 && objective.len() >= POOL_MIN_MODULES {
         rayon::ThreadPoolBuilder::new()
             .num_threads(options.threads)
             .build()
@@ -290,20 +319,20 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
 /// The search's tasks in their fixed order (the reduction order of the results).
 fn plan_tasks(options: &OptimizeSettings, budget: &Budget) -> Vec<Task> {
     let mut tasks = Vec::new();
-    if options.polish {
+    if options.polish || options.solver == SolverChoice::Polish {
         tasks.push(Task::Dual);
         tasks.push(Task::Tangential);
     }
     let starts = options.starts.max(1) as u64;
-    if options.solver != SolverChoice::Pso {
+    if options.solver.nelder_mead() {
         tasks.extend((0..starts).map(Task::NelderMead));
     }
-    if options.solver != SolverChoice::NelderMead {
+    if options.solver.swarm() {
         tasks.extend((0..starts.div_ceil(8)).map(Task::Pso));
     }
     if options.polish {
         tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
-        if !budget.large {
+        if budget.kink_starts {
             tasks.extend((0..KINK_STARTS_PER_START * starts).map(Task::KinkStart));
         }
     }
@@ -311,7 +340,8 @@ fn plan_tasks(options: &OptimizeSettings, budget: &Budget) -> Vec<Task> {
 }
 
 /// The candidates the kink polish gets: an optimum can sit on a kink just above the floor, so in
-/// full the distinct candidates near the best and every raw Nelder-Mead/PSO end point (each stands
+/// full the best distinct polished candidates near the best value (kink-start results are passed
+/// through, they are kink-polished already) and every raw Nelder-Mead/PSO end point (each stands
 /// for its own basin); in a large formation only the best, when its gap is open ([`Budget`]).
 fn kink_candidates<'a>(
     objective: &Objective,
@@ -330,11 +360,13 @@ fn kink_candidates<'a>(
         };
     }
     let mut picked: Vec<(&[f64], f64, Origin)> = Vec::new();
+    let mut to_polish = 0;
     for &p in points {
-        if picked.len() >= KINK_MAX_CANDIDATES || p.1 > best_value + KINK_MARGIN {
+        if to_polish >= KINK_MAX_CANDIDATES || p.1 > best_value + KINK_MARGIN {
             break;
         }
         if !picked.iter().any(|q| (q.1 - p.1).abs() <= 1e-9 * p.1.abs()) {
+            to_polish += usize::from(p.2 != Origin::KinkStart);
             picked.push(p);
         }
     }
@@ -734,6 +766,98 @@ mod tests {
         )
     }
 
+    /// (Nelder-Mead, swarm, floor-start, kink-start) task counts of a plan.
+    fn task_counts(tasks: &[Task]) -> [usize; 4] {
+        let mut k = [0; 4];
+        for t in tasks {
+            match t {
+                Task::NelderMead(_) => k[0] += 1,
+                Task::Pso(_) => k[1] += 1,
+                Task::FloorStart(_) => k[2] += 1,
+                Task::KinkStart(_) => k[3] += 1,
+                Task::Dual | Task::Tangential => {}
+            }
+        }
+        k
+    }
+
+    #[test]
+    fn the_default_plan_runs_the_polish_starts_and_kink_starts_only_for_small_formations() {
+        let options = OptimizeSettings::default();
+        assert_eq!(options.solver, SolverChoice::Polish);
+        let small = plan_tasks(
+            &options,
+            &Budget::for_modules(budget::KINK_START_MAX_MODULES),
+        );
+        assert!(matches!(small[..2], [Task::Dual, Task::Tangential]));
+        assert_eq!(task_counts(&small), [0, 0, 16, 8]);
+        let larger = plan_tasks(&options, &Budget::for_modules(9));
+        assert_eq!(task_counts(&larger), [0, 0, 16, 0]);
+        let both = OptimizeSettings {
+            solver: SolverChoice::Both,
+            starts: 9,
+            ..OptimizeSettings::default()
+        };
+        assert_eq!(
+            task_counts(&plan_tasks(&both, &Budget::for_modules(5))),
+            [9, 2, 18, 9]
+        );
+        let pso = OptimizeSettings {
+            solver: SolverChoice::Pso,
+            ..both.clone()
+        };
+        assert_eq!(
+            task_counts(&plan_tasks(&pso, &Budget::for_modules(12))),
+            [0, 2, 18, 0]
+        );
+        // Without the polish only the derivative-free searches run (the dual's and the
+        // tangential headings, unpolished, when there are none).
+        let raw = OptimizeSettings {
+            polish: false,
+            ..OptimizeSettings::default()
+        };
+        let tasks = plan_tasks(&raw, &Budget::for_modules(6));
+        assert_eq!(task_counts(&tasks), [0, 0, 0, 0]);
+        assert!(!tasks.is_empty());
+        for name in ["polish", "nelder-mead", "pso", "both"] {
+            let choice = [
+                SolverChoice::Polish,
+                SolverChoice::NelderMead,
+                SolverChoice::Pso,
+                SolverChoice::Both,
+            ]
+            .into_iter()
+            .find(|c| c.name() == name);
+            assert!(choice.is_some(), "{name}");
+        }
+    }
+
+    #[test]
+    fn the_kink_polish_gets_the_two_best_distinct_floor_candidates_and_passes_kink_starts() {
+        let f = families::grid(2, 3).unwrap();
+        let obj = Objective::new(&f.positions(), f.wheel_radius);
+        let t = [0.0; 6];
+        let p = |v: f64, o: Origin| (&t[..], v, o);
+        let points = [
+            p(10.0, Origin::KinkStart),
+            p(10.0 + 1e-12, Origin::FloorStart), // the same value: not distinct
+            p(10.5, Origin::KinkStart),
+            p(10.6, Origin::FloorStart),
+            p(10.7, Origin::Dual),
+            p(10.8, Origin::FloorStart), // a third floor candidate: over the limit
+        ];
+        let picked = kink_candidates(&obj, &[], &points, &Budget::for_modules(6));
+        let values: Vec<f64> = picked.iter().map(|q| q.1).collect();
+        assert_eq!(values, [10.0, 10.5, 10.6, 10.7]);
+        // Candidates beyond the margin are never picked.
+        let far = [
+            p(10.0, Origin::FloorStart),
+            p(10.0 + 2.5, Origin::FloorStart),
+        ];
+        let picked = kink_candidates(&obj, &[], &far, &Budget::for_modules(6));
+        assert_eq!(picked.len(), 1);
+    }
+
     #[test]
     fn rings_reach_the_lower_bound() {
         for n in [3, 6, 12] {
@@ -797,7 +921,8 @@ mod tests {
 
     #[test]
     fn same_seed_same_result_any_thread_count() {
-        let f = families::hexdisc(1).unwrap();
+        // Large enough for the search to run on a pool when two threads are asked for.
+        let f = families::compact_disc(POOL_MIN_MODULES).unwrap();
         let obj = Objective::new(&f.positions(), f.wheel_radius);
         let a = optimize(
             &obj,

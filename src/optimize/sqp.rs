@@ -99,9 +99,28 @@ pub struct SqpResult {
 impl Sqp {
     /// Minimizes `problem` from `u0`.
     pub fn minimize<P: SeparableProblem>(&self, problem: &P, u0: &[f64]) -> SqpResult {
-        let n = problem.dim();
         let m = problem.num_constraints();
-        assert!(m <= MAX_CONSTRAINTS && u0.len() == n);
+        assert!(m <= MAX_CONSTRAINTS && u0.len() == problem.dim());
+        // One copy of the iteration per constraint count: the loops over constraints then have
+        // fixed bounds (the same operations in the same order as a loop to m).
+        match m {
+            0 => self.minimize_with::<P, 0>(problem, u0),
+            1 => self.minimize_with::<P, 1>(problem, u0),
+            2 => self.minimize_with::<P, 2>(problem, u0),
+            3 => self.minimize_with::<P, 3>(problem, u0),
+            4 => self.minimize_with::<P, 4>(problem, u0),
+            _ => self.minimize_with::<P, 5>(problem, u0),
+        }
+    }
+
+    /// [`Sqp::minimize`] for a problem of `M` constraints.
+    fn minimize_with<P: SeparableProblem, const M: usize>(
+        &self,
+        problem: &P,
+        u0: &[f64],
+    ) -> SqpResult {
+        let n = problem.dim();
+        let m = M;
         let mut u = u0.to_vec();
         let mut trial = vec![0.0; n];
         let mut d = vec![0.0; n];
@@ -148,7 +167,7 @@ impl Sqp {
                     s[l][k] = s[k][l];
                 }
             }
-            let mut new_lam = spd_solve_ridged(&s, rhs, m);
+            let mut new_lam = spd_solve_ridged(&s, rhs, M);
             for i in 0..n {
                 let mut r = ev.grad[i];
                 for k in 0..m {
@@ -159,7 +178,7 @@ impl Sqp {
             if close {
                 // Near a solution: the exact Newton step on the KKT system (quadratic convergence
                 // even where the Lagrangian's diagonal is not positive).
-                if let Some(l) = exact_kkt_step(&ev, &lam, n, m, &mut d) {
+                if let Some(l) = exact_kkt_step::<M>(&ev, &lam, n, &mut d) {
                     new_lam = l;
                 }
             }
@@ -297,13 +316,13 @@ pub fn feasible_point<P: SeparableProblem>(
 /// Solves the (n + m) KKT system [[H, Aᵀ], [A, 0]] [d; λ] = −[g; c] with the exact diagonal
 /// Lagrangian Hessian H at multipliers `lam`, through the m × m Schur complement A H⁻¹ Aᵀ
 /// (H may be indefinite); writes d and returns the new λ (None if H or the complement is singular).
-fn exact_kkt_step(
+fn exact_kkt_step<const M: usize>(
     ev: &SeparableEval,
     lam: &[f64; MAX_CONSTRAINTS],
     n: usize,
-    m: usize,
     d: &mut [f64],
 ) -> Option<[f64; MAX_CONSTRAINTS]> {
+    let m = M;
     let mut hinv = [0.0; 64];
     if n > hinv.len() {
         return None;

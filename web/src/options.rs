@@ -35,7 +35,7 @@ pub struct OptimizeOptions {
     pub seed: u64,
     /// Number of random starts.
     pub starts: usize,
-    /// `both`, `nelder-mead` or `pso`.
+    /// `polish`, `both`, `nelder-mead` or `pso`.
     pub solver: String,
     /// `none`, `quick`, `full` or `dynamic`.
     pub energy_check: String,
@@ -53,7 +53,7 @@ impl Default for OptimizeOptions {
         Self {
             seed: DEFAULT_SEED,
             starts: d.starts,
-            solver: "both".into(),
+            solver: d.solver.name().into(),
             energy_check: "quick".into(),
             sigma_weight: d.sigma_weight,
             certify: None,
