@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use super::row::{self, Format, Summary, SweepRow};
-use super::spec::{looks_like_spec, Spec, SpecError};
+use super::spec::{looks_like_spec, Shape, Spec, SpecError};
 use crate::formation::Formation;
 use crate::optimize::certify::CertifySettings;
 use crate::optimize::{self, OptimizeSettings};
@@ -131,6 +131,8 @@ pub enum Source {
     File(PathBuf),
     /// A generated formation.
     Generated(Box<Formation>),
+    /// A generated shape, built into its formation when loaded.
+    Shape(Box<Shape>),
 }
 
 /// Resolves command-line inputs in order: directories (recursive `*.json`), files, family specs.
@@ -146,11 +148,13 @@ pub fn collect_sources(inputs: &[String]) -> Result<Vec<Source>, SweepError> {
             out.push(Source::File(path.to_path_buf()));
         } else if looks_like_spec(input) {
             let spec = Spec::parse(input)?;
-            spec.expand(|f| out.push(Source::Generated(Box::new(f))))
-                .map_err(|source| SweepError::Generate {
-                    spec: input.clone(),
-                    source,
-                })?;
+            if !spec.expand_shapes(|s| out.push(Source::Shape(Box::new(s)))) {
+                spec.expand(|f| out.push(Source::Generated(Box::new(f))))
+                    .map_err(|source| SweepError::Generate {
+                        spec: input.clone(),
+                        source,
+                    })?;
+            }
         } else {
             return Err(SweepError::NoSuchInput(input.clone()));
         }
@@ -178,6 +182,10 @@ pub fn load(
             .into_par_iter()
             .map(|s| match s {
                 Source::Generated(f) => Ok(*f),
+                Source::Shape(s) => s.formation().map_err(|e| row::Failure {
+                    source: s.name.clone(),
+                    reason: e.to_string(),
+                }),
                 Source::File(p) => Formation::from_path(&p).map_err(|e| row::Failure {
                     source: p.display().to_string(),
                     reason: e.to_string(),

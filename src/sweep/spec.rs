@@ -140,6 +140,19 @@ impl Spec {
         }
     }
 
+    /// Calls `visit` with every shape of an exhaustive family (polyhex, polyomino) in
+    /// [`Spec::expand`]'s order and with its names, without building the formations (a sweep
+    /// builds them on its threads, and a shard only its own); false, visiting nothing, for the
+    /// other families.
+    pub fn expand_shapes(&self, visit: impl FnMut(Shape)) -> bool {
+        match self {
+            Spec::Polyhex(r) => shapes(Lattice::Triangular, "polyhex", r.clone(), visit),
+            Spec::Polyomino(r) => shapes(Lattice::Square, "polyomino", r.clone(), visit),
+            _ => return false,
+        }
+        true
+    }
+
     /// All formations of the spec (collects [`Spec::expand`]).
     pub fn formations(&self) -> Result<Vec<Formation>, FormationError> {
         let mut out = Vec::new();
@@ -176,29 +189,74 @@ fn grid(body: &str) -> Result<Spec, ParamError> {
     Ok(Spec::Grid { rows, cols })
 }
 
+/// A generated shape before it is built into a formation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shape {
+    /// The formation's name, e.g. `polyhex-5-0007`.
+    pub name: String,
+    /// Module centres, metres (docked neighbours one module diameter apart).
+    pub centers: Vec<[f64; 2]>,
+}
+
+impl Shape {
+    /// The formation of the shape.
+    pub fn formation(&self) -> Result<Formation, FormationError> {
+        Formation::from_centers(&self.name, &self.centers)
+    }
+}
+
+/// Visits every free animal of `ns` cells on `lattice` as a named [`Shape`], n by n.
+fn shapes(lattice: Lattice, family: &str, ns: RangeInclusive<usize>, mut visit: impl FnMut(Shape)) {
+    for n in ns {
+        let mut all = Vec::new();
+        for_each_free(lattice, n, |cells| {
+            all.push(centers(lattice, cells, DEFAULT_MODULE_DIAMETER))
+        });
+        let width = all.len().to_string().len().max(4);
+        for (i, centers) in all.into_iter().enumerate() {
+            let name = format!("{family}-{n}-{:0width$}", i + 1);
+            visit(Shape { name, centers });
+        }
+    }
+}
+
+/// Builds every free animal of `ns` cells on `lattice` (see [`shapes`]).
 fn animals(
     lattice: Lattice,
     family: &str,
     ns: RangeInclusive<usize>,
     mut visit: impl FnMut(Formation),
 ) -> Result<(), FormationError> {
-    for n in ns {
-        let mut shapes = Vec::new();
-        for_each_free(lattice, n, |cells| {
-            shapes.push(centers(lattice, cells, DEFAULT_MODULE_DIAMETER))
-        });
-        let width = shapes.len().to_string().len().max(4);
-        for (i, c) in shapes.iter().enumerate() {
-            let name = format!("{family}-{n}-{:0width$}", i + 1);
-            visit(Formation::from_centers(&name, c)?);
+    let mut result = Ok(());
+    shapes(lattice, family, ns, |s| {
+        if result.is_ok() {
+            result = s.formation().map(&mut visit);
         }
-    }
-    Ok(())
+    });
+    result
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shapes_build_the_formations_expand_gives_in_the_same_order() {
+        for spec in ["polyhex:n=3..6", "polyomino:n=3..5"] {
+            let spec = Spec::parse(spec).unwrap();
+            let mut shapes = Vec::new();
+            assert!(spec.expand_shapes(|s| shapes.push(s)));
+            let formations = spec.formations().unwrap();
+            assert_eq!(shapes.len(), formations.len());
+            for (s, f) in shapes.iter().zip(&formations) {
+                let built = s.formation().unwrap();
+                assert_eq!(built.name, f.name);
+                assert_eq!(built.positions(), f.positions(), "{}", f.name);
+                assert_eq!(built.docks, f.docks, "{}", f.name);
+            }
+        }
+        assert!(!Spec::parse("ring:n=3..5").unwrap().expand_shapes(|_| {}));
+    }
 
     #[test]
     fn parses_every_family() {
