@@ -7,6 +7,12 @@
 //! files (device nodes, FIFOs, `/dev/stdout`) are never replaced: their bytes are kept in memory
 //! and written straight into them on commit. Text meant for stdout (`-` or no path) is printed on
 //! commit, after the files.
+//!
+//! "All or nothing" is about the command: a reader, or a command that fails part-way, sees the old
+//! file or the whole new one. The files are not forced to the disk (no `fsync`): the kernel writes
+//! them back as it does any program's files. An fsync cost 4.2 ms a file on the 2-core development
+//! machine (ext4 on a virtual disk), a third of a whole `optimize` run; without it a power loss
+//! within the kernel's write-back interval can lose a file written just before.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -16,9 +22,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = temp_path(path);
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
+        std::fs::File::create(&tmp)?.write_all(bytes)?;
         std::fs::rename(&tmp, path)
     })();
     if result.is_err() {
@@ -164,8 +168,7 @@ impl OutputSet {
             source,
         };
         let mut f = std::fs::File::create(&temp).map_err(io)?;
-        f.write_all(&bytes).map_err(io)?;
-        f.sync_all().map_err(io)
+        f.write_all(&bytes).map_err(io)
     }
 
     /// Stages `text` for `path`, or for stdout when `path` is None or `-`.

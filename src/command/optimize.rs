@@ -9,7 +9,8 @@ use super::{bad, read_formation, worker_threads, CommandError, Context, Verdict}
 use crate::formation::Formation;
 use crate::io::{FigureName, OutputSet};
 use crate::optimize::{self, OptimizeSettings, Solution, SolverChoice, DEFAULT_SEED};
-use crate::sim::energy_check::{self, EnergyCheck, EnergyCheckLevel};
+use crate::sim::energy_check::{CheckPlan, EnergyCheck, EnergyCheckLevel};
+use crate::sim::StructureBody;
 use crate::{plot, report, Objective};
 
 /// Most random starts `optimize` and `sweep` accept.
@@ -166,10 +167,30 @@ pub fn run_on(
         .with_sigma_weight(req.sigma_weight)
         .ctx(|| "--sigma-weight".to_string())?;
     let certify = super::certify_settings(req.certify)?;
-    let mut solution = optimize::optimize(&objective, &settings);
-    if let Some(c) = &certify {
-        optimize::certify_solution(&objective, &mut solution, c);
-    }
+    let positions = formation.positions();
+    let body = StructureBody::of(formation);
+    let plan = req.energy_check.map(|level| {
+        CheckPlan::new(
+            &positions,
+            formation.wheel_radius,
+            &body,
+            level,
+            plot.is_some(),
+        )
+    });
+    // The check's baseline needs no headings: with more than one worker thread it runs on a
+    // thread of its own while the search (and the certificate) run here.
+    let (solution, baseline) = beside(
+        settings.threads > 1,
+        || {
+            let mut solution = optimize::optimize(&objective, &settings);
+            if let Some(c) = &certify {
+                optimize::certify_solution(&objective, &mut solution, c);
+            }
+            solution
+        },
+        plan.as_ref().map(|p| || p.baseline()),
+    );
     if let Some(field) = report::non_finite_field(&solution) {
         return Err(bad(format!(
             "{}: the optimum's `{field}` is not a finite number; no result written",
@@ -177,18 +198,11 @@ pub fn run_on(
         )));
     }
     let mut result = report::result_formation(formation, &solution, &settings);
-    let check = req
-        .energy_check
-        .map(|level| {
-            energy_check::run(
-                &formation.positions(),
-                &solution.headings,
-                formation.wheel_radius,
-                &crate::sim::StructureBody::of(formation),
-                level,
-                plot.is_some(),
-            )
-            .ctx(|| format!("{}: energy check", req.formation.display()))
+    let check = plan
+        .zip(baseline)
+        .map(|(plan, baseline)| {
+            plan.finish(&solution.headings, baseline)
+                .ctx(|| format!("{}: energy check", req.formation.display()))
         })
         .transpose()?;
     if let Some(c) = &check {
@@ -201,6 +215,29 @@ pub fn run_on(
         check,
         plot,
     })
+}
+
+/// Runs `main` here and `side` (when there is one) beside it: on a scoped thread of its own when
+/// `parallel`, else after `main`. Neither sees the other, so the results are the same either way.
+fn beside<A, B: Send>(
+    parallel: bool,
+    main: impl FnOnce() -> A,
+    side: Option<impl FnOnce() -> B + Send>,
+) -> (A, Option<B>) {
+    match side {
+        Some(side) if parallel => std::thread::scope(|scope| {
+            let handle = scope.spawn(side);
+            let a = main();
+            let b = handle
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            (a, Some(b))
+        }),
+        side => {
+            let a = main();
+            (a, side.map(|f| f()))
+        }
+    }
 }
 
 impl OptimizeReport {
@@ -395,6 +432,37 @@ mod tests {
         let loaded = run_on(&req, &f).unwrap();
         assert_eq!(loaded.solution.headings, from_file.solution.headings);
         assert!(loaded.result.energy_check.is_none());
+    }
+
+    #[test]
+    fn beside_runs_the_side_on_its_own_thread_only_when_parallel() {
+        let here = std::thread::current().id();
+        let side = || std::thread::current().id();
+        let (a, b) = beside(true, || 1, Some(side));
+        assert_eq!(a, 1);
+        assert_ne!(b, Some(here));
+        assert_eq!(beside(false, || 2, Some(side)), (2, Some(here)));
+        let none: Option<fn() -> u8> = None;
+        assert_eq!(beside(true, || 3, none), (3, None));
+    }
+
+    #[test]
+    fn the_baseline_beside_the_search_gives_the_sequential_check() {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("formations/rectangle-2x3.json");
+        let f = read_formation(&path).unwrap();
+        let run_with = |threads| {
+            let req = OptimizeRequest {
+                threads,
+                ..OptimizeRequest::new(&path)
+            };
+            run_on(&req, &f).unwrap().check.unwrap()
+        };
+        let (one, two) = (run_with(1), run_with(2));
+        assert_eq!(one.optimal.report, two.optimal.report);
+        let (b1, b2) = (one.baseline.unwrap(), two.baseline.unwrap());
+        assert_eq!(b1.configuration.name, "tangential");
+        assert_eq!((&b1.report, &b1.sweep), (&b2.report, &b2.sweep));
+        assert_eq!(one.optimal.sweep, two.optimal.sweep);
     }
 
     #[test]

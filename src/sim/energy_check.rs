@@ -87,9 +87,104 @@ pub fn level_settings(level: EnergyCheckLevel, wheel_radius: f64, duration: f64)
     }
 }
 
+/// What an energy check runs, before any headings are known: the reference, the settings and
+/// the structure's geometry. Its two halves are independent: [`CheckPlan::baseline`] needs no
+/// headings (so `optimize` runs it during the search), [`CheckPlan::finish`] adds the given
+/// headings' run.
+#[derive(Debug, Clone)]
+pub struct CheckPlan<'a> {
+    /// Quick, full or dynamic.
+    pub level: EnergyCheckLevel,
+    /// The reference trajectory ([`reference`]).
+    pub trajectory: Trajectory,
+    /// The simulation settings of `level` ([`level_settings`], sized by the body).
+    pub settings: SimSettings,
+    positions: &'a [[f64; 2]],
+    wheel_radius: f64,
+    body: &'a StructureBody,
+}
+
+impl<'a> CheckPlan<'a> {
+    /// The check of modules at `positions` (m) with wheel radius `wheel_radius` (m) and the
+    /// modules' `body` (diameter in m and docks: the dynamic level's bodies), keeping the time
+    /// series when `record`.
+    pub fn new(
+        positions: &'a [[f64; 2]],
+        wheel_radius: f64,
+        body: &'a StructureBody,
+        level: EnergyCheckLevel,
+        record: bool,
+    ) -> CheckPlan<'a> {
+        let trajectory = reference();
+        let base = level_settings(level, wheel_radius, trajectory.default_duration());
+        let settings = SimSettings {
+            record,
+            model: base.model.with_module_diameter(body.module_diameter),
+            ..base
+        };
+        CheckPlan {
+            level,
+            trajectory,
+            settings,
+            positions,
+            wheel_radius,
+            body,
+        }
+    }
+
+    /// The run of `configuration` on its `structure` under the plan.
+    fn row(
+        &self,
+        configuration: Configuration,
+        structure: Structure,
+    ) -> Result<ConfigurationRow, SimError> {
+        let structure = structure.with_body(Some(self.body.clone()));
+        run_configuration(configuration, structure, &self.trajectory, &self.settings)
+    }
+
+    /// The baseline's run: all wheels tangential, or the first full-rank of two hand-designed
+    /// alternatives (None when none has full rank).
+    pub fn baseline(&self) -> Result<Option<ConfigurationRow>, SimError> {
+        let mut candidates = vec![Configuration {
+            name: "tangential".into(),
+            headings: tangential(self.positions),
+        }];
+        candidates.extend(alternatives(self.positions, 0).into_iter().skip(1).take(2));
+        for c in candidates {
+            if let Ok(s) = Structure::new(self.positions, &c.headings, self.wheel_radius) {
+                return self.row(c, s).map(Some);
+            }
+        }
+        Ok(None)
+    }
+
+    /// The check of `headings` (rad) against `baseline` (what [`CheckPlan::baseline`] returned);
+    /// errors if M is rank-deficient with `headings`, else with the baseline's error.
+    pub fn finish(
+        self,
+        headings: &[f64],
+        baseline: Result<Option<ConfigurationRow>, SimError>,
+    ) -> Result<EnergyCheck, SimError> {
+        let structure = Structure::new(self.positions, headings, self.wheel_radius)?;
+        let configuration = Configuration {
+            name: "optimized".into(),
+            headings: headings.to_vec(),
+        };
+        let optimal = self.row(configuration, structure)?;
+        Ok(EnergyCheck {
+            level: self.level,
+            trajectory: self.trajectory,
+            settings: self.settings,
+            optimal,
+            baseline: baseline?,
+        })
+    }
+}
+
 /// Runs the check for `headings` (rad) at `positions` (m) with wheel radius `wheel_radius` (m)
 /// and the modules' `body` (diameter in m and docks: the dynamic level's bodies), keeping the
-/// time series when `record`; errors if M is rank-deficient.
+/// time series when `record`; errors if M is rank-deficient. The same as [`CheckPlan::finish`]
+/// of [`CheckPlan::baseline`], one after the other.
 pub fn run(
     positions: &[[f64; 2]],
     headings: &[f64],
@@ -98,44 +193,9 @@ pub fn run(
     level: EnergyCheckLevel,
     record: bool,
 ) -> Result<EnergyCheck, SimError> {
-    let trajectory = reference();
-    let base = level_settings(level, wheel_radius, trajectory.default_duration());
-    let settings = SimSettings {
-        record,
-        model: base.model.with_module_diameter(body.module_diameter),
-        ..base
-    };
-    let structure =
-        Structure::new(positions, headings, wheel_radius)?.with_body(Some(body.clone()));
-    let optimal = run_configuration(
-        Configuration {
-            name: "optimized".into(),
-            headings: headings.to_vec(),
-        },
-        structure,
-        &trajectory,
-        &settings,
-    )?;
-    let mut candidates = vec![Configuration {
-        name: "tangential".into(),
-        headings: tangential(positions),
-    }];
-    candidates.extend(alternatives(positions, 0).into_iter().skip(1).take(2));
-    let mut baseline = None;
-    for c in candidates {
-        if let Ok(s) = Structure::new(positions, &c.headings, wheel_radius) {
-            let s = s.with_body(Some(body.clone()));
-            baseline = Some(run_configuration(c, s, &trajectory, &settings)?);
-            break;
-        }
-    }
-    Ok(EnergyCheck {
-        level,
-        trajectory,
-        settings,
-        optimal,
-        baseline,
-    })
+    let plan = CheckPlan::new(positions, wheel_radius, body, level, record);
+    let baseline = plan.baseline();
+    plan.finish(headings, baseline)
 }
 
 #[cfg(test)]
@@ -155,6 +215,31 @@ mod tests {
             docks: crate::physics::docks::infer_docks(pos, d, crate::formation::DOCK_TOLERANCE),
         };
         run(pos, th, 0.028, &body, level, record).unwrap()
+    }
+
+    #[test]
+    fn the_plans_two_halves_make_the_whole_check() {
+        let pos = [[-0.1, 0.0], [0.1, 0.0], [0.0, 0.1], [0.0, -0.1]];
+        let th = [0.3, 1.9, 3.4, 0.8];
+        let whole = check(&pos, &th, 0.1, EnergyCheckLevel::Quick, false);
+        let body = StructureBody {
+            module_diameter: 0.1,
+            docks: vec![],
+        };
+        let plan = CheckPlan::new(&pos, 0.028, &body, EnergyCheckLevel::Quick, false);
+        let baseline = plan.baseline().unwrap().unwrap();
+        assert_eq!(baseline.configuration.name, "tangential");
+        let halves = plan.finish(&th, Ok(Some(baseline))).unwrap();
+        assert_eq!(halves.optimal.report, whole.optimal.report);
+        assert_eq!(
+            halves.baseline.unwrap().report,
+            whole.baseline.unwrap().report
+        );
+        // A rank-deficient optimum is the error, whatever the baseline did.
+        let plan = CheckPlan::new(&pos, 0.028, &body, EnergyCheckLevel::Quick, false);
+        let radial: Vec<f64> = pos.iter().map(|p| p[1].atan2(p[0])).collect();
+        let e = plan.finish(&radial, Ok(None)).unwrap_err();
+        assert!(matches!(e, SimError::RankDeficient { .. }), "{e}");
     }
 
     #[test]

@@ -131,17 +131,21 @@ pub struct Applied<'a> {
 
 /// The command delay: what is pushed at step k comes out at step k + d.
 ///
-/// A ring of d + 1 slots: step k writes slot k mod (d+1) and releases the command of step k − d,
-/// which sits in slot (k − d) mod (d+1) = (k + 1) mod (d+1) (the slot just written when d = 0).
-/// During the first d steps nothing has arrived yet: [`DelayLine::push`] returns `None`, which the
-/// plants take as all-zero setpoints.
+/// A ring of d + 1 slots: each push writes the slot after the previous one (wrapping) and releases
+/// the oldest command, d pushes back, which sits in the slot after the one just written (the slot
+/// just written when d = 0). During the first d steps nothing has arrived yet: [`DelayLine::push`]
+/// returns `None`, which the plants take as all-zero setpoints. The ring position is a counter
+/// that wraps by comparison, so a step does no integer division.
 #[derive(Debug, Clone)]
 pub struct DelayLine {
     width: usize,
     delay: usize,
     slots: Vec<f64>,
     flags: Vec<bool>,
+    /// Commands pushed since the start or the last clear (counting stops at d).
     pushed: usize,
+    /// The slot the next push writes, 0..=d.
+    next: usize,
 }
 
 impl DelayLine {
@@ -153,6 +157,7 @@ impl DelayLine {
             slots: vec![0.0; (delay_steps + 1) * width],
             flags: vec![false; delay_steps + 1],
             pushed: 0,
+            next: 0,
         }
     }
 
@@ -165,23 +170,25 @@ impl DelayLine {
     /// steps ago, or `None` while fewer than d + 1 commands have been pushed.
     #[inline]
     pub fn push(&mut self, command: &[f64], saturated: bool) -> Option<Applied<'_>> {
-        let (n, k, d) = (self.width, self.pushed, self.delay);
-        let slot = k % (d + 1);
+        let (n, d, slot) = (self.width, self.delay, self.next);
+        let after = if slot == d { 0 } else { slot + 1 };
         self.slots[slot * n..(slot + 1) * n].copy_from_slice(command);
         self.flags[slot] = saturated;
-        self.pushed += 1;
-        (k >= d).then(|| {
-            let s = (k + 1) % (d + 1);
-            Applied {
-                values: &self.slots[s * n..(s + 1) * n],
-                saturated: self.flags[s],
-            }
+        self.next = after;
+        let arrived = self.pushed >= d;
+        if !arrived {
+            self.pushed += 1;
+        }
+        arrived.then(|| Applied {
+            values: &self.slots[after * n..(after + 1) * n],
+            saturated: self.flags[after],
         })
     }
 
     /// Forgets every queued command: the next d pushes return `None` again.
     pub fn clear(&mut self) {
         self.pushed = 0;
+        self.next = 0;
     }
 }
 

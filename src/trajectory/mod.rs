@@ -379,8 +379,13 @@ fn values<const K: usize>(
 }
 
 /// Wraps an angle to (−π, π] (radians).
+///
+/// The result is `a.rem_euclid(TAU)` brought into (−π, π], bit for bit; an angle with |a| < 2π
+/// (every step of a simulation) skips the remainder, which is `a` itself there (fmod is exact).
+#[inline]
 pub fn wrap_angle(a: f64) -> f64 {
-    let w = a.rem_euclid(TAU);
+    let r = if a.abs() < TAU { a } else { a % TAU };
+    let w = if r < 0.0 { r + TAU } else { r };
     if w > PI {
         w - TAU
     } else {
@@ -391,6 +396,60 @@ pub fn wrap_angle(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The wrap of the remainder the fast path skips: `rem_euclid` for every angle.
+    fn wrap_by_rem_euclid(a: f64) -> f64 {
+        let w = a.rem_euclid(TAU);
+        if w > PI {
+            w - TAU
+        } else {
+            w
+        }
+    }
+
+    #[test]
+    fn wrap_angle_is_the_rem_euclid_wrap_bit_for_bit() {
+        let edges = [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            -1e-20,
+            PI,
+            -PI,
+            PI.next_up(),
+            (-PI).next_down(),
+            TAU,
+            -TAU,
+            TAU.next_down(),
+            (-TAU).next_up(),
+            TAU.next_up(),
+            3.0 * PI,
+            -7.5,
+            1e17,
+            -1e17,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let spread = (0..20_000).map(|_| {
+            // xorshift: angles of every magnitude from 1e-8 to 1e4 rad, either sign.
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let u = (x >> 11) as f64 / (1u64 << 53) as f64;
+            let sign = if x & 1 == 0 { 1.0 } else { -1.0 };
+            sign * 10f64.powf(-8.0 + 12.0 * u)
+        });
+        for a in edges.into_iter().chain(spread) {
+            let (got, want) = (wrap_angle(a), wrap_by_rem_euclid(a));
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "{a:e}: {got:e} vs {want:e}"
+            );
+        }
+    }
 
     fn all_builtin() -> Vec<Trajectory> {
         [
