@@ -178,7 +178,8 @@ pub fn run_on(
             plot.is_some(),
         )
     });
-    // The check's baseline needs no headings: with more than one worker thread it runs on a
+    // The check's baseline (and the reference samples both its runs read) needs no headings:
+    // with more than one worker thread it runs on a
     // thread of its own while the search (and the certificate) run here.
     let (solution, baseline) = beside(
         settings.threads > 1,

@@ -127,15 +127,27 @@ pub fn run_configuration(
     trajectory: &Trajectory,
     settings: &SimSettings,
 ) -> Result<ConfigurationRow, SimError> {
-    let (report, trace) = simulate(&structure, trajectory, settings)?;
-    let sweep = direction_sweep(&structure, SWEEP_DIRECTIONS);
-    Ok(ConfigurationRow {
-        configuration,
-        structure,
-        report,
-        trace,
-        sweep,
-    })
+    let run = simulate(&structure, trajectory, settings)?;
+    Ok(ConfigurationRow::of_run(configuration, structure, run))
+}
+
+impl ConfigurationRow {
+    /// The row of `configuration` on its `structure` from its simulation `run` (report and
+    /// trace), with the structure's direction sweep.
+    pub fn of_run(
+        configuration: Configuration,
+        structure: Structure,
+        (report, trace): (SimReport, Option<SimTrace>),
+    ) -> ConfigurationRow {
+        let sweep = direction_sweep(&structure, SWEEP_DIRECTIONS);
+        ConfigurationRow {
+            configuration,
+            structure,
+            report,
+            trace,
+            sweep,
+        }
+    }
 }
 
 /// Simulates `trajectory` under every configuration; rows sorted by energy (then name). `body`

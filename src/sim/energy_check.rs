@@ -2,10 +2,10 @@
 //! headings on a figure-eight with heading changes, against a simple baseline, on the kinematic
 //! plant (quick, full) or the dynamic one (electrical energy, copper loss, slip, docks).
 
-use super::compare::{
-    alternatives, run_configuration, tangential, Configuration, ConfigurationRow,
+use super::compare::{alternatives, tangential, Configuration, ConfigurationRow};
+use super::{
+    simulate_sampled, PlantModel, ReferenceTable, SimError, SimSettings, Structure, StructureBody,
 };
-use super::{PlantModel, SimError, SimSettings, Structure, StructureBody};
 use crate::params::{max_wheel_speed, MAX_LINEAR_SPEED};
 use crate::trajectory::Trajectory;
 
@@ -104,6 +104,21 @@ pub struct CheckPlan<'a> {
     body: &'a StructureBody,
 }
 
+/// What [`CheckPlan::baseline`] computed: the reference table both runs read and the baseline's
+/// run (or why it could not run).
+#[derive(Debug)]
+pub struct Baseline {
+    table: ReferenceTable,
+    row: Result<Option<ConfigurationRow>, SimError>,
+}
+
+impl Baseline {
+    /// The baseline's run (None when no baseline has full rank), or why it could not run.
+    pub fn row(&self) -> Result<Option<&ConfigurationRow>, &SimError> {
+        self.row.as_ref().map(Option::as_ref)
+    }
+}
+
 impl<'a> CheckPlan<'a> {
     /// The check of modules at `positions` (m) with wheel radius `wheel_radius` (m) and the
     /// modules' `body` (diameter in m and docks: the dynamic level's bodies), keeping the time
@@ -132,51 +147,55 @@ impl<'a> CheckPlan<'a> {
         }
     }
 
-    /// The run of `configuration` on its `structure` under the plan.
+    /// The run of `configuration` on its `structure` under the plan, its reference read from
+    /// `table`.
     fn row(
         &self,
         configuration: Configuration,
         structure: Structure,
+        table: &ReferenceTable,
     ) -> Result<ConfigurationRow, SimError> {
         let structure = structure.with_body(Some(self.body.clone()));
-        run_configuration(configuration, structure, &self.trajectory, &self.settings)
+        let run = simulate_sampled(&structure, table, &self.settings)?;
+        Ok(ConfigurationRow::of_run(configuration, structure, run))
     }
 
-    /// The baseline's run: all wheels tangential, or the first full-rank of two hand-designed
-    /// alternatives (None when none has full rank).
-    pub fn baseline(&self) -> Result<Option<ConfigurationRow>, SimError> {
+    /// The half that needs no headings: the reference sampled at the plan's step times (both
+    /// runs read it) and the baseline's run, all wheels tangential or the first full-rank of
+    /// two hand-designed alternatives (None when none has full rank).
+    pub fn baseline(&self) -> Baseline {
+        let table = ReferenceTable::new(&self.trajectory, &self.settings);
         let mut candidates = vec![Configuration {
             name: "tangential".into(),
             headings: tangential(self.positions),
         }];
         candidates.extend(alternatives(self.positions, 0).into_iter().skip(1).take(2));
+        let mut row = Ok(None);
         for c in candidates {
             if let Ok(s) = Structure::new(self.positions, &c.headings, self.wheel_radius) {
-                return self.row(c, s).map(Some);
+                row = self.row(c, s, &table).map(Some);
+                break;
             }
         }
-        Ok(None)
+        Baseline { table, row }
     }
 
-    /// The check of `headings` (rad) against `baseline` (what [`CheckPlan::baseline`] returned);
-    /// errors if M is rank-deficient with `headings`, else with the baseline's error.
-    pub fn finish(
-        self,
-        headings: &[f64],
-        baseline: Result<Option<ConfigurationRow>, SimError>,
-    ) -> Result<EnergyCheck, SimError> {
+    /// The check of `headings` (rad) against the `baseline` half ([`CheckPlan::baseline`] of
+    /// this plan); errors if M is rank-deficient with `headings`, else with the baseline's error.
+    pub fn finish(self, headings: &[f64], baseline: Baseline) -> Result<EnergyCheck, SimError> {
         let structure = Structure::new(self.positions, headings, self.wheel_radius)?;
         let configuration = Configuration {
             name: "optimized".into(),
             headings: headings.to_vec(),
         };
-        let optimal = self.row(configuration, structure)?;
+        let optimal = self.row(configuration, structure, &baseline.table)?;
+        let baseline = baseline.row?;
         Ok(EnergyCheck {
             level: self.level,
             trajectory: self.trajectory,
             settings: self.settings,
             optimal,
-            baseline: baseline?,
+            baseline,
         })
     }
 }
@@ -227,9 +246,12 @@ mod tests {
             docks: vec![],
         };
         let plan = CheckPlan::new(&pos, 0.028, &body, EnergyCheckLevel::Quick, false);
-        let baseline = plan.baseline().unwrap().unwrap();
-        assert_eq!(baseline.configuration.name, "tangential");
-        let halves = plan.finish(&th, Ok(Some(baseline))).unwrap();
+        let baseline = plan.baseline();
+        assert_eq!(
+            baseline.row().unwrap().unwrap().configuration.name,
+            "tangential"
+        );
+        let halves = plan.finish(&th, baseline).unwrap();
         assert_eq!(halves.optimal.report, whole.optimal.report);
         assert_eq!(
             halves.baseline.unwrap().report,
@@ -238,7 +260,8 @@ mod tests {
         // A rank-deficient optimum is the error, whatever the baseline did.
         let plan = CheckPlan::new(&pos, 0.028, &body, EnergyCheckLevel::Quick, false);
         let radial: Vec<f64> = pos.iter().map(|p| p[1].atan2(p[0])).collect();
-        let e = plan.finish(&radial, Ok(None)).unwrap_err();
+        let baseline = plan.baseline();
+        let e = plan.finish(&radial, baseline).unwrap_err();
         assert!(matches!(e, SimError::RankDeficient { .. }), "{e}");
     }
 

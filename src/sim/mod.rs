@@ -43,7 +43,9 @@ pub use plant::{integrate_unicycle, payload_response};
 pub use signals::Gaussian;
 pub use stats::{DofError, ErrorStats};
 pub use structure::{bound_tolerance, Structure, StructureBody, MAX_SIMULATED_COND};
-pub use structure_run::{simulate, simulate_on, SimReport, SimSettings, SimTrace};
+pub use structure_run::{
+    simulate, simulate_on, simulate_sampled, ReferenceTable, SimReport, SimSettings, SimTrace,
+};
 
 /// Why a simulation cannot run.
 #[derive(Debug, thiserror::Error)]

@@ -165,12 +165,71 @@ impl SimReport {
     }
 }
 
-/// The structure controller as the engine sees it: the PI law on the trajectory, its twist mapped
+/// The reference of a run sampled before it at every step's start t_k = k·dt and at its end
+/// t_N = N·dt (N + 1 samples, the times the engine asks for): runs of the same settings on the
+/// same trajectory (the energy check's optimum and baseline) share it instead of each sampling
+/// the trajectory again; a run reads the same samples, bit for bit.
+#[derive(Debug, Clone)]
+pub struct ReferenceTable {
+    dt: f64,
+    samples: Vec<Sample>,
+}
+
+impl ReferenceTable {
+    /// The samples of `trajectory` at the step times of `settings` (its `dt` and step count).
+    pub fn new(trajectory: &Trajectory, settings: &SimSettings) -> ReferenceTable {
+        let plan = settings.plan();
+        let samples = (0..=plan.steps)
+            .map(|k| trajectory.sample(k as f64 * plan.dt))
+            .collect();
+        ReferenceTable {
+            dt: plan.dt,
+            samples,
+        }
+    }
+
+    /// Number of samples (steps + 1).
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Always false: a table holds at least the start and the end of one step.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// Whether the table has the step times of `plan` (its period and step count).
+    fn fits(&self, plan: &RunPlan) -> bool {
+        self.dt == plan.dt && self.samples.len() == plan.steps + 1
+    }
+}
+
+/// Where a run's reference comes from: the trajectory, sampled as the run goes, or a table of
+/// its samples at the run's step times.
+#[derive(Debug, Clone, Copy)]
+enum Reference<'a> {
+    Live(&'a Trajectory),
+    Table(&'a ReferenceTable),
+}
+
+impl Reference<'_> {
+    /// The initial pose of `settings` on this reference (its pose at t = 0 plus the offset).
+    fn start_pose(self, settings: &SimSettings) -> [f64; 3] {
+        match self {
+            Reference::Live(trajectory) => settings.start_pose(trajectory),
+            Reference::Table(table) => offset_pose(table.samples[0].pose, settings.initial_offset),
+        }
+    }
+}
+
+/// The structure controller as the engine sees it: the PI law on the reference, its twist mapped
 /// to wheel speeds Ω = M V.
 struct WheelSpeedController<'a> {
     law: StructureController,
     structure: &'a Structure,
-    trajectory: &'a Trajectory,
+    reference: Reference<'a>,
+    /// Reference samples taken so far (the index of the next one in a table).
+    sampled: usize,
     sample: Option<Sample>,
 }
 
@@ -180,7 +239,11 @@ impl Controller for WheelSpeedController<'_> {
     }
 
     fn reference(&mut self, t: f64) -> [f64; 3] {
-        let s = self.trajectory.sample(t);
+        let s = match self.reference {
+            Reference::Live(trajectory) => trajectory.sample(t),
+            Reference::Table(table) => table.samples[self.sampled],
+        };
+        self.sampled += 1;
         self.sample = Some(s);
         s.pose
     }
@@ -208,11 +271,44 @@ pub fn simulate(
     trajectory: &Trajectory,
     settings: &SimSettings,
 ) -> Result<(SimReport, Option<SimTrace>), SimError> {
+    simulate_from(structure, Reference::Live(trajectory), settings)
+}
+
+/// [`simulate`] with the reference read from `table` (made by [`ReferenceTable::new`] for these
+/// settings' step times) instead of sampled: the same report and trace, bit for bit, without the
+/// trajectory's sines and cosines. Errors if the table has other step times.
+pub fn simulate_sampled(
+    structure: &Structure,
+    table: &ReferenceTable,
+    settings: &SimSettings,
+) -> Result<(SimReport, Option<SimTrace>), SimError> {
+    if !table.fits(&settings.plan()) {
+        return Err(SimError::Config {
+            field: "reference",
+            message: format!(
+                "the reference table has {} samples {} s apart, not the {} steps of {} s + 1 of \
+                 these settings",
+                table.len(),
+                table.dt,
+                settings.steps(),
+                settings.dt
+            ),
+        });
+    }
+    simulate_from(structure, Reference::Table(table), settings)
+}
+
+/// [`simulate`] on `reference`.
+fn simulate_from(
+    structure: &Structure,
+    reference: Reference<'_>,
+    settings: &SimSettings,
+) -> Result<(SimReport, Option<SimTrace>), SimError> {
     settings.validate()?;
-    let start = settings.start_pose(trajectory);
+    let start = reference.start_pose(settings);
     let Some(d) = settings.model.dynamic_settings() else {
         let mut plant = KinematicPlant::new(structure, start, settings.payload_mass);
-        return simulate_on(structure, trajectory, settings, &mut plant);
+        return run_on(structure, reference, settings, &mut plant);
     };
     let mut plant = DynamicPlant::new(
         structure,
@@ -221,7 +317,7 @@ pub fn simulate(
         settings.payload_mass,
         d.object.clone(),
     )?;
-    let result = simulate_on(structure, trajectory, settings, &mut plant)?;
+    let result = run_on(structure, reference, settings, &mut plant)?;
     match plant.take_error() {
         Some(e) => Err(e.into()),
         None => Ok(result),
@@ -238,11 +334,22 @@ pub fn simulate_on<P: Plant<Step = WheelStep>>(
     plant: &mut P,
 ) -> Result<(SimReport, Option<SimTrace>), SimError> {
     settings.validate()?;
+    run_on(structure, Reference::Live(trajectory), settings, plant)
+}
+
+/// [`simulate_on`] on `reference` (settings already validated).
+fn run_on<P: Plant<Step = WheelStep>>(
+    structure: &Structure,
+    reference: Reference<'_>,
+    settings: &SimSettings,
+    plant: &mut P,
+) -> Result<(SimReport, Option<SimTrace>), SimError> {
     let plan = settings.plan();
     let mut controller = WheelSpeedController {
         law: StructureController::new(settings.gains),
         structure,
-        trajectory,
+        reference,
+        sampled: 0,
         sample: None,
     };
     let saturation = if settings.saturation && settings.model.scales_wheels() {
@@ -373,6 +480,43 @@ mod tests {
             );
         }
         assert!(rep.bound_holds && rep.bound_min_slack >= -1e-12);
+    }
+
+    #[test]
+    fn a_reference_table_gives_the_sampled_run_bit_for_bit() {
+        let s = rectangle();
+        let tr = Trajectory::parse("figure8").unwrap();
+        let cfg = SimSettings {
+            duration: 12.0,
+            noise_position: 0.001,
+            noise_heading: 0.01,
+            initial_offset: [0.02, -0.01, 0.1],
+            max_wheel_speed: 1.0,
+            ..SimSettings::default()
+        };
+        let table = ReferenceTable::new(&tr, &cfg);
+        assert_eq!(table.len(), cfg.steps() + 1);
+        let (a, ta) = simulate(&s, &tr, &cfg).unwrap();
+        let (b, tb) = simulate_sampled(&s, &table, &cfg).unwrap();
+        assert!(a.saturated_fraction > 0.0, "{a:?}");
+        assert_eq!(a, b);
+        assert_eq!(ta.unwrap().to_csv(), tb.unwrap().to_csv());
+        // A table of other step times is refused, naming the reference.
+        let other = SimSettings {
+            duration: 11.0,
+            ..cfg.clone()
+        };
+        let e = simulate_sampled(&s, &table, &other).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SimError::Config {
+                    field: "reference",
+                    ..
+                }
+            ),
+            "{e}"
+        );
     }
 
     #[test]
