@@ -13,7 +13,11 @@ and prints the median, minimum and maximum of each, the ratio of the medians, bo
 the load average before and after (timings on a loaded machine mean little).
 
     python3 benches/whole_process.py [--binary target/release/omniform] \
-        [--formation formations/rectangle-2x3.json] [--runs 30] [--warmup 3] [--starts 32]
+        [--formation formations/rectangle-2x3.json] [--runs 30] [--warmup 3] [--starts 32] \
+        [--other-binary OLD]
+
+`--other-binary OLD` also times OLD's whole process in every round (e.g. a build of the previous
+commit), so the two are compared in the same run.
 
 Needs numpy and scipy (`pip install numpy scipy`) and a release build (`cargo build --release`).
 """
@@ -102,18 +106,25 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--warmup", type=int, default=3, help="uncounted rounds first (default 3)")
     ap.add_argument("--starts", type=int, default=32, help="scipy's random starts (default 32)")
     ap.add_argument("--seed", type=int, default=1, help="seed of scipy's starts (default 1)")
+    ap.add_argument("--other-binary", type=Path, help="another build to time in every round")
     args = ap.parse_args(argv)
     if args.runs < 1 or args.warmup < 0 or args.starts < 1:
         ap.error("--runs and --starts must be at least 1, --warmup at least 0")
-    if not args.binary.is_file():
-        ap.error(f"{args.binary}: no such binary (run `cargo build --release` first)")
+    for b in [args.binary, args.other_binary]:
+        if b is not None and not b.is_file():
+            ap.error(f"{b}: no such binary (run `cargo build --release` first)")
     p, r = structure(args.formation)
     load_before = os.getloadavg()
     ours: list[float] = []
     theirs: list[float] = []
+    other: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "result.json"
         for k in range(args.warmup + args.runs):
+            if args.other_binary is not None:
+                t_other = omniform_process(args.other_binary, args.formation, out)
+                if k >= args.warmup:
+                    other.append(t_other)
             t_ours = omniform_process(args.binary, args.formation, out)
             t0 = time.perf_counter()
             f_scipy = scipy_solve(p, r, args.starts, args.seed)
@@ -128,6 +139,9 @@ def main(argv: list[str]) -> int:
     print(summary("omniform optimize --out, whole process", ours))
     print(summary(f"scipy Nelder-Mead solve alone ({args.starts} starts)", theirs))
     print(f"ratio of the medians: {ratio:.1f}x")
+    if other:
+        print(summary(f"{args.other_binary} (other binary), whole process", other))
+        print(f"its ratio: {statistics.median(theirs) / statistics.median(other):.1f}x")
     print(f"objective: omniform {f_ours:.6f}, scipy {f_scipy:.6f} ({f_scipy - f_ours:+.3f})")
     print("load average before %.2f %.2f %.2f, after %.2f %.2f %.2f" % (*load_before, *load_after))
     return 0

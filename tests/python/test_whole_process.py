@@ -42,10 +42,12 @@ def test_the_scipy_objective_is_the_one_omniform_minimizes(cli, tmp_path, path):
 
 def test_the_comparison_runs_and_scipy_stays_above_the_certified_bound(capsys):
     wp = whole_process()
-    args = ["--binary", str(cli_path()), "--runs", "2", "--warmup", "0", "--starts", "2"]
-    assert wp.main(args) == 0
+    binary = str(cli_path())
+    args = ["--binary", binary, "--other-binary", binary, "--runs", "2", "--warmup", "1"]
+    assert wp.main([*args, "--starts", "2"]) == 0
     out = capsys.readouterr().out
     assert "whole process: median" in out and "ratio of the medians" in out
+    assert "(other binary), whole process: median" in out and "its ratio" in out
     m = re.search(r"objective: omniform (\S+), scipy (\S+) ", out)
     assert m, out
     ours, theirs = float(m[1]), float(m[2])
@@ -60,3 +62,7 @@ def test_bad_arguments_are_refused(capsys):
         wp.main(["--runs", "0"])
     assert e.value.code == 2
     assert "--runs" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        wp.main(["--other-binary", "no/such/omniform"])
+    assert e.value.code == 2
+    assert "no/such/omniform: no such binary" in capsys.readouterr().err
