@@ -141,9 +141,64 @@ impl From<CommandError> for Failure {
     }
 }
 
+/// What adds a subcommand's arguments to its (empty) command.
+type Augment = fn(clap::Command) -> clap::Command;
+
+/// The subcommands by name, each with the function that adds its arguments (what the derive of
+/// [`Command`] calls for it).
+const SUBCOMMANDS: [(&str, Augment); 10] = [
+    ("optimize", <optimize::Args as clap::Args>::augment_args),
+    ("check", <check::Args as clap::Args>::augment_args),
+    ("plot", <plot::Args as clap::Args>::augment_args),
+    ("sweep", <sweep::Args as clap::Args>::augment_args),
+    ("simulate", <simulate::Args as clap::Args>::augment_args),
+    ("compare", <compare::Args as clap::Args>::augment_args),
+    ("export", <export::Args as clap::Args>::augment_args),
+    ("reproduce", <reproduce::Args as clap::Args>::augment_args),
+    (
+        "track-module",
+        <track_module::Args as clap::Args>::augment_args,
+    ),
+    ("aggregate", <aggregate::Args as clap::Args>::augment_args),
+];
+
+/// The command tree for `args`: when the first argument names a subcommand, the top level with
+/// only that subcommand (its help, usage and errors are the full tree's); otherwise the full tree
+/// (`--help`, `help ...`, a typo to suggest a name for). The derive's tree has all ten
+/// subcommands' arguments and help texts: parsing an `optimize` command line took 0.36 M
+/// instructions with it and 0.12 M with one subcommand (callgrind), and `check --help` 1.50 ms of
+/// CPU against 1.27 ms (medians of 150 processes).
+fn command_for(args: &[std::ffi::OsString]) -> clap::Command {
+    use clap::CommandFactory;
+    let named = args.get(1).and_then(|a| a.to_str());
+    match SUBCOMMANDS.iter().find(|(name, _)| Some(*name) == named) {
+        Some(&(name, augment)) => Cli::top_level().subcommand(augment(clap::Command::new(name))),
+        None => Cli::command(),
+    }
+}
+
+impl Cli {
+    /// The top level of the tree without its subcommands: the derive's settings of [`Cli`].
+    fn top_level() -> clap::Command {
+        clap::Command::new("omniform")
+            .version(env!("CARGO_PKG_VERSION"))
+            .about(env!("CARGO_PKG_DESCRIPTION"))
+            .after_help(AFTER_HELP)
+            .subcommand_required(true)
+            .arg_required_else_help(true)
+    }
+
+    /// Parses `args` (the program name first) through [`command_for`].
+    fn parse_args(args: Vec<std::ffi::OsString>) -> Result<Cli, clap::Error> {
+        use clap::FromArgMatches;
+        let mut matches = command_for(&args).try_get_matches_from(args)?;
+        Cli::from_arg_matches_mut(&mut matches)
+    }
+}
+
 /// Runs the command line and returns the process exit code.
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let cli = match Cli::parse_args(std::env::args_os().collect()) {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
@@ -194,4 +249,72 @@ pub(crate) fn finish(
 /// The one rule for `--threads` of every subcommand: 0 (every core) to the library's maximum.
 pub(crate) fn threads_parser() -> clap::builder::RangedU64ValueParser {
     clap::value_parser!(u64).range(0..=command::MAX_THREADS as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// Every subcommand of the derive's tree, rendered as its long help.
+    fn helps(mut cmd: clap::Command) -> Vec<(String, String)> {
+        cmd.build();
+        cmd.get_subcommands_mut()
+            .map(|c| (c.get_name().to_string(), c.render_long_help().to_string()))
+            .collect()
+    }
+
+    #[test]
+    fn the_table_names_every_subcommand_and_builds_the_derived_help() {
+        let full = helps(Cli::command());
+        let names: Vec<&str> = SUBCOMMANDS.iter().map(|(n, _)| *n).collect();
+        let mut derived: Vec<&str> = full.iter().map(|(n, _)| n.as_str()).collect();
+        derived.retain(|n| *n != "help");
+        assert_eq!(derived, names);
+        for (name, text) in full.iter().filter(|(n, _)| n != "help") {
+            let args = ["omniform".into(), name.into()];
+            let partial = helps(command_for(&args));
+            assert_eq!(partial.len(), 2, "{name}: {partial:?}");
+            assert_eq!(&partial[0], &(name.clone(), text.clone()), "{name}");
+        }
+        // The top level is the derive's too.
+        let mut top = command_for(&["omniform".into(), "plot".into()]);
+        let mut derive = Cli::command();
+        assert_eq!(top.get_about(), derive.get_about());
+        assert_eq!(top.get_version(), derive.get_version());
+        assert_eq!(top.get_after_help(), derive.get_after_help());
+        assert_eq!(
+            top.render_usage().to_string(),
+            derive.render_usage().to_string()
+        );
+        assert!(top.is_subcommand_required_set() && derive.is_subcommand_required_set());
+        assert!(top.is_arg_required_else_help_set() && derive.is_arg_required_else_help_set());
+    }
+
+    #[test]
+    fn a_named_subcommand_parses_as_through_the_full_tree() {
+        let line =
+            |s: &str| -> Vec<std::ffi::OsString> { s.split_whitespace().map(Into::into).collect() };
+        let cases = [
+            "omniform optimize formations/triangle.json --seed 7 --threads 1",
+            "omniform track-module --trajectory circle --radius 0.25",
+            "omniform sweep polyhex:n=3..4 --starts 2",
+        ];
+        for case in cases {
+            let ours = Cli::parse_args(line(case)).unwrap();
+            let derive = Cli::try_parse_from(line(case)).unwrap();
+            assert_eq!(format!("{ours:?}"), format!("{derive:?}"), "{case}");
+        }
+        for bad in [
+            "omniform optimize",
+            "omniform optimize x.json --starts 0",
+            "omniform optimise x.json",
+            "omniform",
+        ] {
+            let ours = Cli::parse_args(line(bad)).unwrap_err();
+            let derive = Cli::try_parse_from(line(bad)).unwrap_err();
+            assert_eq!(ours.kind(), derive.kind(), "{bad}");
+            assert_eq!(ours.to_string(), derive.to_string(), "{bad}");
+        }
+    }
 }
