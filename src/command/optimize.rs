@@ -179,8 +179,8 @@ pub fn run_on(
         )
     });
     // The check's baseline (and the reference samples both its runs read) needs no headings:
-    // with more than one worker thread it runs on a
-    // thread of its own while the search (and the certificate) run here.
+    // with more than one worker thread it runs on a thread of its own while the search (and the
+    // certificate) run here.
     let (solution, baseline) = beside(
         settings.threads > 1,
         || {
