@@ -25,7 +25,7 @@ pub const KINK_MAX_MODULES: usize = 512;
 /// Largest formation that gets random kink-polish starts. Above it the floor starts' kink
 /// polishes find the optimum: on 3,557 polyhexes, polyominoes and shipped formations (n = 3..11),
 /// random kink starts changed the optimum found only for n ≤ 4.
-pub const KINK_START_MAX_MODULES: usize = 8;
+pub const KINK_START_MAX_MODULES: usize = 4;
 
 /// A large formation's best candidate is kink-polished only when its gap exceeds this share of f.
 pub(super) const LARGE_KINK_GAP: f64 = 1e-9;

@@ -791,7 +791,10 @@ mod tests {
         );
         assert!(matches!(small[..2], [Task::Dual, Task::Tangential]));
         assert_eq!(task_counts(&small), [0, 0, 16, 8]);
-        let larger = plan_tasks(&options, &Budget::for_modules(9));
+        let larger = plan_tasks(
+            &options,
+            &Budget::for_modules(budget::KINK_START_MAX_MODULES + 1),
+        );
         assert_eq!(task_counts(&larger), [0, 0, 16, 0]);
         let both = OptimizeSettings {
             solver: SolverChoice::Both,
@@ -799,7 +802,7 @@ mod tests {
             ..OptimizeSettings::default()
         };
         assert_eq!(
-            task_counts(&plan_tasks(&both, &Budget::for_modules(5))),
+            task_counts(&plan_tasks(&both, &Budget::for_modules(4))),
             [9, 2, 18, 9]
         );
         let pso = OptimizeSettings {
