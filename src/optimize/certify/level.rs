@@ -11,7 +11,7 @@
 //! e from the cancellation in τ − c·a*; the test requires that much margin on a ∈ [0, A_U].
 
 use super::bound::{Arcs, Form};
-use super::node::{top_density, Bounder, Centre};
+use super::node::{compass3, top_density, Bounder, Centre};
 
 /// Unit round-off of f64.
 const EPS: f64 = f64::EPSILON;
@@ -56,38 +56,16 @@ impl Bounder {
         let phi_a = 0.5 / (astar * bstar).sqrt() + self.c;
         let phi_b = -0.5 * (astar / bstar).sqrt() / bstar;
         let (r0, p0) = self.stationary_density_for(c, centre, phi_a, phi_b);
-        positive_margin((r0, p0, astar), margin)
+        let eval = |(r, phi, a): (f64, f64, f64)| margin(r, phi, a);
+        // Any positive margin proves the box: search until one is found (or the budget is spent).
+        let (_, best) = compass3(
+            &[(r0, p0, astar)],
+            eval,
+            f64::MIN_POSITIVE,
+            1e-2,
+            MAX_EVALUATIONS,
+            2e-5,
+        );
+        best > 0.0
     }
-}
-
-/// Compass search over (r, φ, a*) from `start` until `margin` is positive or the budget is spent.
-fn positive_margin(start: (f64, f64, f64), margin: impl Fn(f64, f64, f64) -> f64) -> bool {
-    let mut best = (start.0, start.1, start.2, margin(start.0, start.1, start.2));
-    let mut count = 1;
-    let (mut dr, mut dp, mut da) = (0.0625, 0.125, 1e-2);
-    while best.3 <= 0.0 && count < MAX_EVALUATIONS && dp > 1e-5 {
-        let mut improved = false;
-        for k in 0..6 {
-            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-            let (mut r, mut p, mut a) = (best.0, best.1, best.2);
-            match k / 2 {
-                0 => r = (r + sign * dr).clamp(0.0, 1.0),
-                1 => p += sign * dp,
-                _ => a *= 1.0 + sign * da,
-            }
-            let v = margin(r, p, a);
-            count += 1;
-            if v > best.3 {
-                best = (r, p, a, v);
-                improved = true;
-                break;
-            }
-        }
-        if !improved {
-            dr *= 0.5;
-            dp *= 0.5;
-            da *= 0.5;
-        }
-    }
-    best.3 > 0.0
 }

@@ -32,10 +32,18 @@
 //!    r = 1 (a scan and a golden-section search); near a kink, where the top pair's
 //!    off-diagonal part turns across the box, it is far from the centre's φ = 0 and lifts the
 //!    simple bound's λ̂₁ ≥ max(n/2, A_L) by c·|z| (`node.rs`).
-//! 3. The box bound is the largest of LB, the simple and the joint bound, and of the parent box's
+//! 3. The **floor bound** drops the curvature term: since λ̂₁ ≥ L₁ = max(n/2, A_L),
+//!    f ≥ c·A + √L₁·B^(−1/2) ≥ c·A + √L₁·(3/(2√t) − B/(2t^(3/2))) for any tangent point t > 0
+//!    (B^(−1/2) is convex), again a separable form (`node.rs`, searched over (r, φ, t)).
+//!    The **global dual** (`dual.rs`) is the floor bound with one form fixed for the whole
+//!    search: the density stationary at a near-optimal point θ* (the floor problem's dual
+//!    polished onto the kink, later the polished lowest box centre), and the same at θ*'s images
+//!    under the positions' symmetries. With full circles as arcs it bounds f over the whole
+//!    search space, and it proves many formations (the 2×3 rectangle among them) at the root.
+//! 4. The box bound is the largest of LB, the global dual, the simple, joint and floor bounds, and of the parent box's
 //!    bound (a bound on a box holds on every sub-box). The level test (`level.rs`) runs only on
 //!    boxes within 1e-8 of the target, and the density search stops once the box closes.
-//! 4. Where a rotation or reflection maps the positions onto themselves and fixes a module, the
+//! 5. Where a rotation or reflection maps the positions onto themselves and fixes a module, the
 //!    root box restricts that module's heading to a fundamental arc (`symmetry.rs`, with the
 //!    proof and the allowance subtracted for the positions' rounding).
 //!
@@ -51,6 +59,7 @@
 //! The search is single-threaded and deterministic (no clock is read for decisions).
 
 mod bound;
+mod dual;
 mod level;
 mod node;
 mod symmetry;
@@ -62,6 +71,10 @@ use std::f64::consts::PI;
 
 use crate::objective::Objective;
 use node::Bounder;
+
+/// The global dual's point is refreshed from the lowest box centre after this many boxes, then
+/// at every power of two.
+const DUAL_REFRESH_FIRST: u64 = 16;
 
 /// Default relative tolerance T: proven when lower_bound ≥ objective·(1 − T).
 pub const DEFAULT_TOLERANCE: f64 = 1e-9;
@@ -193,6 +206,8 @@ struct Search<'a> {
     bounder: Bounder,
     incumbent: f64,
     best: Option<(Vec<f64>, f64)>,
+    /// The visited box centre with the smallest f (a start for the global dual's point).
+    lowest: Option<(Vec<f64>, f64)>,
     closed_min: f64,
     seq: u64,
 }
@@ -207,6 +222,18 @@ impl Search<'_> {
     }
 
     /// Bounds the box (at least `parent`), tries its centre, and returns it if still open.
+    /// Replaces the global dual's point by the polished lowest box centre when that is lower.
+    fn refresh_dual(&mut self) {
+        let Some(theta) = self
+            .lowest
+            .as_ref()
+            .and_then(|(t, _)| dual::polished(self.objective, t))
+        else {
+            return;
+        };
+        self.bounder.install_duals(self.objective, &theta);
+    }
+
     fn visit(
         &mut self,
         lo: Vec<f64>,
@@ -219,6 +246,9 @@ impl Search<'_> {
         let value = self.objective.value(&centre);
         if value < self.incumbent && self.best.as_ref().is_none_or(|b| value < b.1) {
             self.best = Some((centre.clone(), value));
+        }
+        if self.lowest.as_ref().is_none_or(|b| value < b.1) {
+            self.lowest = Some((centre.clone(), value));
         }
         let gram = self.objective.scaled_gram(&centre);
         let r = self.bounder.bound(&lo, &hi, &centre, gram, target, hint);
@@ -253,9 +283,13 @@ pub fn certify(
         bounder: Bounder::new(objective),
         incumbent,
         best: None,
+        lowest: None,
         closed_min: f64::INFINITY,
         seq: 0,
     };
+    if let Some(theta) = dual::floor_point(objective) {
+        s.bounder.install_duals(objective, &theta);
+    }
     let mut heap = BinaryHeap::new();
     let allowance = seed(&mut s, &mut heap, tol);
     // With a reduced root the final bound loses the allowance and a rounding: boxes close above
@@ -270,6 +304,9 @@ pub fn certify(
         }
         let Some(b) = heap.pop() else { break };
         nodes += 1;
+        if nodes >= DUAL_REFRESH_FIRST && nodes.is_power_of_two() {
+            s.refresh_dual();
+        }
         let k = b.split;
         let mid = 0.5 * (b.lo[k] + b.hi[k]);
         let (mut left_hi, mut right_lo) = (b.hi.clone(), b.lo.clone());

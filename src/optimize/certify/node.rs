@@ -6,6 +6,7 @@ use std::f64::consts::TAU;
 use nalgebra::SymmetricEigen;
 
 use super::bound::{Arcs, Form, Modules};
+use super::dual::GlobalDual;
 use crate::kinematics::{unit_row, unit_row_derivative};
 use crate::linalg::{dot3, sym3_mul, sym3_to_matrix, Sym3};
 use crate::objective::Objective;
@@ -26,6 +27,9 @@ const PHASE_SCAN: usize = 12;
 /// Golden-section steps of the separating-phase search (the bracket shrinks by 0.618 each).
 const PHASE_GOLDEN_STEPS: usize = 14;
 
+/// Most evaluations of the floor bound ([`Bounder::floor_bound`]) on one box.
+const MAX_FLOOR_EVALUATIONS: usize = 32;
+
 /// Most evaluations of the box bound spent choosing the density matrix on one box.
 const MAX_DENSITY_EVALUATIONS: usize = 64;
 
@@ -40,6 +44,8 @@ pub(crate) struct Bounder {
     pub(crate) half_n: f64,
     /// The closed-form lower bound LB, valid everywhere.
     pub(crate) global: f64,
+    /// The global dual forms (`dual.rs`): a near-optimal point and its symmetric images.
+    pub(crate) duals: Vec<GlobalDual>,
 }
 
 /// The bound of one box, the best heading seen at its centre and the split coordinate.
@@ -137,6 +143,7 @@ impl Bounder {
             c: objective.sigma_weight() / (r * r),
             half_n: 0.5 * pos.len() as f64,
             global: objective.lower_bound(),
+            duals: Vec::new(),
         }
     }
 
@@ -153,6 +160,20 @@ impl Bounder {
     ) -> BoxResult {
         let c = Centre::new(gram);
         let arcs = Arcs::new(lo, hi);
+        let mut dual = f64::NEG_INFINITY;
+        for d in &self.duals {
+            dual = dual.max(self.dual_bound(d, &arcs));
+            if dual >= target {
+                break;
+            }
+        }
+        if dual >= target {
+            return BoxResult {
+                bound: dual,
+                split: widest(lo, hi),
+                hint: Hint::of(&c, 1.0, 0.0),
+            };
+        }
         let e3 = c.vectors[2];
         // λ̂₃ ≤ v₃ᵀĜv₃/|v₃|² ≤ B: γ rounded so that γ|v₃|² ≥ 1.
         let rho_b = Form::single(1.0 / (dot3(e3, e3) * (1.0 - 16.0 * EPS)), e3);
@@ -187,7 +208,13 @@ impl Bounder {
                 .costliest(&lin, lo, hi, centre, &per_module)
                 .unwrap_or(split);
         }
-        let mut bound = self.global.max(simple).max(best);
+        let mut bound = self.global.max(simple).max(best).max(dual);
+        if bound < target {
+            let l1 = self.half_n.max(a_low);
+            let starts = [(0.0, 0.0, b_range.1), (r, phi, b_range.1), (0.0, 0.0, b0)];
+            let floor = self.floor_search(&c, &arcs, &rho_b, l1, b_range.1, &starts, target);
+            bound = bound.max(floor);
+        }
         let near = target - bound <= LEVEL_GATE * target.abs();
         if bound < target && near && self.level_test(&c, centre, &arcs, &rho_b, target) {
             bound = target;
@@ -292,6 +319,63 @@ impl Bounder {
         best
     }
 
+    /// The floor bound: with A = ⟨ρ_A, Ĝ⟩ ≤ λ̂₁, B = ⟨ρ_B, Ĝ⟩ ≥ λ̂₃ and λ̂₁ ≥ L₁ (`l1`),
+    /// f = c·λ̂₁ + √(λ̂₁/λ̂₃) ≥ c·A + √L₁·B^(−1/2) ≥ c·A + √L₁·(3/(2√t) − B/(2t^(3/2))) for any
+    /// tangent point t > 0 (B^(−1/2) is convex): a separable form with no curvature term, tight
+    /// where the box's minimum sits on the energy floor (λ̂₁ ≈ n/2). `b_up` ≥ B on the box.
+    pub(super) fn floor_bound(
+        &self,
+        rho_a: &Form,
+        rho_b: &Form,
+        l1: f64,
+        t: f64,
+        b_up: f64,
+        arcs: &Arcs,
+    ) -> f64 {
+        if !(t > 0.0 && t.is_finite() && l1 > 0.0 && b_up.is_finite()) {
+            return f64::NEG_INFINITY;
+        }
+        // √L₁ and c rounded down (f only grows with both); the tangent's constant and slope are
+        // within 8ε of the exact ones at t, which costs at most 8ε·(constant + slope·B_U).
+        let k = l1.sqrt() * (1.0 - 4.0 * EPS);
+        let rt = t.sqrt();
+        let constant = 1.5 * k / rt;
+        let slope = 0.5 * k / (t * rt);
+        let lin = rho_a
+            .scaled(self.c * (1.0 - 8.0 * EPS))
+            .sum(&rho_b.scaled(-slope));
+        let sum = self.modules.lower_sum(&lin, arcs, None);
+        let err = 8.0 * EPS * (constant + slope * b_up.abs());
+        constant + sum - err - 4.0 * EPS * (constant.abs() + sum.abs())
+    }
+
+    /// The largest [`Self::floor_bound`] a compass search over (r, φ, t) finds from `starts`
+    /// (top-pair densities and tangent points), stopping once it reaches `stop`.
+    #[allow(clippy::too_many_arguments)]
+    fn floor_search(
+        &self,
+        c: &Centre,
+        arcs: &Arcs,
+        rho_b: &Form,
+        l1: f64,
+        b_up: f64,
+        starts: &[(f64, f64, f64)],
+        stop: f64,
+    ) -> f64 {
+        let eval = |(r, phi, t): (f64, f64, f64)| {
+            self.floor_bound(&top_density(c, r, phi).1, rho_b, l1, t, b_up, arcs)
+        };
+        compass3(
+            starts,
+            eval,
+            stop,
+            0.01,
+            MAX_FLOOR_EVALUATIONS,
+            MIN_PHASE_STEP,
+        )
+        .1
+    }
+
     /// f ≥ √(L₁/U₃) + c·L₁ from λ̂₁ ≥ L₁ = max(n/2, A_L) (A_L a certified lower bound of a
     /// density's ⟨ρ, Ĝ⟩) and λ̂₃ ≤ U₃ (f is increasing in λ̂₁ and decreasing in λ̂₃).
     fn simple(&self, a_low: f64, u3: f64) -> f64 {
@@ -385,6 +469,59 @@ fn widest(lo: &[f64], hi: &[f64]) -> usize {
     for i in 1..lo.len() {
         if hi[i] - lo[i] > hi[best] - lo[best] {
             best = i;
+        }
+    }
+    best
+}
+
+/// Compass search over (r, φ, s): a top-pair density (r ∈ [0, 1], φ radians) and a positive
+/// parameter s stepped by the factor 1 ± `ds`, from the best of `starts`. The steps (1/16, 1/8,
+/// `ds`) halve when no direction improves; it stops once the best value reaches `stop`, after
+/// `max_evaluations`, or when the phase step falls below `min_phase_step`. Returns the best point
+/// and its value.
+pub(super) fn compass3(
+    starts: &[(f64, f64, f64)],
+    eval: impl Fn((f64, f64, f64)) -> f64,
+    stop: f64,
+    ds: f64,
+    max_evaluations: usize,
+    min_phase_step: f64,
+) -> ((f64, f64, f64), f64) {
+    let mut best = (starts[0], f64::NEG_INFINITY);
+    let mut count = 0;
+    for &p in starts {
+        let v = eval(p);
+        count += 1;
+        if v > best.1 {
+            best = (p, v);
+        }
+    }
+    let (mut dr, mut dphi, mut ds) = (0.0625, 0.125, ds);
+    while best.1 < stop && count < max_evaluations && dphi >= min_phase_step {
+        let mut improved = false;
+        for k in 0..6 {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let (mut r, mut phi, mut s) = best.0;
+            match k / 2 {
+                0 => r = (r + sign * dr).clamp(0.0, 1.0),
+                1 => phi += sign * dphi,
+                _ => s *= 1.0 + sign * ds,
+            }
+            if (r, phi, s) == best.0 {
+                continue;
+            }
+            let v = eval((r, phi, s));
+            count += 1;
+            if v > best.1 {
+                best = ((r, phi, s), v);
+                improved = true;
+                break;
+            }
+        }
+        if !improved {
+            dr *= 0.5;
+            dphi *= 0.5;
+            ds *= 0.5;
         }
     }
     best
@@ -511,6 +648,9 @@ mod tests {
             log_width in -7.0f64..0.0,
             hint_r in 0.0f64..1.0,
             hint_phi in -3.2f64..3.2,
+            t_scale in 0.2f64..5.0,
+            offsets in proptest::collection::vec(0.0f64..1.0, 6),
+            elsewhere in proptest::collection::vec(0.0..std::f64::consts::PI, 6),
         ) {
             let p = shape(&cells);
             let obj = Objective::new(&p, 0.028);
@@ -530,6 +670,27 @@ mod tests {
                     prop_assert!(r.bound <= fmin, "bound {} > sampled {} (w {w}, target {target})", r.bound, fmin);
                     prop_assert!(r.split < n);
                 }
+            }
+            // The floor bound for any density and tangent point, and the global dual forms of
+            // a point inside the box and of one anywhere (with the box bound using them).
+            let arcs = Arcs::new(&lo, &hi);
+            let e3 = c.vectors[2];
+            let rho_b = Form::single(1.0 / (dot3(e3, e3) * (1.0 - 16.0 * EPS)), e3);
+            let b_up = bounder.modules.upper_sum(&rho_b, &arcs);
+            let l1 = bounder.half_n;
+            let floor = bounder.floor_bound(&top_density(&c, hint_r, hint_phi).1, &rho_b, l1, t_scale * c.values[2], b_up, &arcs);
+            prop_assert!(floor <= fmin, "floor bound {floor} > sampled {fmin} (w {w})");
+            let inside: Vec<f64> = lo.iter().zip(&hi).zip(&offsets).map(|((a, b), o)| a + (b - a) * o).collect();
+            let mut with_duals = bounder.clone();
+            with_duals.install_duals(&obj, &inside);
+            with_duals.install_duals(&obj, &elsewhere[..n]);
+            for d in &with_duals.duals {
+                let v = with_duals.dual_bound(d, &arcs);
+                prop_assert!(v <= fmin, "dual bound {v} > sampled {fmin} (w {w})");
+            }
+            for target in [f64::INFINITY, fmin * (1.0 + 1e-12)] {
+                let r = with_duals.bound(&lo, &hi, &mid, gram, target, None);
+                prop_assert!(r.bound <= fmin, "bound with duals {} > sampled {fmin} (w {w})", r.bound);
             }
         }
     }

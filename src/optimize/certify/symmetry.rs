@@ -175,6 +175,34 @@ pub(crate) fn reduce(positions: &[[f64; 2]]) -> Option<Reduction> {
     best.map(|b| Reduction { mismatch, ..b })
 }
 
+/// The images of the heading vector `theta` (radians) under every symmetry of the positions
+/// (metres) found to [`MATCH_TOLERANCE`], the identity excluded: θ'_σ(i) = θ_i + α for a
+/// rotation by α, 2β − θ_i for a reflection in the line at β (module docs). They are (to the
+/// positions' rounding) as good as `theta`.
+pub(crate) fn images(positions: &[[f64; 2]], theta: &[f64]) -> Vec<Vec<f64>> {
+    let radius = positions
+        .iter()
+        .map(|p| p[0].hypot(p[1]))
+        .fold(0.0, f64::max);
+    if !(radius.is_finite() && radius > 0.0) || positions.len() != theta.len() {
+        return Vec::new();
+    }
+    symmetries(positions, MATCH_TOLERANCE * radius)
+        .into_iter()
+        .map(|(g, sigma, _)| {
+            let mut image = vec![0.0; theta.len()];
+            for (i, &t) in theta.iter().enumerate() {
+                image[sigma[i]] = match g {
+                    Isometry::Rotation(k) => t + k as f64 * PI / 12.0,
+                    Isometry::Reflection(m) => m as f64 * PI / 12.0 - t,
+                }
+                .rem_euclid(PI);
+            }
+            image
+        })
+        .collect()
+}
+
 /// How far f can drop between a heading vector and its symmetric image, given the certified
 /// bound's cond budget u = bound − c·n/2 (c = W/R², n modules): c·ε_G + 2u·ε_G·(2 + 8u²)/n, or
 /// None when ε_G is too large for the argument (parent module docs).
@@ -226,20 +254,18 @@ mod tests {
         use crate::objective::Objective;
         let p = hex_disc();
         let obj = Objective::new(&p, 0.028);
-        let theta: Vec<f64> = (0..7).map(|i| 0.3 + 0.77 * i as f64).collect();
+        let theta: Vec<f64> = (0..7).map(|i| 0.1 + 0.41 * i as f64).collect();
         let f = obj.value(&theta);
-        for (g, sigma, _) in symmetries(&p, 1e-9) {
-            let mut image = vec![0.0; 7];
-            for (i, &t) in theta.iter().enumerate() {
-                image[sigma[i]] = match g {
-                    Isometry::Rotation(k) => t + k as f64 * PI / 12.0,
-                    Isometry::Reflection(m) => m as f64 * PI / 12.0 - t,
-                };
-            }
-            let v = obj.value(&image);
-            assert!((v - f).abs() <= 1e-9 * f, "{g:?}: {v} vs {f}");
+        let images = images(&p, &theta);
+        assert_eq!(images.len(), 11, "D6 without the identity");
+        for image in &images {
+            assert!(image.iter().all(|t| (0.0..PI).contains(t)), "{image:?}");
+            assert_ne!(image, &theta);
+            let v = obj.value(image);
+            assert!((v - f).abs() <= 1e-9 * f, "{v} vs {f}");
         }
-        assert_eq!(symmetries(&p, 1e-9).len(), 11, "D6 without the identity");
+        let skew = [[0.0, 0.0], [0.1, 0.0], [0.03, 0.07], [-0.05, -0.02]];
+        assert!(super::images(&skew, &[0.0; 4]).is_empty());
     }
 
     #[test]

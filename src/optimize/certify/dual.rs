@@ -1,0 +1,158 @@
+//! The global dual bound: one separable form, fixed for the whole search, that is stationary at
+//! a near-optimal heading vector θ* (parent module, "global dual").
+//!
+//! The floor bound ([`Bounder::floor_bound`]) holds for any top-pair density ρ_A, any ρ_B and any
+//! tangent point t. Taken at θ* with ρ_A the density that makes the form stationary there
+//! (the KKT multipliers of the kink), ρ_B = e₃e₃ᵀ and t = λ̂₃ of θ*, every module's term has a
+//! stationary point at θ*_i; when that is each term's minimum over its whole circle, the bound on
+//! the root box [0, π]ⁿ is f(θ*) up to the loss of replacing √λ̂₁ by √(n/2) (second order: the
+//! optimum sits on the energy floor λ̂₁ ≈ n/2), and the whole search space is proven at once.
+//! Where some term is not minimal there (another local optimum of nearly the same value, or an
+//! image under a symmetry that fixes no module), the same form still closes every box away from
+//! it, at the cost of one separable sum per box. Any θ* gives a valid bound; a poor one only a
+//! weak bound. θ* comes from the floor problem's dual (`optimize::floor`) polished onto the
+//! kink (`optimize::kink::polish`), and is replaced during the search by the polished best box
+//! centre when that is lower; the forms of its images under the positions' symmetries
+//! (`symmetry.rs`) are used alongside.
+
+use super::bound::{Arcs, Form};
+use super::node::{top_density, Bounder, Centre};
+use crate::linalg::dot3;
+use crate::objective::Objective;
+use crate::optimize::{floor, kink};
+
+/// Unit round-off of f64.
+const EPS: f64 = f64::EPSILON;
+
+/// The fixed form of the global dual bound.
+#[derive(Debug, Clone)]
+pub(crate) struct GlobalDual {
+    /// The top-pair density at θ* (Σγ|v|² ≤ 1).
+    rho_a: Form,
+    /// e₃e₃ᵀ/|e₃|² at θ*, rounded so that γ|e₃|² ≥ 1.
+    rho_b: Form,
+    /// The tangent point t = λ̂₃(θ*) (dimensionless).
+    t: f64,
+    /// An upper bound of ⟨ρ_B, Ĝ⟩ over every heading vector (the root box's).
+    b_up: f64,
+    /// f(θ*), to tell whether a later point is better.
+    pub(crate) value: f64,
+}
+
+impl Bounder {
+    /// The global dual form stationary at `theta` (radians), if its eigenvalues are usable.
+    pub(crate) fn global_dual(&self, objective: &Objective, theta: &[f64]) -> Option<GlobalDual> {
+        let c = Centre::new(objective.scaled_gram(theta));
+        let t = c.values[2];
+        if !(t > 0.0 && t.is_finite()) {
+            return None;
+        }
+        let e3 = c.vectors[2];
+        let rho_b = Form::single(1.0 / (dot3(e3, e3) * (1.0 - 16.0 * EPS)), e3);
+        // The form c·ρ_A − s·ρ_B of the floor bound with s its slope at t (L₁ = n/2).
+        let slope = 0.5 * self.half_n.sqrt() / (t * t.sqrt());
+        let (r, phi) = self.stationary_density_for(&c, theta, self.c, -slope);
+        let n = theta.len();
+        let root = Arcs::new(&vec![0.0; n], &vec![std::f64::consts::PI; n]);
+        let b_up = self.modules.upper_sum(&rho_b, &root);
+        Some(GlobalDual {
+            rho_a: top_density(&c, r, phi).1,
+            rho_b,
+            t,
+            b_up,
+            value: objective.value(theta),
+        })
+    }
+
+    /// The global dual bound of f on the box with these `arcs` (rigorous; see the module docs).
+    pub(crate) fn dual_bound(&self, d: &GlobalDual, arcs: &Arcs) -> f64 {
+        self.floor_bound(&d.rho_a, &d.rho_b, self.half_n, d.t, d.b_up, arcs)
+    }
+}
+
+impl Bounder {
+    /// Installs the global dual forms of `theta` and of its symmetric images (radians) when
+    /// `theta` is lower than the current point (or there is none).
+    pub(crate) fn install_duals(&mut self, objective: &Objective, theta: &[f64]) {
+        let Some(d) = self.global_dual(objective, theta) else {
+            return;
+        };
+        if self.duals.first().is_some_and(|old| old.value <= d.value) {
+            return;
+        }
+        let images = super::symmetry::images(&objective.positions(), theta);
+        self.duals = std::iter::once(d)
+            .chain(images.iter().filter_map(|t| self.global_dual(objective, t)))
+            .collect();
+    }
+}
+
+/// A near-optimal heading vector from the positions alone: the floor problem's dual read-off
+/// (u = 2θ) polished onto the kink, or None when either step fails.
+pub(crate) fn floor_point(objective: &Objective) -> Option<Vec<f64>> {
+    let problem = floor::FloorProblem::new(&objective.positions());
+    let mut iterations = 0;
+    let u = floor::dual_candidate(&problem, &mut iterations)?;
+    let theta: Vec<f64> = u.iter().map(|x| 0.5 * x).collect();
+    polished(objective, &theta)
+}
+
+/// `theta` polished onto the nearest kink optimum, or None when the polish does not converge.
+pub(crate) fn polished(objective: &Objective, theta: &[f64]) -> Option<Vec<f64>> {
+    kink::polish(objective, theta).map(|(t, _)| t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 2×3 rectangle (0.1 m docks) about its centroid.
+    fn rectangle() -> Objective {
+        let p: Vec<[f64; 2]> = (0..6)
+            .map(|k| [0.1 * (k % 3) as f64 - 0.1, 0.1 * (k / 3) as f64 - 0.05])
+            .collect();
+        Objective::new(&p, 0.028)
+    }
+
+    #[test]
+    fn the_floor_points_dual_proves_the_rectangle_on_the_root_box() {
+        let obj = rectangle();
+        let theta = floor_point(&obj).expect("the rectangle's floor dual converges");
+        let mut b = Bounder::new(&obj);
+        b.install_duals(&obj, &theta);
+        let f = obj.value(&theta);
+        let root = Arcs::new(&[0.0; 6], &[std::f64::consts::PI; 6]);
+        let best = b
+            .duals
+            .iter()
+            .map(|d| b.dual_bound(d, &root))
+            .fold(f64::NEG_INFINITY, f64::max);
+        // Proven to the default tolerance on the whole search space, and still below f there
+        // and at every other point tried.
+        assert!(best >= f * (1.0 - 1e-9), "{best} vs f {f}");
+        assert!(best <= f, "{best} > f {f}");
+        for k in 0..2000 {
+            let t: Vec<f64> = (0..6)
+                .map(|i| (0.5 + k as f64 * (2f64.sqrt() + 0.754_877_666 * i as f64)).fract() * 3.2)
+                .collect();
+            assert!(best <= obj.value(&t), "{best} > f at {t:?}");
+        }
+    }
+
+    #[test]
+    fn a_lower_point_replaces_the_forms_and_a_higher_one_does_not() {
+        let obj = rectangle();
+        let good = floor_point(&obj).unwrap();
+        let poor: Vec<f64> = (0..6).map(|i| 0.2 + 0.5 * i as f64).collect();
+        let mut b = Bounder::new(&obj);
+        b.install_duals(&obj, &poor);
+        let v_poor = b.duals[0].value;
+        b.install_duals(&obj, &good);
+        let v_good = b.duals[0].value;
+        assert!(v_good < v_poor, "{v_good} vs {v_poor}");
+        b.install_duals(&obj, &poor);
+        assert_eq!(b.duals[0].value, v_good);
+        // The rectangle's symmetries (two mirrors and the half turn) give three images.
+        assert_eq!(b.duals.len(), 4);
+    }
+}
