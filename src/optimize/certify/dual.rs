@@ -11,8 +11,9 @@
 //! image under a symmetry that fixes no module), the same form still closes every box away from
 //! it, at the cost of one separable sum per box. Any θ* gives a valid bound; a poor one only a
 //! weak bound. θ* comes from the floor problem's dual (`optimize::floor`) polished onto the
-//! kink (`optimize::kink::polish`), and is replaced during the search by the polished best box
-//! centre when that is lower; the forms of its images under the positions' symmetries
+//! kink (`optimize::kink::polish`), and is replaced during the search by the polished box
+//! centres during the search (the lowest seen and the hardest open box's), one set of forms per
+//! distinct point; the forms of its images under the positions' symmetries
 //! (`symmetry.rs`) are used alongside.
 
 use super::bound::{Arcs, Form};
@@ -20,9 +21,16 @@ use super::node::{top_density, Bounder, Centre};
 use crate::linalg::dot3;
 use crate::objective::Objective;
 use crate::optimize::{floor, kink};
+use std::f64::consts::PI;
 
 /// Unit round-off of f64.
 const EPS: f64 = f64::EPSILON;
+
+/// Most global dual forms kept (each costs one separable sum on every box it does not close).
+const MAX_DUAL_FORMS: usize = 48;
+
+/// Points closer than this in every heading (radians, mod π) are the same point.
+const SAME_POINT: f64 = 1e-6;
 
 /// The fixed form of the global dual bound.
 #[derive(Debug, Clone)]
@@ -35,7 +43,9 @@ pub(crate) struct GlobalDual {
     t: f64,
     /// An upper bound of ⟨ρ_B, Ĝ⟩ over every heading vector (the root box's).
     b_up: f64,
-    /// f(θ*), to tell whether a later point is better.
+    /// The point θ* (radians).
+    theta: Vec<f64>,
+    /// f(θ*) (the forms are tried lowest first).
     pub(crate) value: f64,
 }
 
@@ -60,6 +70,7 @@ impl Bounder {
             rho_b,
             t,
             b_up,
+            theta: theta.to_vec(),
             value: objective.value(theta),
         })
     }
@@ -71,19 +82,29 @@ impl Bounder {
 }
 
 impl Bounder {
-    /// Installs the global dual forms of `theta` and of its symmetric images (radians) when
-    /// `theta` is lower than the current point (or there is none).
+    /// Adds the global dual forms of `theta` and of its symmetric images (radians), unless
+    /// `theta` is already among the points (within [`SAME_POINT`] rad, mod π) or there are
+    /// [`MAX_DUAL_FORMS`] forms; the forms stay ordered by their point's f, lowest first.
     pub(crate) fn install_duals(&mut self, objective: &Objective, theta: &[f64]) {
+        let known = |d: &GlobalDual| {
+            d.theta.iter().zip(theta).all(|(a, b)| {
+                let e = (a - b).rem_euclid(PI);
+                e.min(PI - e) <= SAME_POINT
+            })
+        };
+        if self.duals.len() >= MAX_DUAL_FORMS || self.duals.iter().any(known) {
+            return;
+        }
         let Some(d) = self.global_dual(objective, theta) else {
             return;
         };
-        if self.duals.first().is_some_and(|old| old.value <= d.value) {
-            return;
-        }
         let images = super::symmetry::images(&objective.positions(), theta);
-        self.duals = std::iter::once(d)
+        let new: Vec<GlobalDual> = std::iter::once(d)
             .chain(images.iter().filter_map(|t| self.global_dual(objective, t)))
             .collect();
+        self.duals.extend(new);
+        self.duals.sort_by(|a, b| a.value.total_cmp(&b.value));
+        self.duals.truncate(MAX_DUAL_FORMS);
     }
 }
 
@@ -121,7 +142,7 @@ mod tests {
         let mut b = Bounder::new(&obj);
         b.install_duals(&obj, &theta);
         let f = obj.value(&theta);
-        let root = Arcs::new(&[0.0; 6], &[std::f64::consts::PI; 6]);
+        let root = Arcs::new(&[0.0; 6], &[PI; 6]);
         let best = b
             .duals
             .iter()
@@ -140,19 +161,19 @@ mod tests {
     }
 
     #[test]
-    fn a_lower_point_replaces_the_forms_and_a_higher_one_does_not() {
+    fn a_new_point_adds_its_forms_and_a_known_one_does_not() {
         let obj = rectangle();
         let good = floor_point(&obj).unwrap();
         let poor: Vec<f64> = (0..6).map(|i| 0.2 + 0.5 * i as f64).collect();
         let mut b = Bounder::new(&obj);
         b.install_duals(&obj, &poor);
-        let v_poor = b.duals[0].value;
-        b.install_duals(&obj, &good);
-        let v_good = b.duals[0].value;
-        assert!(v_good < v_poor, "{v_good} vs {v_poor}");
-        b.install_duals(&obj, &poor);
-        assert_eq!(b.duals[0].value, v_good);
         // The rectangle's symmetries (two mirrors and the half turn) give three images.
         assert_eq!(b.duals.len(), 4);
+        b.install_duals(&obj, &good);
+        assert_eq!(b.duals.len(), 8);
+        assert_eq!(b.duals[0].value, obj.value(&good), "lowest first");
+        let shifted: Vec<f64> = good.iter().map(|t| t + PI).collect();
+        b.install_duals(&obj, &shifted);
+        assert_eq!(b.duals.len(), 8, "θ + π is the same point");
     }
 }

@@ -37,7 +37,7 @@
 //!    (B^(−1/2) is convex), again a separable form (`node.rs`, searched over (r, φ, t)).
 //!    The **global dual** (`dual.rs`) is the floor bound with one form fixed for the whole
 //!    search: the density stationary at a near-optimal point θ* (the floor problem's dual
-//!    polished onto the kink, later the polished lowest box centre), and the same at θ*'s images
+//!    polished onto the kink, later polished box centres: one set of forms per distinct point), and the same at θ*'s images
 //!    under the positions' symmetries. With full circles as arcs it bounds f over the whole
 //!    search space, and it proves many formations (the 2×3 rectangle among them) at the root.
 //! 4. The box bound is the largest of LB, the global dual, the simple, joint and floor bounds, and of the parent box's
@@ -222,16 +222,21 @@ impl Search<'_> {
     }
 
     /// Bounds the box (at least `parent`), tries its centre, and returns it if still open.
-    /// Replaces the global dual's point by the polished lowest box centre when that is lower.
-    fn refresh_dual(&mut self) {
-        let Some(theta) = self
-            .lowest
-            .as_ref()
-            .and_then(|(t, _)| dual::polished(self.objective, t))
-        else {
-            return;
-        };
-        self.bounder.install_duals(self.objective, &theta);
+    /// Adds the global dual forms of the polished lowest box centre and of the polished centre
+    /// of `open` (the box the search is about to split).
+    fn refresh_duals(&mut self, open: &OpenBox) {
+        let centre: Vec<f64> = open
+            .lo
+            .iter()
+            .zip(&open.hi)
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect();
+        let lowest = self.lowest.as_ref().map(|(t, _)| t.clone());
+        for start in lowest.iter().chain(std::iter::once(&centre)) {
+            if let Some(theta) = dual::polished(self.objective, start) {
+                self.bounder.install_duals(self.objective, &theta);
+            }
+        }
     }
 
     fn visit(
@@ -305,7 +310,7 @@ pub fn certify(
         let Some(b) = heap.pop() else { break };
         nodes += 1;
         if nodes >= DUAL_REFRESH_FIRST && nodes.is_power_of_two() {
-            s.refresh_dual();
+            s.refresh_duals(&b);
         }
         let k = b.split;
         let mid = 0.5 * (b.lo[k] + b.hi[k]);
