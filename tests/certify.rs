@@ -253,23 +253,33 @@ fn symmetric_formations_reduced_at_the_root_are_never_beaten_anywhere_in_the_cub
 
 /// The free polyhex `index` (from 1, as in sweep's names polyhex-N-IIII) of n modules.
 fn polyhex(n: usize, index: usize) -> Formation {
-    use omniform::sweep::enumerate::{centers, free_shapes, Lattice};
-    let cells = &free_shapes(Lattice::Triangular, n)[index - 1];
-    let name = format!("polyhex-{n}-{index:04}");
-    Formation::from_centers(&name, &centers(Lattice::Triangular, cells, 0.1)).unwrap()
+    lattice_shape(
+        omniform::sweep::enumerate::Lattice::Triangular,
+        "polyhex",
+        n,
+        index,
+    )
 }
 
-#[test]
-fn shapes_that_were_open_at_the_sweep_limit_are_now_proven_and_never_beaten() {
+/// The free shape number `index` (from 1) of `n` cells on `lattice`, 0.1 m apart, named as
+/// `sweep` names it (`family`-n-index).
+fn lattice_shape(
+    lattice: omniform::sweep::enumerate::Lattice,
+    family: &str,
+    n: usize,
+    index: usize,
+) -> Formation {
+    use omniform::sweep::enumerate::{centers, free_shapes};
+    let cells = &free_shapes(lattice, n)[index - 1];
+    let name = format!("{family}-{n}-{index:04}");
+    Formation::from_centers(&name, &centers(lattice, cells, 0.1)).unwrap()
+}
+
+/// Optimizes and certifies every shape at the sweep's limit: each must be proven, its result
+/// untouched by the certificate, and no sampled point below the certified bound.
+fn assert_proven_at_the_sweep_limit(shapes: &[Formation], rng: &mut StdRng) {
     use omniform::optimize::certify::SWEEP_NODE_LIMIT;
-    // Every polyhex of 3 and 4 modules (polyhex-4-0005 stayed open at 20,000 boxes with the
-    // centre-eigenvector densities; the separating phase proves it in under 1,000), and
-    // polyhex-6-0001 (open at 20,000 before, under 10,000 boxes now).
-    let mut shapes: Vec<Formation> = (1..=3).map(|k| polyhex(3, k)).collect();
-    shapes.extend((1..=7).map(|k| polyhex(4, k)));
-    shapes.push(polyhex(6, 1));
-    let mut rng = StdRng::seed_from_u64(25);
-    for f in &shapes {
+    for f in shapes {
         let obj = objective_of(f);
         let mut s = optimize(&obj, &OptimizeSettings::default());
         let before = (s.headings.clone(), s.objective);
@@ -283,6 +293,59 @@ fn shapes_that_were_open_at_the_sweep_limit_are_now_proven_and_never_beaten() {
         );
         // The optimizer's result is untouched (the certificate found nothing better).
         assert_eq!((s.headings.clone(), s.objective), before, "{}", f.name);
-        assert_sampling_stays_above(&obj, &s.headings, &c, &mut rng, &f.name);
+        assert_sampling_stays_above(&obj, &s.headings, &c, rng, &f.name);
     }
+}
+
+#[test]
+fn shapes_that_were_open_at_the_sweep_limit_are_now_proven_and_never_beaten() {
+    // Every polyhex of 3 and 4 modules (polyhex-4-0005 stayed open at 20,000 boxes with the
+    // centre-eigenvector densities; the separating phase proves it in under 1,000), and
+    // polyhex-6-0001 (open at 20,000 before, under 10,000 boxes now).
+    let mut shapes: Vec<Formation> = (1..=3).map(|k| polyhex(3, k)).collect();
+    shapes.extend((1..=7).map(|k| polyhex(4, k)));
+    shapes.push(polyhex(6, 1));
+    assert_proven_at_the_sweep_limit(&shapes, &mut StdRng::seed_from_u64(25));
+}
+
+/// The free polyomino number `index` (from 1) of `n` cells, 0.1 m apart, named as `sweep` does.
+fn polyomino(n: usize, index: usize) -> Formation {
+    lattice_shape(
+        omniform::sweep::enumerate::Lattice::Square,
+        "polyomino",
+        n,
+        index,
+    )
+}
+
+#[test]
+fn the_global_dual_proves_shapes_that_were_open_at_the_sweep_limit_and_none_is_beaten() {
+    use omniform::optimize::certify::SWEEP_NODE_LIMIT;
+    // Open at 20,000 boxes before the global dual (relative gaps 1.7e-6, 6.8e-8, 2.5e-7, and
+    // every shape of 7 modules but one): proven within the limit now. The 2×3 rectangle is
+    // proven on the root box alone.
+    let shapes = [
+        polyhex(6, 73),
+        polyhex(6, 38),
+        polyhex(6, 36),
+        polyhex(7, 125),
+        polyhex(7, 243),
+        polyomino(7, 55),
+        polyomino(7, 106),
+    ];
+    let mut rng = StdRng::seed_from_u64(2025);
+    assert_proven_at_the_sweep_limit(&shapes, &mut rng);
+    let rect = Formation::from_centers(
+        "rectangle",
+        &(0..6)
+            .map(|k| [0.1 * (k % 3) as f64, 0.1 * (k / 3) as f64])
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let obj = objective_of(&rect);
+    let mut s = optimize(&obj, &OptimizeSettings::default());
+    certify_solution(&obj, &mut s, &settings(SWEEP_NODE_LIMIT));
+    let c = s.certificate.clone().unwrap();
+    assert_eq!((c.status, c.nodes), (CertificateStatus::Proven, 0), "{c:?}");
+    assert_sampling_stays_above(&obj, &s.headings, &c, &mut rng, "rectangle");
 }

@@ -40,8 +40,8 @@
 //!    polished onto the kink, later polished box centres: one set of forms per distinct point), and the same at θ*'s images
 //!    under the positions' symmetries. With full circles as arcs it bounds f over the whole
 //!    search space, and it proves many formations (the 2×3 rectangle among them) at the root.
-//! 4. The box bound is the largest of LB, the global dual, the simple, joint and floor bounds, and of the parent box's
-//!    bound (a bound on a box holds on every sub-box). The level test (`level.rs`) runs only on
+//! 4. The box bound is the largest of LB, the global dual, the simple, joint and floor bounds,
+//!    and of the parent box's bound (a bound on a box holds on every sub-box). The level test (`level.rs`) runs only on
 //!    boxes within 1e-8 of the target, and the density search stops once the box closes.
 //! 5. Where a rotation or reflection maps the positions onto themselves and fixes a module, the
 //!    root box restricts that module's heading to a fundamental arc (`symmetry.rs`, with the
