@@ -288,7 +288,11 @@ mod tests {
                 .map(|j| lo + width * j as f64 / 20_000.0)
                 .map(|u| k + a * u.cos() + b * u.sin())
                 .fold(f64::INFINITY, f64::min);
-            proptest::prop_assert!(arc_value <= sampled + 1e-15, "{arc_value} > {sampled}");
+            // "To rounding": the arc's end values and the sample's are each rounded (a few ulp of
+            // |k| + |a| + |b|), so the comparison allows that much (the sums that use the arc
+            // minimum subtract their own rounding allowance).
+            let rounding = 8.0 * f64::EPSILON * (k.abs() + a.abs() + b.abs());
+            proptest::prop_assert!(arc_value <= sampled + rounding, "{arc_value} > {sampled}");
             // The sample's spacing is 3.3e-4 rad: its minimum is within (spacing)²·|(a, b)| of the arc's.
             proptest::prop_assert!(sampled - arc_value <= 1e-7, "{arc_value} ≪ {sampled}");
         }
