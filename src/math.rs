@@ -165,7 +165,7 @@ mod tests {
     fn allowed(path: &str) -> bool {
         path.starts_with("src/plot/")
             || path.starts_with("src/optimize/certify/")
-            || path == "src/objective.rs"
+            || path == "src/objective_kernel.rs"
             || path == "src/math.rs"
             || path.ends_with("tests.rs")
             || path.contains("/tests_")

@@ -18,7 +18,12 @@
 use faer::Mat;
 
 use crate::kinematics;
-use crate::linalg::{svd3, sym3_add_outer, sym3_eigenvalues, Sym3};
+use crate::linalg::{svd3, Sym3};
+
+#[path = "objective_kernel.rs"]
+mod kernel;
+
+pub(crate) use kernel::{sin_cos_many, SIN_COS_RANGE};
 
 /// Above this condition number the fast Gram path hands over to the SVD (relative error ≲ 1e-11).
 pub const FAST_PATH_MAX_COND: f64 = 100.0;
@@ -102,6 +107,8 @@ pub struct Objective {
     inv_wheel_radius: f64,
     sigma_weight: f64,
     lower_bound: f64,
+    /// Whether the fast path runs on AVX2 (the CPU has it; the same bits as without).
+    avx2: bool,
 }
 
 impl Objective {
@@ -117,6 +124,7 @@ impl Objective {
             inv_wheel_radius: 1.0 / wheel_radius,
             sigma_weight: DEFAULT_SIGMA_WEIGHT,
             lower_bound,
+            avx2: kernel::avx2_available(),
         }
     }
 
@@ -177,28 +185,14 @@ impl Objective {
     #[inline]
     pub fn scaled_gram(&self, theta: &[f64]) -> Sym3 {
         debug_assert_eq!(theta.len(), self.x.len());
-        let mut g = [0.0; 6];
-        // Sines and cosines a block at a time (a loop without reductions, which vectorizes),
-        // then the sums in module order (so every code path rounds identically).
-        let (mut sb, mut cb) = ([0.0; BLOCK], [0.0; BLOCK]);
-        let blocks = theta
-            .chunks(BLOCK)
-            .zip(self.x.chunks(BLOCK))
-            .zip(self.y.chunks(BLOCK));
-        for ((chunk, xs), ys) in blocks {
-            let (sb, cb) = (&mut sb[..chunk.len()], &mut cb[..chunk.len()]);
-            sin_cos_block(chunk, sb, cb);
-            for (((&s, &c), &x), &y) in sb.iter().zip(cb.iter()).zip(xs).zip(ys) {
-                sym3_add_outer(&mut g, kinematics::unit_row([x, y], s, c));
-            }
-        }
-        g
+        kernel::scaled_gram(self.avx2, &self.x, &self.y, theta)
     }
 
     /// f(θ) and its parts: the fast Gram path, or the SVD when cond ≥ [`FAST_PATH_MAX_COND`].
     #[inline]
     pub fn evaluate(&self, theta: &[f64]) -> Evaluation {
-        let [e1, _, e3] = sym3_eigenvalues(self.scaled_gram(theta));
+        debug_assert_eq!(theta.len(), self.x.len());
+        let [e1, _, e3] = kernel::gram_eigenvalues(self.avx2, &self.x, &self.y, theta);
         if e3 * (FAST_PATH_MAX_COND * FAST_PATH_MAX_COND) > e1 && e3.is_finite() {
             let inv_r = self.inv_wheel_radius;
             Evaluation::from_sigmas(
@@ -282,110 +276,14 @@ impl Objective {
     }
 }
 
-/// Angles per block of [`sin_cos_block`].
-const BLOCK: usize = 16;
-
-/// The polynomial [`sin_cos`] holds (a few ulp) for |x| below this, rad; larger angles take a
-/// library function.
-pub(crate) const SIN_COS_RANGE: f64 = 1e5;
-
-/// sin and cos of each angle in `theta` into `s` and `c`: the polynomial [`sin_cos`] where every
-/// |θ| < [`SIN_COS_RANGE`], the standard library otherwise.
-#[inline]
-fn sin_cos_block(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
-    if theta.iter().all(|t| t.abs() < SIN_COS_RANGE) {
-        sin_cos_polynomial(theta, s, c);
-    } else {
-        for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-            (*s, *c) = t.sin_cos();
-        }
-    }
-}
-
-/// (sin x, cos x) of each `theta` into `s` and `c`, each exactly as [`crate::optimize`]'s scalar
-/// rule gives it: the polynomial [`sin_cos`] where |x| < [`SIN_COS_RANGE`], [`crate::math`]'s
-/// otherwise (a block of small angles takes the vectorized path, with the same bits).
-#[inline]
-pub(crate) fn sin_cos_many(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
-    if theta.iter().all(|t| t.abs() < SIN_COS_RANGE) {
-        sin_cos_polynomial(theta, s, c);
-    } else {
-        for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-            (*s, *c) = crate::optimize::sin_cos(*t);
-        }
-    }
-}
-
-/// The polynomial [`sin_cos`] of every angle (each |θ| < [`SIN_COS_RANGE`]), with AVX2 when the
-/// CPU has it (the operations and so the results are the same).
-#[inline]
-fn sin_cos_polynomial(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { sin_cos_block_avx2(theta, s, c) };
-            return;
-        }
-    }
-    sin_cos_block_portable(theta, s, c);
-}
-
-#[inline(always)]
-fn sin_cos_block_portable(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
-    for ((t, s), c) in theta.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-        (*s, *c) = sin_cos(*t);
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn sin_cos_block_avx2(theta: &[f64], s: &mut [f64], c: &mut [f64]) {
-    sin_cos_block_portable(theta, s, c);
-}
-
 /// (sin x, cos x) for |x| < 1e5 to within a few ulp, without branches (so loops of it vectorize).
 ///
 /// x = kπ/2 + r with |r| ≤ π/4 (k rounded by the 1.5·2⁵² trick, π/2 split in two parts with the
 /// first exact in 33 bits), Taylor polynomials of degree 15 and 16 in r (truncation < 1e-16), and
-/// the quadrant k mod 4 chosen by exact multiplications with 0 and 1.
+/// the quadrant k mod 4 read from the bits of the rounding.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²: (y + ROUND) − ROUND rounds y
-    const P1: f64 = 1.570_796_326_734_125_6;
-    const P1T: f64 = 6.077_100_506_506_192e-11;
-    let k = (x * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
-    let r = (x - k * P1) - k * P1T;
-    let r2 = r * r;
-    let sp = 1.0
-        + r2 * (-1.0 / 6.0
-            + r2 * (1.0 / 120.0
-                + r2 * (-1.0 / 5040.0
-                    + r2 * (1.0 / 362_880.0
-                        + r2 * (-1.0 / 39_916_800.0
-                            + r2 * (1.0 / 6_227_020_800.0 + r2 * (-1.0 / 1_307_674_368_000.0)))))));
-    let sn = r * sp;
-    let cs = 1.0
-        + r2 * (-0.5
-            + r2 * (1.0 / 24.0
-                + r2 * (-1.0 / 720.0
-                    + r2 * (1.0 / 40_320.0
-                        + r2 * (-1.0 / 3_628_800.0
-                            + r2 * (1.0 / 479_001_600.0
-                                + r2 * (-1.0 / 87_178_291_200.0
-                                    + r2 * (1.0 / 20_922_789_888_000.0))))))));
-    // q = k mod 4 as a float: k = 4m + q with m = round((k − 1.5)/4).
-    let m = ((k - 1.5) * 0.25 + ROUND) - ROUND;
-    let q = k - 4.0 * m;
-    let half = ((q - 0.5) * 0.5 + ROUND) - ROUND; // 0, 0, 1, 1
-    let swap = q - 2.0 * half; // 0, 1, 0, 1
-    let g = ((q + 0.5) * 0.5 + ROUND) - ROUND; // 0, 1, 1, 2
-    let flip_c = g - 2.0 * (((g - 0.5) * 0.5 + ROUND) - ROUND); // 0, 1, 1, 0
-    let (sign_s, sign_c) = (1.0 - 2.0 * half, 1.0 - 2.0 * flip_c);
-    (
-        sign_s * (sn * (1.0 - swap) + cs * swap),
-        sign_c * (cs * (1.0 - swap) + sn * swap),
-    )
+    kernel::sin_cos(x)
 }
 
 /// The rank tolerance max(n, 3)·ε·σ_max (1/m) for an n × 3 matrix M with largest singular value
@@ -504,7 +402,7 @@ mod tests {
             1e6,
         ];
         let (mut s, mut c) = ([0.0; 7], [0.0; 7]);
-        sin_cos_block(&theta, &mut s, &mut c);
+        kernel::sin_cos_block(&theta, &mut s, &mut c, |t| t.sin_cos());
         for i in 0..7 {
             let (s0, c0) = theta[i].sin_cos();
             assert!(

@@ -180,6 +180,8 @@ fn blocks_use_the_polynomial_below_1e5_and_the_standard_library_from_it() {
         .find(|x| sin_cos(*x) != x.sin_cos())
         .expect("some angle rounds differently");
     let (mut s, mut c) = ([0.0; 2], [0.0; 2]);
+    let sin_cos_block =
+        |t: &[f64], s: &mut [f64], c: &mut [f64]| kernel::sin_cos_block(t, s, c, |t| t.sin_cos());
     sin_cos_block(&[x], &mut s[..1], &mut c[..1]);
     assert_eq!((s[0], c[0]), sin_cos(x), "below 1e5: the polynomial");
     for big in [1e5, -1e5, 3.5e7] {

@@ -84,6 +84,12 @@ pub fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// optimum of f).
 #[inline]
 pub fn sym3_eigenvalues(a: Sym3) -> [f64; 3] {
+    sym3_eigenvalues_inline(a)
+}
+
+/// [`sym3_eigenvalues`], always inlined (for a hot loop that keeps `a` in registers).
+#[inline(always)]
+pub fn sym3_eigenvalues_inline(a: Sym3) -> [f64; 3] {
     let [a00, a01, a02, a11, a12, a22] = a;
     let q = (a00 + a11 + a22) / 3.0;
     let (b00, b11, b22) = (a00 - q, a11 - q, a22 - q);
@@ -117,7 +123,7 @@ pub fn sym3_eigenvalues(a: Sym3) -> [f64; 3] {
 /// symmetry c(−r) = −c(r), so this solves for |r| on [√3/2, 1]: a degree-5 least-squares fit of
 /// c(|r|) (error < 6e-7) and one Halley step (cubic convergence, to rounding), cheaper than acos
 /// and cos.
-#[inline]
+#[inline(always)]
 fn isolated_cosine(ar: f64) -> f64 {
     let mut c = 0.866_025_975_118_050_2
         + ar * (0.166_622_688_717_669_1
@@ -131,7 +137,7 @@ fn isolated_cosine(ar: f64) -> f64 {
 }
 
 /// The two eigenvalues of `a` other than the isolated `lam`, larger first (q = tr a / 3).
-#[inline]
+#[inline(always)]
 fn remaining_pair(a: &Sym3, q: f64, lam: f64) -> (f64, f64) {
     let [a00, a01, a02, a11, a12, a22] = *a;
     // Eigenvector of the isolated root: null vector of A − λI.
