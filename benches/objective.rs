@@ -1,5 +1,6 @@
-//! Criterion benchmarks of one objective evaluation: the fast Gram path (`evaluate`) and faer's
-//! SVD (`evaluate_svd`), for the 2×3 rectangle (n = 6) and a compact 50-module disc.
+//! Criterion benchmarks of one objective evaluation: the fast Gram path (`evaluate`, on AVX2 where
+//! the CPU has it, with the portable path's bits) and the one-sided Jacobi SVD (`evaluate_svd`),
+//! for the 2×3 rectangle (n = 6) and a compact 50-module disc.
 
 use std::f64::consts::PI;
 use std::hint::black_box;
