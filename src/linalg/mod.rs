@@ -155,18 +155,11 @@ fn remaining_pair(a: &Sym3, q: f64, lam: f64) -> (f64, f64) {
         // Orthogonal basis (e, f) of v⊥, unnormalized: e = v × k̂ (k̂ a unit axis not close to v),
         // f = v × e, so |f|² = |v|²|e|². The 2×2 compression of A has entries eᵀAe/|e|²,
         // eᵀAf/(|e||f|), fᵀAf/|f|², and its eigenvalues are mid ± rad with mid = (tr A − λ)/2.
-        let pick = if v[0] * v[0] < 0.36 * vv {
-            [1.0, 0.0, 0.0]
+        let rad = if v[0] * v[0] < 0.36 * vv {
+            compressed_half_gap::<0>(a, v, vv)
         } else {
-            [0.0, 1.0, 0.0]
+            compressed_half_gap::<1>(a, v, vv)
         };
-        let e = cross3(v, pick);
-        let f = cross3(v, e);
-        let (ae, af) = (sym3_mul(a, e), sym3_mul(a, f));
-        let (eae, eaf, faf) = (dot3(e, ae), dot3(e, af), dot3(f, af));
-        // rad = √(h² + c01²) with h = (eᵀAe/|e|² − fᵀAf/|f|²)/2, c01 = eᵀAf/(|e||f|), |f|² = |v|²|e|².
-        let h = 0.5 * (eae * vv - faf);
-        let rad = (h * h + eaf * eaf * vv).sqrt() / (vv * dot3(e, e));
         let mid = 0.5 * (3.0 * q - lam);
         (mid + rad, mid - rad)
     } else {
@@ -176,10 +169,106 @@ fn remaining_pair(a: &Sym3, q: f64, lam: f64) -> (f64, f64) {
     }
 }
 
+/// The half-difference rad = √(h² + c01²) of the eigenvalues of A compressed to v⊥ (|v|² = `vv`,
+/// finite and > 0), from e = v × k̂ with k̂ the unit axis `Z` (0: x̂, 1: ŷ) and f = v × e.
+///
+/// Entry `Z` of e is zero and the others are ±entries of v, so the products with e are written
+/// without their zero terms: the same values as the full products (a zero term leaves a sum
+/// unchanged, up to the sign of a zero, which no result keeps: h and c01 are squared).
+#[inline(always)]
+fn compressed_half_gap<const Z: usize>(a: &Sym3, v: [f64; 3], vv: f64) -> f64 {
+    let (e, f) = if Z == 0 {
+        let e = [0.0, v[2], -v[1]];
+        (e, [v[1] * e[2] - v[2] * e[1], -(v[0] * e[2]), v[0] * e[1]])
+    } else {
+        let e = [-v[2], 0.0, v[0]];
+        (e, [v[1] * e[2], v[2] * e[0] - v[0] * e[2], -(v[1] * e[0])])
+    };
+    // e · b over the two entries of e other than Z, in index order.
+    let dot_e = |b: [f64; 3]| {
+        let (i, j) = if Z == 0 { (1, 2) } else { (0, 2) };
+        e[i] * b[i] + e[j] * b[j]
+    };
+    let [a00, a01, a02, a11, a12, a22] = *a;
+    let ae = [
+        dot_e([a00, a01, a02]),
+        dot_e([a01, a11, a12]),
+        dot_e([a02, a12, a22]),
+    ];
+    let af = sym3_mul(a, f);
+    let (eae, eaf, faf) = (dot_e(ae), dot_e(af), dot3(f, af));
+    // rad = √(h² + c01²) with h = (eᵀAe/|e|² − fᵀAf/|f|²)/2, c01 = eᵀAf/(|e||f|), |f|² = |v|²|e|².
+    let h = 0.5 * (eae * vv - faf);
+    (h * h + eaf * eaf * vv).sqrt() / (vv * dot_e(e))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// [`remaining_pair`] as first written: e and f by full cross products, A e and the dot
+    /// products with every term.
+    fn remaining_pair_with_full_products(a: &Sym3, q: f64, lam: f64) -> (f64, f64) {
+        let [a00, a01, a02, a11, a12, a22] = *a;
+        let r0 = [a00 - lam, a01, a02];
+        let r1 = [a01, a11 - lam, a12];
+        let r2 = [a02, a12, a22 - lam];
+        let mut v = cross3(r0, r1);
+        for c in [cross3(r0, r2), cross3(r1, r2)] {
+            if dot3(c, c) > dot3(v, v) {
+                v = c;
+            }
+        }
+        let vv = dot3(v, v);
+        if !(vv > 0.0 && vv.is_finite()) {
+            let other = 0.5 * (3.0 * q - lam);
+            return (other, other);
+        }
+        let pick = if v[0] * v[0] < 0.36 * vv {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let e = cross3(v, pick);
+        let f = cross3(v, e);
+        let (ae, af) = (sym3_mul(a, e), sym3_mul(a, f));
+        let (eae, eaf, faf) = (dot3(e, ae), dot3(e, af), dot3(f, af));
+        let h = 0.5 * (eae * vv - faf);
+        let rad = (h * h + eaf * eaf * vv).sqrt() / (vv * dot3(e, e));
+        let mid = 0.5 * (3.0 * q - lam);
+        (mid + rad, mid - rad)
+    }
+
+    #[test]
+    fn the_remaining_pair_is_the_full_products_one_bit_for_bit() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(14);
+        let mut cases = 0;
+        for k in 0..400_000 {
+            let mut a: Sym3 = std::array::from_fn(|_| rng.random::<f64>() * 2.0 - 1.0);
+            match k % 4 {
+                // Gram-like: a double top pair, or entries that are exactly zero.
+                0 => a = with_spectrum(&mut rng, [3000.0, 3000.0 - [0.0, 1e-9, 1.0][k % 3], 40.0]),
+                1 => a[1 + k % 5] = 0.0,
+                2 => a = [3.0, 0.0, 0.0, 3.0, 0.0, 0.5 + (k % 7) as f64],
+                _ => {}
+            }
+            let q = (a[0] + a[3] + a[5]) / 3.0;
+            // Both isolated roots the solver may pass, and an arbitrary shift.
+            let e = sym3_eigenvalues(a);
+            for lam in [e[0], e[2], q + rng.random::<f64>()] {
+                let (hi, lo) = remaining_pair(&a, q, lam);
+                let (hi0, lo0) = remaining_pair_with_full_products(&a, q, lam);
+                assert_eq!(
+                    (hi.to_bits(), lo.to_bits()),
+                    (hi0.to_bits(), lo0.to_bits()),
+                    "{a:?} {lam}"
+                );
+                cases += 1;
+            }
+        }
+        assert_eq!(cases, 1_200_000);
+    }
 
     /// A random symmetric matrix Q diag(λ) Qᵀ with the given spectrum and a random rotation.
     fn with_spectrum(rng: &mut rand::rngs::StdRng, lam: [f64; 3]) -> Sym3 {
