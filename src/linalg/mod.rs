@@ -139,17 +139,7 @@ fn isolated_cosine(ar: f64) -> f64 {
 /// The two eigenvalues of `a` other than the isolated `lam`, larger first (q = tr a / 3).
 #[inline(always)]
 fn remaining_pair(a: &Sym3, q: f64, lam: f64) -> (f64, f64) {
-    let [a00, a01, a02, a11, a12, a22] = *a;
-    // Eigenvector of the isolated root: null vector of A − λI.
-    let r0 = [a00 - lam, a01, a02];
-    let r1 = [a01, a11 - lam, a12];
-    let r2 = [a02, a12, a22 - lam];
-    let mut v = cross3(r0, r1);
-    for c in [cross3(r0, r2), cross3(r1, r2)] {
-        if dot3(c, c) > dot3(v, v) {
-            v = c;
-        }
-    }
+    let v = null_vector(a, lam);
     let vv = dot3(v, v);
     if vv > 0.0 && vv.is_finite() {
         // Orthogonal basis (e, f) of v⊥, unnormalized: e = v × k̂ (k̂ a unit axis not close to v),
@@ -167,6 +157,23 @@ fn remaining_pair(a: &Sym3, q: f64, lam: f64) -> (f64, f64) {
         let other = 0.5 * (3.0 * q - lam);
         (other, other)
     }
+}
+
+/// An eigenvector of `a` for its isolated eigenvalue `lam` (unnormalized): the largest cross
+/// product of two rows of A − λI, the first of equals.
+#[inline(always)]
+fn null_vector(a: &Sym3, lam: f64) -> [f64; 3] {
+    let [a00, a01, a02, a11, a12, a22] = *a;
+    let r0 = [a00 - lam, a01, a02];
+    let r1 = [a01, a11 - lam, a12];
+    let r2 = [a02, a12, a22 - lam];
+    let mut v = cross3(r0, r1);
+    for c in [cross3(r0, r2), cross3(r1, r2)] {
+        if dot3(c, c) > dot3(v, v) {
+            v = c;
+        }
+    }
+    v
 }
 
 /// The half-difference rad = √(h² + c01²) of the eigenvalues of A compressed to v⊥ (|v|² = `vv`,
@@ -210,16 +217,7 @@ mod tests {
     /// [`remaining_pair`] as first written: e and f by full cross products, A e and the dot
     /// products with every term.
     fn remaining_pair_with_full_products(a: &Sym3, q: f64, lam: f64) -> (f64, f64) {
-        let [a00, a01, a02, a11, a12, a22] = *a;
-        let r0 = [a00 - lam, a01, a02];
-        let r1 = [a01, a11 - lam, a12];
-        let r2 = [a02, a12, a22 - lam];
-        let mut v = cross3(r0, r1);
-        for c in [cross3(r0, r2), cross3(r1, r2)] {
-            if dot3(c, c) > dot3(v, v) {
-                v = c;
-            }
-        }
+        let v = null_vector(a, lam);
         let vv = dot3(v, v);
         if !(vv > 0.0 && vv.is_finite()) {
             let other = 0.5 * (3.0 * q - lam);
