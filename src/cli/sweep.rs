@@ -35,8 +35,8 @@ pub struct Args {
     /// Seed of every random choice (per formation; same seed, same rows).
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
-    /// Random starts per formation (as in `optimize`: 2× as many floor-polish starts, as many
-    /// kink-polish starts up to 4 modules, as many Nelder-Mead starts with --solver).
+    /// Random starts per formation (as in `optimize`: 2× as many floor-polish starts, half as many
+    /// kink-polish starts, as many Nelder-Mead starts with --solver).
     #[arg(long, default_value_t = DEFAULT_STARTS as u64, value_parser = clap::value_parser!(u64).range(1..=MAX_STARTS as u64))]
     starts: u64,
     /// Derivative-free search(es) before the polish, as in `optimize`.

@@ -19,8 +19,8 @@ use crate::optimize::{OptimizeSettings, SolverChoice, DEFAULT_SEED};
 use crate::sweep::row::{self, Format, Summary, SweepRow};
 use crate::sweep::{plot, run as sweep_run};
 
-/// Default random starts per formation: `optimize`'s 8 (16 floor-polish starts, 8 kink-polish
-/// starts up to 4 modules), the same search as a single `optimize`.
+/// Default random starts per formation: `optimize`'s 8 (16 floor-polish starts, 4 kink-polish
+/// starts), the same search as a single `optimize`.
 pub const DEFAULT_STARTS: usize = crate::command::optimize::DEFAULT_STARTS;
 
 /// The inputs and settings of one `sweep` run.

@@ -22,11 +22,6 @@ pub const LARGE_SWARM_PARTICLES: usize = 64;
 /// Newton step factors it in O(n³).
 pub const KINK_MAX_MODULES: usize = 512;
 
-/// Largest formation that gets random kink-polish starts. Above it the floor starts' kink
-/// polishes find the optimum: on 3,557 polyhexes, polyominoes and shipped formations (n = 3..11),
-/// random kink starts changed the optimum found only for n ≤ 4.
-pub const KINK_START_MAX_MODULES: usize = 4;
-
 /// A large formation's best candidate is kink-polished only when its gap exceeds this share of f.
 pub(super) const LARGE_KINK_GAP: f64 = 1e-9;
 
@@ -34,7 +29,7 @@ pub(super) const LARGE_KINK_GAP: f64 = 1e-9;
 ///
 /// Up to [`LARGE_FORMATION`] modules every stage runs in full: Nelder-Mead over all n headings
 /// (15n + 30 iterations) and swarms of 20 + n particles when the solver choice runs them, random
-/// kink starts up to [`KINK_START_MAX_MODULES`] modules, and the kink polish of every raw end
+/// kink starts, and the kink polish of every raw end
 /// point and of the best distinct candidates. Above it the memory would be O(n²)
 /// (a Nelder-Mead simplex has n + 1 vertices of n headings, a swarm 20 + n particles of n) and the
 /// kink polish O(n³), so: each Nelder-Mead start moves a block of [`LARGE_NELDER_MEAD_BLOCK`]
@@ -54,7 +49,7 @@ pub struct Budget {
     pub swarm_iterations: u64,
     /// Whether the large-formation limits apply (n > [`LARGE_FORMATION`]).
     pub large: bool,
-    /// Whether random kink-polish starts run (n ≤ [`KINK_START_MAX_MODULES`]).
+    /// Whether random kink-polish starts run (not in a large formation).
     pub kink_starts: bool,
 }
 
@@ -69,7 +64,7 @@ impl Budget {
             swarm_particles: if large { LARGE_SWARM_PARTICLES } else { 20 + n },
             swarm_iterations: 40,
             large,
-            kink_starts: n <= KINK_START_MAX_MODULES,
+            kink_starts: !large,
         }
     }
 }

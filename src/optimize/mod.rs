@@ -61,9 +61,11 @@ const KINK_MARGIN: f64 = 2.0;
 /// results already.
 const KINK_MAX_CANDIDATES: usize = 2;
 
-/// Random kink-polish starts per requested start, for formations of at most
-/// [`budget::KINK_START_MAX_MODULES`] modules (small formations have optima only on kinks).
-const KINK_STARTS_PER_START: u64 = 1;
+/// Random kink-polish starts per two requested starts (rounded up). Some optima lie on kinks whose
+/// basins neither the floor starts nor their kink polishes reach: without kink starts 10 of the
+/// 38,957 polyhexes of 3–10 modules ended worse (by up to 1.5e-5 relative) than with the four of the
+/// sweep before; with ⌈8/2⌉ = 4 none did.
+const KINK_STARTS_PER_TWO_STARTS: u64 = 1;
 
 /// Smallest formation whose search runs on a thread pool when more than one thread is asked for:
 /// below it the tasks take tens of microseconds each, less than starting the pool's threads
@@ -118,9 +120,8 @@ impl SolverChoice {
 pub struct OptimizeSettings {
     /// Derivative-free search(es) before the polish.
     pub solver: SolverChoice,
-    /// Number of random starts: 2× as many floor-polish starts; as many kink-polish starts (up to
-    /// [`budget::KINK_START_MAX_MODULES`] modules); as many Nelder-Mead starts and ⌈starts/8⌉ swarms
-    /// when `solver` runs them.
+    /// Number of random starts: 2× as many floor-polish starts; ⌈starts/2⌉ kink-polish starts; as
+    /// many Nelder-Mead starts and ⌈starts/8⌉ swarms when `solver` runs them.
     pub starts: usize,
     /// Seed of every random choice.
     pub seed: u64,
@@ -333,7 +334,8 @@ fn plan_tasks(options: &OptimizeSettings, budget: &Budget) -> Vec<Task> {
     if options.polish {
         tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
         if budget.kink_starts {
-            tasks.extend((0..KINK_STARTS_PER_START * starts).map(Task::KinkStart));
+            let kink_starts = KINK_STARTS_PER_TWO_STARTS * starts.div_ceil(2);
+            tasks.extend((0..kink_starts).map(Task::KinkStart));
         }
     }
     tasks
@@ -782,20 +784,14 @@ mod tests {
     }
 
     #[test]
-    fn the_default_plan_runs_the_polish_starts_and_kink_starts_only_for_small_formations() {
+    fn the_default_plan_runs_the_polish_starts_and_kink_starts_below_the_large_size() {
         let options = OptimizeSettings::default();
         assert_eq!(options.solver, SolverChoice::Polish);
-        let small = plan_tasks(
-            &options,
-            &Budget::for_modules(budget::KINK_START_MAX_MODULES),
-        );
+        let small = plan_tasks(&options, &Budget::for_modules(11));
         assert!(matches!(small[..2], [Task::Dual, Task::Tangential]));
-        assert_eq!(task_counts(&small), [0, 0, 16, 8]);
-        let larger = plan_tasks(
-            &options,
-            &Budget::for_modules(budget::KINK_START_MAX_MODULES + 1),
-        );
-        assert_eq!(task_counts(&larger), [0, 0, 16, 0]);
+        assert_eq!(task_counts(&small), [0, 0, 16, 4]);
+        let large = plan_tasks(&options, &Budget::for_modules(LARGE_FORMATION + 1));
+        assert_eq!(task_counts(&large), [0, 0, 16, 0]);
         let both = OptimizeSettings {
             solver: SolverChoice::Both,
             starts: 9,
@@ -803,7 +799,7 @@ mod tests {
         };
         assert_eq!(
             task_counts(&plan_tasks(&both, &Budget::for_modules(4))),
-            [9, 2, 18, 9]
+            [9, 2, 18, 5]
         );
         let pso = OptimizeSettings {
             solver: SolverChoice::Pso,
@@ -811,7 +807,7 @@ mod tests {
         };
         assert_eq!(
             task_counts(&plan_tasks(&pso, &Budget::for_modules(12))),
-            [0, 2, 18, 0]
+            [0, 2, 18, 5]
         );
         // Without the polish only the derivative-free searches run (the dual's and the
         // tangential headings, unpolished, when there are none).
