@@ -12,6 +12,7 @@ use crate::optimize::{self, OptimizeSettings, Solution, SolverChoice, DEFAULT_SE
 use crate::sim::energy_check::{CheckPlan, EnergyCheck, EnergyCheckLevel};
 use crate::sim::StructureBody;
 use crate::{plot, report, Objective};
+use std::sync::OnceLock;
 
 /// Most random starts `optimize` and `sweep` accept.
 pub const MAX_STARTS: usize = 100_000;
@@ -181,17 +182,26 @@ pub fn run_on(
     });
     // The check's baseline (and the reference samples both its runs read) needs no headings:
     // with more than one worker thread it runs on a thread of its own while the search (and the
-    // certificate) run here.
-    let (solution, baseline) = beside(
+    // certificate) and then the optimum's run go on here. The samples are taken once, by
+    // whichever thread needs them first (the other waits for them); the results are the same
+    // either way.
+    let table = OnceLock::new();
+    let ((solution, optimal), baseline) = beside(
         settings.threads > 1,
         || {
             let mut solution = optimize::optimize(&objective, &settings);
             if let Some(c) = &certify {
                 optimize::certify_solution(&objective, &mut solution, c);
             }
-            solution
+            let finite = report::non_finite_field(&solution).is_none();
+            let optimal = plan
+                .as_ref()
+                .filter(|_| finite)
+                .map(|p| p.optimal_run(&solution.headings, table.get_or_init(|| p.table())));
+            (solution, optimal)
         },
-        plan.as_ref().map(|p| || p.baseline()),
+        plan.as_ref()
+            .map(|p| || p.baseline_run(table.get_or_init(|| p.table()))),
     );
     if let Some(field) = report::non_finite_field(&solution) {
         return Err(bad(format!(
@@ -201,9 +211,10 @@ pub fn run_on(
     }
     let mut result = report::result_formation(formation, &solution, &settings);
     let check = plan
+        .zip(optimal)
         .zip(baseline)
-        .map(|(plan, baseline)| {
-            plan.finish(&solution.headings, baseline)
+        .map(|((plan, optimal), baseline)| {
+            plan.assemble(optimal, baseline)
                 .ctx(|| format!("{}: energy check", req.formation.display()))
         })
         .transpose()?;

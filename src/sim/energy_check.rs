@@ -164,32 +164,59 @@ impl<'a> CheckPlan<'a> {
     /// runs read it) and the baseline's run, all wheels tangential or the first full-rank of
     /// two hand-designed alternatives (None when none has full rank).
     pub fn baseline(&self) -> Baseline {
-        let table = ReferenceTable::new(&self.trajectory, &self.settings);
+        let table = self.table();
+        let row = self.baseline_run(&table);
+        Baseline { table, row }
+    }
+
+    /// The reference sampled at the plan's step times (both runs read it).
+    pub fn table(&self) -> ReferenceTable {
+        ReferenceTable::new(&self.trajectory, &self.settings)
+    }
+
+    /// The baseline's run on `table` ([`CheckPlan::table`]): all wheels tangential or the first
+    /// full-rank of two hand-designed alternatives (None when none has full rank).
+    pub fn baseline_run(
+        &self,
+        table: &ReferenceTable,
+    ) -> Result<Option<ConfigurationRow>, SimError> {
         let mut candidates = vec![Configuration {
             name: "tangential".into(),
             headings: tangential(self.positions),
         }];
         candidates.extend(alternatives(self.positions, 0).into_iter().skip(1).take(2));
-        let mut row = Ok(None);
         for c in candidates {
             if let Ok(s) = Structure::new(self.positions, &c.headings, self.wheel_radius) {
-                row = self.row(c, s, &table).map(Some);
-                break;
+                return self.row(c, s, table).map(Some);
             }
         }
-        Baseline { table, row }
+        Ok(None)
     }
 
-    /// The check of `headings` (rad) against the `baseline` half ([`CheckPlan::baseline`] of
-    /// this plan); errors if M is rank-deficient with `headings`, else with the baseline's error.
-    pub fn finish(self, headings: &[f64], baseline: Baseline) -> Result<EnergyCheck, SimError> {
+    /// The run of `headings` (rad) on `table` ([`CheckPlan::table`]); errors if M is
+    /// rank-deficient with them.
+    pub fn optimal_run(
+        &self,
+        headings: &[f64],
+        table: &ReferenceTable,
+    ) -> Result<ConfigurationRow, SimError> {
         let structure = Structure::new(self.positions, headings, self.wheel_radius)?;
         let configuration = Configuration {
             name: "optimized".into(),
             headings: headings.to_vec(),
         };
-        let optimal = self.row(configuration, structure, &baseline.table)?;
-        let baseline = baseline.row?;
+        self.row(configuration, structure, table)
+    }
+
+    /// The check of the two runs ([`CheckPlan::optimal_run`], [`CheckPlan::baseline_run`]):
+    /// the optimum's error first, then the baseline's.
+    pub fn assemble(
+        self,
+        optimal: Result<ConfigurationRow, SimError>,
+        baseline: Result<Option<ConfigurationRow>, SimError>,
+    ) -> Result<EnergyCheck, SimError> {
+        let optimal = optimal?;
+        let baseline = baseline?;
         Ok(EnergyCheck {
             level: self.level,
             trajectory: self.trajectory,
@@ -197,6 +224,13 @@ impl<'a> CheckPlan<'a> {
             optimal,
             baseline,
         })
+    }
+
+    /// The check of `headings` (rad) against the `baseline` half ([`CheckPlan::baseline`] of
+    /// this plan); errors if M is rank-deficient with `headings`, else with the baseline's error.
+    pub fn finish(self, headings: &[f64], baseline: Baseline) -> Result<EnergyCheck, SimError> {
+        let optimal = self.optimal_run(headings, &baseline.table);
+        self.assemble(optimal, baseline.row)
     }
 }
 
