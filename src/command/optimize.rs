@@ -71,7 +71,7 @@ impl Default for OptimizeRequest {
             formation: PathBuf::from("-"),
             seed: DEFAULT_SEED,
             starts: DEFAULT_STARTS,
-            solver: SolverChoice::Polish,
+            solver: OptimizeSettings::default().solver,
             threads: 0,
             energy_check: Some(EnergyCheckLevel::Quick),
             out: None,

@@ -65,7 +65,7 @@ impl Default for SweepRequest {
             plot: None,
             seed: DEFAULT_SEED,
             starts: DEFAULT_STARTS,
-            solver: SolverChoice::Polish,
+            solver: OptimizeSettings::default().solver,
             threads: 0,
             resume: false,
             shard: None,

@@ -56,16 +56,18 @@ const FLOOR_STARTS_PER_START: u64 = 2;
 const KINK_MARGIN: f64 = 2.0;
 
 /// At most this many distinct polished candidates (floor points) get the kink polish, best first.
-/// Two suffice: on 3,557 polyhexes, polyominoes and shipped formations (n = 3..11) the optimum
-/// found was never worse than with six; kink-start results count neither way, they are kink-polish
-/// results already.
+/// Two suffice: on all 38,957 polyhexes of 3–10 modules the default search (with two) never ended
+/// worse than the earlier search with six; kink-start results count neither way, they are
+/// kink-polish results already.
 const KINK_MAX_CANDIDATES: usize = 2;
 
-/// Random kink-polish starts per two requested starts (rounded up). Some optima lie on kinks whose
-/// basins neither the floor starts nor their kink polishes reach: without kink starts 10 of the
-/// 38,957 polyhexes of 3–10 modules ended worse (by up to 1.5e-5 relative) than with the four of the
-/// sweep before; with ⌈8/2⌉ = 4 none did.
-const KINK_STARTS_PER_TWO_STARTS: u64 = 1;
+/// Random kink-polish starts for `starts` requested starts: ⌈starts/2⌉. Some optima lie on kinks
+/// whose basins neither the floor starts nor their kink polishes reach: without kink starts 10 of
+/// the 38,957 polyhexes of 3–10 modules ended worse (by up to 1.5e-5 relative) than with the four
+/// of the sweep before; with ⌈8/2⌉ = 4 none did (1, 2 and 3 left 5, 3 and 2 of those 10 worse).
+fn kink_starts(starts: u64) -> u64 {
+    starts.div_ceil(2)
+}
 
 /// Smallest formation whose search runs on a thread pool when more than one thread is asked for:
 /// below it the tasks take tens of microseconds each, less than starting the pool's threads
@@ -78,9 +80,9 @@ pub const DEFAULT_SEED: u64 = 2308_03328;
 /// Which derivative-free global search (argmin's) runs before the polish, if any.
 ///
 /// The polish's own random starts (floor and kink) run with every choice; the derivative-free
-/// searches add their end points as further starts. On 3,557 polyhexes, polyominoes and shipped
-/// formations (n = 3..11) they never improved the optimum the polish's starts found, at 4–5× the
-/// cost, so the default runs none.
+/// searches add their end points as further starts. On all 38,957 polyhexes of 3–10 modules the
+/// earlier search with them (and fewer polish starts) never found a better optimum than the
+/// default and took 3.8× as long, so the default runs none.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SolverChoice {
     /// No derivative-free search: the polish's random starts only (default).
@@ -334,8 +336,7 @@ fn plan_tasks(options: &OptimizeSettings, budget: &Budget) -> Vec<Task> {
     if options.polish {
         tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
         if budget.kink_starts {
-            let kink_starts = KINK_STARTS_PER_TWO_STARTS * starts.div_ceil(2);
-            tasks.extend((0..kink_starts).map(Task::KinkStart));
+            tasks.extend((0..kink_starts(starts)).map(Task::KinkStart));
         }
     }
     tasks
