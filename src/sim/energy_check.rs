@@ -88,9 +88,9 @@ pub fn level_settings(level: EnergyCheckLevel, wheel_radius: f64, duration: f64)
 }
 
 /// What an energy check runs, before any headings are known: the reference, the settings and
-/// the structure's geometry. Its two halves are independent: [`CheckPlan::baseline`] needs no
-/// headings (so `optimize` runs it during the search), [`CheckPlan::finish`] adds the given
-/// headings' run.
+/// the structure's geometry. Its two runs read one [`CheckPlan::table`] and are independent:
+/// [`CheckPlan::baseline_run`] needs no headings (so `optimize` runs it during the search),
+/// [`CheckPlan::optimal_run`] is the given headings'; [`CheckPlan::assemble`] joins them.
 #[derive(Debug, Clone)]
 pub struct CheckPlan<'a> {
     /// Quick, full or dynamic.
@@ -102,21 +102,6 @@ pub struct CheckPlan<'a> {
     positions: &'a [[f64; 2]],
     wheel_radius: f64,
     body: &'a StructureBody,
-}
-
-/// What [`CheckPlan::baseline`] computed: the reference table both runs read and the baseline's
-/// run (or why it could not run).
-#[derive(Debug)]
-pub struct Baseline {
-    table: ReferenceTable,
-    row: Result<Option<ConfigurationRow>, SimError>,
-}
-
-impl Baseline {
-    /// The baseline's run (None when no baseline has full rank), or why it could not run.
-    pub fn row(&self) -> Result<Option<&ConfigurationRow>, &SimError> {
-        self.row.as_ref().map(Option::as_ref)
-    }
 }
 
 impl<'a> CheckPlan<'a> {
@@ -158,15 +143,6 @@ impl<'a> CheckPlan<'a> {
         let structure = structure.with_body(Some(self.body.clone()));
         let run = simulate_sampled(&structure, table, &self.settings)?;
         Ok(ConfigurationRow::of_run(configuration, structure, run))
-    }
-
-    /// The half that needs no headings: the reference sampled at the plan's step times (both
-    /// runs read it) and the baseline's run, all wheels tangential or the first full-rank of
-    /// two hand-designed alternatives (None when none has full rank).
-    pub fn baseline(&self) -> Baseline {
-        let table = self.table();
-        let row = self.baseline_run(&table);
-        Baseline { table, row }
     }
 
     /// The reference sampled at the plan's step times (both runs read it).
@@ -225,19 +201,12 @@ impl<'a> CheckPlan<'a> {
             baseline,
         })
     }
-
-    /// The check of `headings` (rad) against the `baseline` half ([`CheckPlan::baseline`] of
-    /// this plan); errors if M is rank-deficient with `headings`, else with the baseline's error.
-    pub fn finish(self, headings: &[f64], baseline: Baseline) -> Result<EnergyCheck, SimError> {
-        let optimal = self.optimal_run(headings, &baseline.table);
-        self.assemble(optimal, baseline.row)
-    }
 }
 
 /// Runs the check for `headings` (rad) at `positions` (m) with wheel radius `wheel_radius` (m)
 /// and the modules' `body` (diameter in m and docks: the dynamic level's bodies), keeping the
-/// time series when `record`; errors if M is rank-deficient. The same as [`CheckPlan::finish`]
-/// of [`CheckPlan::baseline`], one after the other.
+/// time series when `record`; errors if M is rank-deficient. The plan's two runs one after the
+/// other (`optimize` runs the baseline's beside the search).
 pub fn run(
     positions: &[[f64; 2]],
     headings: &[f64],
@@ -247,8 +216,10 @@ pub fn run(
     record: bool,
 ) -> Result<EnergyCheck, SimError> {
     let plan = CheckPlan::new(positions, wheel_radius, body, level, record);
-    let baseline = plan.baseline();
-    plan.finish(headings, baseline)
+    let table = plan.table();
+    let optimal = plan.optimal_run(headings, &table);
+    let baseline = plan.baseline_run(&table);
+    plan.assemble(optimal, baseline)
 }
 
 #[cfg(test)]
@@ -280,12 +251,20 @@ mod tests {
             docks: vec![],
         };
         let plan = CheckPlan::new(&pos, 0.028, &body, EnergyCheckLevel::Quick, false);
-        let baseline = plan.baseline();
+        let table = plan.table();
+        let baseline = plan.baseline_run(&table);
         assert_eq!(
-            baseline.row().unwrap().unwrap().configuration.name,
+            baseline
+                .as_ref()
+                .unwrap()
+                .as_ref()
+                .unwrap()
+                .configuration
+                .name,
             "tangential"
         );
-        let halves = plan.finish(&th, baseline).unwrap();
+        let optimal = plan.optimal_run(&th, &table);
+        let halves = plan.assemble(optimal, baseline).unwrap();
         assert_eq!(halves.optimal.report, whole.optimal.report);
         assert_eq!(
             halves.baseline.unwrap().report,
@@ -294,8 +273,10 @@ mod tests {
         // A rank-deficient optimum is the error, whatever the baseline did.
         let plan = CheckPlan::new(&pos, 0.028, &body, EnergyCheckLevel::Quick, false);
         let radial: Vec<f64> = pos.iter().map(|p| p[1].atan2(p[0])).collect();
-        let baseline = plan.baseline();
-        let e = plan.finish(&radial, baseline).unwrap_err();
+        let table = plan.table();
+        let optimal = plan.optimal_run(&radial, &table);
+        let baseline = plan.baseline_run(&table);
+        let e = plan.assemble(optimal, baseline).unwrap_err();
         assert!(matches!(e, SimError::RankDeficient { .. }), "{e}");
     }
 
