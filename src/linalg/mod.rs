@@ -23,7 +23,10 @@ pub mod svd3;
 
 pub use complex::Complex;
 pub use householder::Householder;
-pub use solve::{cholesky, cholesky_solve, gauss_solve, spd_solve_ridged, Pivot};
+pub use solve::{
+    cholesky, cholesky_or_column, cholesky_solve, failed_pivot_rayleigh, gauss_solve,
+    spd_solve_ridged, Pivot,
+};
 
 /// A symmetric 3×3 matrix packed as its upper triangle [a00, a01, a02, a11, a12, a22].
 pub type Sym3 = [f64; 6];

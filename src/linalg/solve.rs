@@ -55,13 +55,26 @@ pub enum Pivot {
 /// Entries of `l` above the diagonal are not written.
 #[inline]
 pub fn cholesky(a: &[f64], n: usize, shift: f64, pivot: Pivot, l: &mut [f64]) -> bool {
+    factor(a, n, shift, pivot, l).is_ok()
+}
+
+/// [`cholesky`] with [`Pivot::Fail`] that names the failing column: Err(j) when d_j is not
+/// positive (or NaN); columns before j of `l` and row j's entries left of the diagonal are then
+/// complete, which [`failed_pivot_rayleigh`] reads.
+#[inline]
+pub fn cholesky_or_column(a: &[f64], n: usize, shift: f64, l: &mut [f64]) -> Result<(), usize> {
+    factor(a, n, shift, Pivot::Fail, l)
+}
+
+#[inline(always)]
+fn factor(a: &[f64], n: usize, shift: f64, pivot: Pivot, l: &mut [f64]) -> Result<(), usize> {
     for j in 0..n {
         let mut dj = a[j * n + j] + shift;
         for k in 0..j {
             dj -= l[j * n + k] * l[j * n + k];
         }
         let dj = match pivot {
-            Pivot::Fail if dj.is_nan() || dj <= 0.0 => return false,
+            Pivot::Fail if dj.is_nan() || dj <= 0.0 => return Err(j),
             Pivot::Fail => dj,
             Pivot::Floor(floor) => dj.max(floor),
         };
@@ -75,7 +88,39 @@ pub fn cholesky(a: &[f64], n: usize, shift: f64, pivot: Pivot, l: &mut [f64]) ->
             l[i * n + j] = s / dj;
         }
     }
-    true
+    Ok(())
+}
+
+/// After [`cholesky_or_column`] of A + shift·I failed at column j: the Rayleigh quotient
+/// vᵀ(A + shift·I)v / vᵀv of the failed pivot's direction v = (−L₁₁⁻ᵀ l_j, 1, 0, …), an upper
+/// bound on the least eigenvalue of A + shift·I (in exact arithmetic vᵀ(A + shift·I)v is the
+/// failed pivot d_j ≤ 0). `v` is scratch of length n; only A's lower triangle is read.
+pub fn failed_pivot_rayleigh(
+    a: &[f64],
+    n: usize,
+    shift: f64,
+    l: &[f64],
+    j: usize,
+    v: &mut [f64],
+) -> f64 {
+    // L₁₁ᵀ u = −l_j by back substitution (l_j: row j of L left of the diagonal).
+    for k in (0..j).rev() {
+        let mut s = -l[j * n + k];
+        for i in k + 1..j {
+            s -= l[i * n + k] * v[i];
+        }
+        v[k] = s / l[k * n + k];
+    }
+    v[j] = 1.0;
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..=j {
+        num += (a[i * n + i] + shift) * v[i] * v[i];
+        for k in 0..i {
+            num += 2.0 * a[i * n + k] * v[i] * v[k];
+        }
+        den += v[i] * v[i];
+    }
+    num / den
 }
 
 /// x ← (L Lᵀ)⁻¹ x for the n × n factor from [`cholesky`]: forward then back substitution, each
@@ -133,6 +178,48 @@ mod tests {
 
     fn random_matrix(rng: &mut rand::rngs::StdRng, n: usize) -> DMatrix<f64> {
         DMatrix::from_fn(n, n, |_, _| rng.random::<f64>() * 2.0 - 1.0)
+    }
+
+    #[test]
+    fn a_failed_pivots_rayleigh_quotient_bounds_the_least_eigenvalue_and_is_the_pivot() {
+        // Indefinite symmetric matrices: the factorization fails at some column j; the Rayleigh
+        // quotient of that pivot's direction is ≥ λmin (any vector's is) and equals d_j / vᵀv.
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let mut failed = 0;
+        for k in 0..400 {
+            let n = 2 + k % 9;
+            let b = random_matrix(&mut rng, n);
+            let a = &b + b.transpose() - DMatrix::identity(n, n) * (0.5 * (k % 4) as f64);
+            let shift = 0.1 * (k % 3) as f64;
+            let flat: Vec<f64> = (0..n * n).map(|i| a[(i / n, i % n)]).collect();
+            let mut l = vec![0.0; n * n];
+            let ok = cholesky(&flat, n, shift, Pivot::Fail, &mut l);
+            let mut l2 = vec![0.0; n * n];
+            let r = cholesky_or_column(&flat, n, shift, &mut l2);
+            assert_eq!(ok, r.is_ok(), "same verdict as cholesky");
+            let lmin = a.clone().symmetric_eigen().eigenvalues.min() + shift;
+            if let Err(j) = r {
+                failed += 1;
+                let mut v = vec![0.0; n];
+                let q = failed_pivot_rayleigh(&flat, n, shift, &l2, j, &mut v);
+                assert!(q >= lmin - 1e-12, "bound: {q} < {lmin}");
+                assert!(q <= 1e-12, "a failed pivot's quotient is not positive: {q}");
+                // Independently: vᵀ(A + shift·I)v with v as returned, by nalgebra.
+                let vv = DVector::from_fn(n, |i, _| if i <= j { v[i] } else { 0.0 });
+                let full = (&a + DMatrix::identity(n, n) * shift) * &vv;
+                let want = vv.dot(&full) / vv.dot(&vv);
+                assert!(
+                    (q - want).abs() <= 1e-9 * (1.0 + want.abs()),
+                    "{q} vs {want}"
+                );
+            } else {
+                assert!(
+                    lmin > -1e-12,
+                    "a factor exists only for a positive definite matrix"
+                );
+            }
+        }
+        assert!(failed > 100, "the sample exercises failures: {failed}");
     }
 
     #[test]

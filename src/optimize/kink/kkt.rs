@@ -4,7 +4,7 @@
 // Small dense linear algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
-use crate::linalg::{cholesky, cholesky_solve, Householder, Pivot};
+use crate::linalg::{cholesky_or_column, cholesky_solve, failed_pivot_rayleigh, Householder};
 
 /// The SQP step by the null-space method, with the Hessian convexified on the null space.
 ///
@@ -103,22 +103,99 @@ impl NullSpaceKkt {
 
     /// The least τ of 0, 1e-8·scale·4ᵏ (k < 39) for which the reduced block + τI has a Cholesky
     /// factor (left in `chol`); None when none does.
+    ///
+    /// A failed factorization at τ gives q, the Rayleigh quotient of its failed pivot's direction
+    /// ([`failed_pivot_rayleigh`]), so λmin(block + τ'I) ≤ q + τ' − τ. A τ' below τ − q by more
+    /// than the margin [`skip_margin`] would fail too (Cholesky's backward error is far smaller),
+    /// so it is skipped without a factorization: the τ returned is the one the plain sequence of
+    /// attempts returns, bit for bit.
     fn convexify(&mut self, scale: f64) -> Option<f64> {
         let nr = self.dim - 3;
+        let block_max = self.red.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut tau = 0.0;
-        for _ in 0..40 {
-            if cholesky(&self.red, nr, tau, Pivot::Fail, &mut self.chol) {
-                return Some(tau);
+        let mut k = 0;
+        while k < 40 {
+            let j = match cholesky_or_column(&self.red, nr, tau, &mut self.chol) {
+                Ok(()) => return Some(tau),
+                Err(j) => j,
+            };
+            let q = failed_pivot_rayleigh(&self.red, nr, tau, &self.chol, j, &mut self.p);
+            let needed = tau - q;
+            loop {
+                tau = if tau == 0.0 { 1e-8 * scale } else { tau * 4.0 };
+                k += 1;
+                // A NaN bound (a NaN block) skips nothing.
+                let skip = tau + skip_margin(nr, block_max, tau) < needed;
+                if k >= 40 || !skip {
+                    break;
+                }
             }
-            tau = if tau == 0.0 { 1e-8 * scale } else { tau * 4.0 };
         }
         None
     }
 }
 
+/// How far below the failed pivot's bound a shift τ must lie to be skipped: 1e-6·nr·(max|B| + τ),
+/// far above the backward error of Cholesky (≈ nr²·ε·‖B + τI‖₂ ≤ nr³·ε·(max|B| + τ)) and of
+/// the Rayleigh quotient's rounding for any block the kink polish factors (nr < 10⁴).
+fn skip_margin(nr: usize, block_max: f64, tau: f64) -> f64 {
+    1e-6 * nr as f64 * (block_max + tau)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn convexify_returns_the_plain_sequences_shift_and_factor_bit_for_bit() {
+        // The plain rule: try τ = 0, 1e-8·scale, ×4 … in turn (40 values), the first that factors.
+        use crate::linalg::{cholesky, Pivot};
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(17);
+        let mut skipped_some = false;
+        for case in 0..3000 {
+            let dim = 4 + case % 12;
+            let nr = dim - 3;
+            let mut kkt = NullSpaceKkt::with_dim(dim);
+            // Symmetric blocks from definite to strongly indefinite, on scales 1e-6 … 1e6.
+            let mag = 10f64.powi((case % 13) as i32 - 6);
+            let lift = rng.random::<f64>() * 3.0 - 2.0;
+            let mut b = vec![0.0; nr * nr];
+            for i in 0..nr {
+                for j in 0..=i {
+                    let v = mag * (rng.random::<f64>() * 2.0 - 1.0);
+                    b[i * nr + j] = v;
+                    b[j * nr + i] = v;
+                }
+                b[i * nr + i] += mag * lift * nr as f64 * 0.5;
+            }
+            kkt.red.copy_from_slice(&b);
+            let scale = mag * (0.5 + rng.random::<f64>());
+            let got = kkt.convexify(scale);
+            let mut want = None;
+            let mut tau = 0.0;
+            let mut l = vec![0.0; nr * nr];
+            let mut tries = 0;
+            for _ in 0..40 {
+                tries += 1;
+                if cholesky(&b, nr, tau, Pivot::Fail, &mut l) {
+                    want = Some(tau);
+                    break;
+                }
+                tau = if tau == 0.0 { 1e-8 * scale } else { tau * 4.0 };
+            }
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "case {case}");
+            if want.is_some() {
+                for i in 0..nr {
+                    for j in 0..=i {
+                        assert_eq!(kkt.chol[i * nr + j].to_bits(), l[i * nr + j].to_bits());
+                    }
+                }
+            }
+            skipped_some |= tries > 3;
+        }
+        assert!(skipped_some, "the sample needs long shift sequences");
+    }
 
     #[test]
     fn the_step_satisfies_the_kkt_conditions_of_a_convex_problem() {

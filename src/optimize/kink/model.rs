@@ -7,6 +7,7 @@
 
 use crate::kinematics::{unit_row, unit_row_derivative};
 use crate::linalg::{sym3_add_outer, Sym3, SYM3_INDEX as IDX};
+use crate::objective::sin_cos_many;
 
 /// The kink model for modules at (x_i, y_i) (metres, structure frame) with W/R² (W the σ-weight in m², R in m).
 pub(super) struct Kink<'a> {
@@ -62,6 +63,9 @@ pub(super) struct Point {
     pub(super) h: Hub,
     pub(super) f: f64,
     pub(super) c: [f64; 3],
+    /// Scratch: sin θ_i and cos θ_i.
+    sin: Vec<f64>,
+    cos: Vec<f64>,
 }
 
 impl Point {
@@ -74,6 +78,8 @@ impl Point {
             h: [0.0; 7],
             f: 0.0,
             c: [0.0; 3],
+            sin: vec![0.0; n],
+            cos: vec![0.0; n],
         }
     }
 }
@@ -181,8 +187,12 @@ impl Kink<'_> {
     pub(super) fn eval_point(&self, p: &mut Point) {
         let n = self.n();
         let mut g = [0.0; 6];
+        // The sines and cosines of all headings at once (the bits of `rows`' scalar rule).
+        sin_cos_many(&p.z[..n], &mut p.sin, &mut p.cos);
         for i in 0..n {
-            let (m, dm) = self.rows(i, p.z[i]);
+            let r = [self.x[i], self.y[i]];
+            let (s, c) = (p.sin[i], p.cos[i]);
+            let (m, dm) = (unit_row(r, s, c), unit_row_derivative(r, s, c));
             sym3_add_outer(&mut g, m);
             p.m[i] = m;
             p.dm[i] = dm;
