@@ -120,7 +120,13 @@ pub fn wheel_speeds(
 /// Rotates a world-frame vector (m/s) into the structure frame of a structure at heading `psi` (rad).
 #[inline]
 pub fn world_to_structure(v: [f64; 2], psi: f64) -> [f64; 2] {
-    let (s, c) = math::sin_cos(psi);
+    turn_to_structure(v, math::sin_cos(psi))
+}
+
+/// [`world_to_structure`] given (sin ψ, cos ψ) (`turn`, as [`math::sin_cos`] gives it).
+#[inline]
+pub fn turn_to_structure(v: [f64; 2], turn: (f64, f64)) -> [f64; 2] {
+    let (s, c) = turn;
     [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
 }
 

@@ -8,7 +8,7 @@
 //! structure frame for Ω = M V.
 
 use super::{check_gain, ControlError};
-use crate::kinematics::world_to_structure;
+use crate::kinematics::{turn_to_structure, world_to_structure};
 use crate::trajectory::{wrap_angle, Sample};
 
 /// PI gains per DoF (x, y, ψ): proportional in 1/s, integral in 1/s².
@@ -71,13 +71,17 @@ impl StructureController {
 
     /// The world-frame twist command (ẋ, ẏ, ψ̇) for the measured `pose`; advances the integral by `dt` (s).
     pub fn world_twist(&mut self, reference: &Sample, pose: [f64; 3], dt: f64) -> [f64; 3] {
-        let e = Self::error(reference, pose);
+        self.world_twist_of_error(reference.velocity, Self::error(reference, pose), dt)
+    }
+
+    /// [`StructureController::world_twist`] for the tracking error `e` ([`StructureController::error`],
+    /// m, m, rad) of a reference moving at `velocity` (m/s, m/s, rad/s).
+    #[inline]
+    pub fn world_twist_of_error(&mut self, velocity: [f64; 3], e: [f64; 3], dt: f64) -> [f64; 3] {
         let mut out = [0.0; 3];
         for k in 0..3 {
             self.integral[k] += e[k] * dt;
-            out[k] = reference.velocity[k]
-                + self.gains.kp[k] * e[k]
-                + self.gains.ki[k] * self.integral[k];
+            out[k] = velocity[k] + self.gains.kp[k] * e[k] + self.gains.ki[k] * self.integral[k];
         }
         out
     }
@@ -86,6 +90,22 @@ impl StructureController {
     pub fn command(&mut self, reference: &Sample, pose: [f64; 3], dt: f64) -> [f64; 3] {
         let w = self.world_twist(reference, pose, dt);
         let v = world_to_structure([w[0], w[1]], pose[2]);
+        [v[0], v[1], w[2]]
+    }
+
+    /// [`StructureController::command`] for the tracking error `e` (m, m, rad) of a reference
+    /// moving at `velocity` (m/s, m/s, rad/s), given (sin ψ, cos ψ) of the measured heading
+    /// (`turn`, as [`crate::math::sin_cos`] gives it).
+    #[inline]
+    pub fn command_of_error(
+        &mut self,
+        velocity: [f64; 3],
+        e: [f64; 3],
+        turn: (f64, f64),
+        dt: f64,
+    ) -> [f64; 3] {
+        let w = self.world_twist_of_error(velocity, e, dt);
+        let v = turn_to_structure([w[0], w[1]], turn);
         [v[0], v[1], w[2]]
     }
 

@@ -50,11 +50,11 @@ impl EnergyAccount {
     }
 }
 
-impl Observer<WheelStep> for EnergyAccount {
+impl EnergyAccount {
+    /// Adds one step of `dt` (s): the twist V (structure frame) the wheels produced, their Σω²
+    /// (`power`, rad²/s²) and the `wheels` speeds reached (rad/s; none before the first command).
     #[inline]
-    fn observe(&mut self, step: &StepView<'_, WheelStep>) {
-        let rec = step.plant;
-        let (v, power) = (rec.twist, rec.power);
+    pub fn add(&mut self, v: [f64; 3], power: f64, wheels: &[f64], dt: f64) {
         let bound = self.sigma_max_sq * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
         let slack = bound - power;
         self.min_slack = self.min_slack.min(slack);
@@ -64,11 +64,18 @@ impl Observer<WheelStep> for EnergyAccount {
         if slack < -self.tolerance * bound.max(f64::MIN_POSITIVE) {
             self.violations += 1;
         }
-        self.energy += power * step.dt;
-        self.max_wheel_speed = rec
-            .wheels
+        self.energy += power * dt;
+        self.max_wheel_speed = wheels
             .iter()
             .fold(self.max_wheel_speed, |m, w| m.max(w.abs()));
+    }
+}
+
+impl Observer<WheelStep> for EnergyAccount {
+    #[inline]
+    fn observe(&mut self, step: &StepView<'_, WheelStep>) {
+        let rec = step.plant;
+        self.add(rec.twist, rec.power, &rec.wheels, step.dt);
         if let Some(x) = &rec.extras {
             self.extras.get_or_insert_with(ExtrasTotals::default).add(x);
         }

@@ -21,6 +21,7 @@ pub mod compare;
 pub mod energy;
 pub mod energy_check;
 pub mod engine;
+mod kinematic_run;
 pub mod model;
 mod module_run;
 pub mod plant;

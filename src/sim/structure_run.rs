@@ -3,6 +3,7 @@
 
 use super::energy::EnergyAccount;
 use super::engine::{self, offset_pose, Controller, Plant, RunPlan, RunSummary};
+use super::kinematic_run;
 use super::model::PlantModel;
 use super::plant::{DynamicPlant, KinematicPlant, WheelStep};
 use super::settings::{require, run_fields, BadSetting, RunFields};
@@ -307,6 +308,13 @@ fn simulate_from(
     settings.validate()?;
     let start = reference.start_pose(settings);
     let Some(d) = settings.model.dynamic_settings() else {
+        let plan = settings.plan();
+        if !settings.record && plan.noise.position == 0.0 && plan.noise.heading == 0.0 {
+            return Ok((
+                exact_kinematic_run(structure, reference, settings, start),
+                None,
+            ));
+        }
         let mut plant = KinematicPlant::new(structure, start, settings.payload_mass);
         return run_on(structure, reference, settings, &mut plant);
     };
@@ -337,6 +345,41 @@ pub fn simulate_on<P: Plant<Step = WheelStep>>(
     run_on(structure, Reference::Live(trajectory), settings, plant)
 }
 
+/// The report of the kinematic run of `settings` (validated; no noise, no trace) from `start`
+/// (m, m, rad) on `reference`, by [`kinematic_run`]: the report [`run_on`] gives, bit for bit.
+fn exact_kinematic_run(
+    structure: &Structure,
+    reference: Reference<'_>,
+    settings: &SimSettings,
+    start: [f64; 3],
+) -> SimReport {
+    let plan = settings.plan();
+    let dt = plan.dt;
+    let (run, account) = kinematic_run::run(
+        &plan,
+        structure,
+        start,
+        settings.payload_mass,
+        settings.gains,
+        saturation(settings),
+        |k| match reference {
+            Reference::Live(trajectory) => trajectory.sample(k as f64 * dt),
+            Reference::Table(table) => table.samples[k],
+        },
+    );
+    SimReport::new(&run, &account)
+}
+
+/// The wheels' limit of `settings`: all scaled together when saturation is on and the model
+/// scales wheels.
+fn saturation(settings: &SimSettings) -> Saturation {
+    if settings.saturation && settings.model.scales_wheels() {
+        Saturation::ScaleAll(settings.max_wheel_speed)
+    } else {
+        Saturation::Off
+    }
+}
+
 /// [`simulate_on`] on `reference` (settings already validated).
 fn run_on<P: Plant<Step = WheelStep>>(
     structure: &Structure,
@@ -352,11 +395,7 @@ fn run_on<P: Plant<Step = WheelStep>>(
         sampled: 0,
         sample: None,
     };
-    let saturation = if settings.saturation && settings.model.scales_wheels() {
-        Saturation::ScaleAll(settings.max_wheel_speed)
-    } else {
-        Saturation::Off
-    };
+    let saturation = saturation(settings);
     let mut observer = (
         EnergyAccount::new(structure.sigma_max_sq(), structure.evaluation().cond),
         settings
@@ -480,6 +519,88 @@ mod tests {
             );
         }
         assert!(rep.bound_holds && rep.bound_min_slack >= -1e-12);
+    }
+
+    /// The report of `settings` on `reference` through the generic engine ([`run_on`] with the
+    /// kinematic plant), whatever the one-loop path would do.
+    fn engine_report(s: &Structure, reference: Reference<'_>, settings: &SimSettings) -> SimReport {
+        let start = reference.start_pose(settings);
+        let mut plant = KinematicPlant::new(s, start, settings.payload_mass);
+        run_on(s, reference, settings, &mut plant).unwrap().0
+    }
+
+    #[test]
+    fn the_one_loop_kinematic_run_gives_the_engines_report_bit_for_bit() {
+        use crate::formation::families;
+        use crate::sim::energy_check::{level_settings, reference, EnergyCheckLevel};
+        let formations = [
+            families::grid(2, 3).unwrap(),
+            families::ring(3).unwrap(),
+            families::line(4).unwrap(),
+            families::hexdisc(1).unwrap(),
+        ];
+        let figure8 = reference();
+        let others = [
+            "circle:radius=0.3,spin=0.05",
+            "s-curve",
+            "spin-translate:rate=0.1",
+        ];
+        let mut runs = 0;
+        for (i, f) in formations.iter().enumerate() {
+            let pos = f.positions();
+            // Headings off every symmetry, so that each formation has full rank.
+            let th: Vec<f64> = (0..pos.len())
+                .map(|j| 0.3 + 1.1 * j as f64 + 0.2 * i as f64)
+                .collect();
+            let Ok(s) = Structure::new(&pos, &th, f.wheel_radius) else {
+                continue;
+            };
+            let lap = figure8.default_duration();
+            let mut cases = vec![
+                level_settings(EnergyCheckLevel::Quick, f.wheel_radius, lap),
+                level_settings(EnergyCheckLevel::Full, f.wheel_radius, lap),
+            ];
+            // Delay, a limit low enough to scale many steps, a payload lag and an offset.
+            cases.push(SimSettings {
+                duration: 20.0,
+                max_wheel_speed: 0.8,
+                payload_mass: 1.2,
+                initial_offset: [0.03, -0.02, 0.2],
+                delay: 0.05,
+                record: false,
+                ..SimSettings::default()
+            });
+            for settings in &cases {
+                let table = ReferenceTable::new(&figure8, settings);
+                for r in [Reference::Live(&figure8), Reference::Table(&table)] {
+                    let (fast, trace) = simulate_from(&s, r, settings).unwrap();
+                    assert!(trace.is_none());
+                    assert_eq!(
+                        fast,
+                        engine_report(&s, r, settings),
+                        "{} {settings:?}",
+                        f.name
+                    );
+                    runs += 1;
+                }
+                for spec in others {
+                    let tr = Trajectory::parse(spec).unwrap();
+                    let (fast, _) = simulate(&s, &tr, settings).unwrap();
+                    assert_eq!(
+                        fast,
+                        engine_report(&s, Reference::Live(&tr), settings),
+                        "{spec}"
+                    );
+                }
+            }
+            // The limited case really was limited, and delayed.
+            let (limited, _) = simulate(&s, &figure8, &cases[2]).unwrap();
+            assert!(
+                limited.saturated_fraction > 0.1 && limited.delay > 0.0,
+                "{limited:?}"
+            );
+        }
+        assert!(runs >= 18, "{runs}");
     }
 
     #[test]

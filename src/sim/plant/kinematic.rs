@@ -23,8 +23,14 @@ pub fn payload_response(payload_mass: f64, modules: usize) -> (f64, f64) {
 }
 
 /// Exact SE(2) motion for time `h` (s) under the body twist `v` from `pose`.
+#[cfg(test)]
+fn integrate(pose: [f64; 3], v: [f64; 3], h: f64) -> [f64; 3] {
+    integrate_turned(pose, v, h, math::sin_cos(pose[2]))
+}
+
+/// Exact SE(2) motion for time `h` (s) under the body twist `v` from `pose`, given (sin, cos) of the pose's heading (`turn`, as [`math::sin_cos`] gives it).
 #[inline]
-pub(crate) fn integrate(pose: [f64; 3], v: [f64; 3], h: f64) -> [f64; 3] {
+pub(crate) fn integrate_turned(pose: [f64; 3], v: [f64; 3], h: f64, turn: (f64, f64)) -> [f64; 3] {
     let a = v[2] * h;
     // sin(a)/a and (1 − cos a)/a, by series near 0.
     let (s_a, c_a) = if a.abs() < 1e-4 {
@@ -36,7 +42,7 @@ pub(crate) fn integrate(pose: [f64; 3], v: [f64; 3], h: f64) -> [f64; 3] {
     };
     let bx = h * (s_a * v[0] - c_a * v[1]);
     let by = h * (c_a * v[0] + s_a * v[1]);
-    let (s, c) = math::sin_cos(pose[2]);
+    let (s, c) = turn;
     [
         pose[0] + c * bx - s * by,
         pose[1] + s * bx + c * by,
@@ -97,22 +103,34 @@ impl Plant for KinematicPlant<'_> {
     #[inline]
     fn step(&mut self, applied: Option<&[f64]>, dt: f64, out: &mut WheelStep) {
         match applied {
-            Some(omega) => {
-                out.wheels.copy_from_slice(omega);
-                out.twist = self.structure.twist(omega);
-            }
-            None => {
-                out.wheels.fill(0.0);
-                out.twist = [0.0; 3];
-            }
+            Some(omega) => out.wheels.copy_from_slice(omega),
+            None => out.wheels.fill(0.0),
         }
+        let turn = math::sin_cos(self.pose[2]);
+        (out.twist, out.power) = self.advance(applied, dt, turn);
+    }
+}
+
+impl KinematicPlant<'_> {
+    /// [`Plant::step`] without the step record: drives the body for `dt` (s) with the `applied`
+    /// wheel speeds (rad/s; `None`: zero) given (sin, cos) of its heading now (`turn`), and
+    /// returns the twist they produce (V = M⁺ω, structure frame) and Σω² (rad²/s², −0.0 for none).
+    #[inline]
+    pub(crate) fn advance(
+        &mut self,
+        applied: Option<&[f64]>,
+        dt: f64,
+        turn: (f64, f64),
+    ) -> ([f64; 3], f64) {
+        let twist = applied.map_or([0.0; 3], |omega| self.structure.twist(omega));
         // Σω² over the applied speeds; over none (an empty sum, −0.0) before the first command.
-        out.power = applied.unwrap_or(&[]).iter().map(|w| w * w).sum();
+        let power = applied.unwrap_or(&[]).iter().map(|w| w * w).sum();
         let blend = self.blend(dt);
         for c in 0..3 {
-            self.body[c] += (self.eta * out.twist[c] - self.body[c]) * blend;
+            self.body[c] += (self.eta * twist[c] - self.body[c]) * blend;
         }
-        self.pose = integrate(self.pose, self.body, dt);
+        self.pose = integrate_turned(self.pose, self.body, dt, turn);
+        (twist, power)
     }
 }
 
