@@ -8,6 +8,7 @@
 
 use super::engine::{Observer, StepView};
 use super::plant::{PlantExtras, WheelStep};
+use super::stats::peak_magnitude;
 use super::Structure;
 use crate::math;
 use crate::physics::EnergyLedger;
@@ -67,7 +68,7 @@ impl EnergyAccount {
         self.energy += power * dt;
         self.max_wheel_speed = wheels
             .iter()
-            .fold(self.max_wheel_speed, |m, w| m.max(w.abs()));
+            .fold(self.max_wheel_speed, |m, &w| peak_magnitude(m, w));
     }
 }
 

@@ -57,6 +57,19 @@ pub fn pose_error(reference: [f64; 3], pose: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// `peak.max(x.abs())` for a running peak `peak` that is a maximum of magnitudes (never NaN, never
+/// −0.0), by one comparison: `|x|` is never −0.0 either, so ties are the same bits, and a NaN `x`
+/// leaves the peak as `f64::max` does.
+#[inline(always)]
+pub(crate) fn peak_magnitude(peak: f64, x: f64) -> f64 {
+    let a = x.abs();
+    if a > peak {
+        a
+    } else {
+        peak
+    }
+}
+
 /// Accumulates the error of each step; the RMS and maximum cover the steps k ≥ `window_start`.
 #[derive(Debug, Clone)]
 pub struct ErrorStats {
@@ -105,7 +118,7 @@ impl ErrorStats {
         self.count += 1;
         for (c, &x) in e.iter().enumerate() {
             self.sum_sq[c] += x * x;
-            self.max[c] = self.max[c].max(x.abs());
+            self.max[c] = peak_magnitude(self.max[c], x);
         }
     }
 
@@ -135,6 +148,33 @@ impl ErrorStats {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_peak_of_magnitudes_is_f64_max_bit_for_bit() {
+        let values = [
+            0.0,
+            -0.0,
+            1.5,
+            -1.5,
+            f64::MIN_POSITIVE,
+            -5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        // Running peaks as the accumulators reach them: from 0 by magnitudes only.
+        for peak in [0.0, 5e-324, 1.5, 2.0, f64::INFINITY] {
+            for x in values {
+                let want = peak.max(x.abs());
+                assert_eq!(
+                    peak_magnitude(peak, x).to_bits(),
+                    want.to_bits(),
+                    "{peak} {x}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn a_series_summary_covers_its_window_and_ends_at_its_last_entry() {

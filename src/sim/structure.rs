@@ -174,22 +174,39 @@ impl Structure {
     /// Ω = M V (rad/s) for the structure-frame twist `v` = (v_x, v_y, ψ̇); writes `out`.
     #[inline]
     pub fn wheel_speeds(&self, v: [f64; 3], out: &mut [f64]) {
-        for (o, m) in out.iter_mut().zip(&self.rows) {
-            *o = m[0] * v[0] + m[1] * v[1] + m[2] * v[2];
-        }
+        wheel_speeds_of(&self.rows, v, out);
     }
 
     /// The least-squares twist V = M⁺ Ω produced by wheel speeds `omega` (rad/s).
     #[inline]
     pub fn twist(&self, omega: &[f64]) -> [f64; 3] {
-        let mut v = [0.0; 3];
-        for (c, &w) in self.pinv.iter().zip(omega) {
-            v[0] += c[0] * w;
-            v[1] += c[1] * w;
-            v[2] += c[2] * w;
-        }
-        v
+        twist_of(&self.pinv, omega)
     }
+
+    /// Columns of M⁺ = (MᵀM)⁻¹Mᵀ, one per wheel (m, m, 1 per rad).
+    pub(crate) fn pinv(&self) -> &[[f64; 3]] {
+        &self.pinv
+    }
+}
+
+/// Ω = M V (rad/s) for the rows of M (`rows`) and the structure-frame twist `v`; writes `out`.
+#[inline(always)]
+pub(crate) fn wheel_speeds_of(rows: &[[f64; 3]], v: [f64; 3], out: &mut [f64]) {
+    for (o, m) in out.iter_mut().zip(rows) {
+        *o = m[0] * v[0] + m[1] * v[1] + m[2] * v[2];
+    }
+}
+
+/// V = M⁺ Ω for the columns of M⁺ (`pinv`) and the wheel speeds `omega` (rad/s).
+#[inline(always)]
+pub(crate) fn twist_of(pinv: &[[f64; 3]], omega: &[f64]) -> [f64; 3] {
+    let mut v = [0.0; 3];
+    for (c, &w) in pinv.iter().zip(omega) {
+        v[0] += c[0] * w;
+        v[1] += c[1] * w;
+        v[2] += c[2] * w;
+    }
+    v
 }
 
 #[cfg(test)]

@@ -3,17 +3,18 @@
 
 use super::energy::EnergyAccount;
 use super::engine::{self, offset_pose, Controller, Plant, RunPlan, RunSummary};
-use super::kinematic_run;
+use super::kinematic_run::{self, Reading};
 use super::model::PlantModel;
 use super::plant::{DynamicPlant, KinematicPlant, WheelStep};
 use super::settings::{require, run_fields, BadSetting, RunFields};
 use super::signals::Saturation;
-use super::stats::DofError;
+use super::stats::{pose_error, DofError};
 pub use super::trace::SimTrace;
 use super::{SimError, Structure};
 use crate::control::{PiGains, StructureController};
+use crate::math;
 use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT, DEFAULT_DURATION};
-use crate::trajectory::{Sample, Trajectory};
+use crate::trajectory::Trajectory;
 
 /// Settings of one structure simulation.
 #[derive(Debug, Clone)]
@@ -169,40 +170,48 @@ impl SimReport {
 /// The reference of a run sampled before it at every step's start t_k = k·dt and at its end
 /// t_N = N·dt (N + 1 samples, the times the engine asks for): runs of the same settings on the
 /// same trajectory (the energy check's optimum and baseline) share it instead of each sampling
-/// the trajectory again; a run reads the same samples, bit for bit.
+/// the trajectory again; a run reads the same samples, bit for bit. It keeps what the structure
+/// controller reads of a sample, the pose and the velocity.
 #[derive(Debug, Clone)]
 pub struct ReferenceTable {
     dt: f64,
-    samples: Vec<Sample>,
+    readings: Vec<Reading>,
 }
 
 impl ReferenceTable {
     /// The samples of `trajectory` at the step times of `settings` (its `dt` and step count).
     pub fn new(trajectory: &Trajectory, settings: &SimSettings) -> ReferenceTable {
         let plan = settings.plan();
-        let samples = (0..=plan.steps)
-            .map(|k| trajectory.sample(k as f64 * plan.dt))
+        let readings = (0..=plan.steps)
+            .map(|k| reading(trajectory, k as f64 * plan.dt))
             .collect();
         ReferenceTable {
             dt: plan.dt,
-            samples,
+            readings,
         }
     }
 
     /// Number of samples (steps + 1).
     pub fn len(&self) -> usize {
-        self.samples.len()
+        self.readings.len()
     }
 
     /// Always false: a table holds at least the start and the end of one step.
     pub fn is_empty(&self) -> bool {
-        self.samples.is_empty()
+        self.readings.is_empty()
     }
 
     /// Whether the table has the step times of `plan` (its period and step count).
     fn fits(&self, plan: &RunPlan) -> bool {
-        self.dt == plan.dt && self.samples.len() == plan.steps + 1
+        self.dt == plan.dt && self.readings.len() == plan.steps + 1
     }
+}
+
+/// The pose and velocity of `trajectory` at `t` (s).
+#[inline(always)]
+fn reading(trajectory: &Trajectory, t: f64) -> Reading {
+    let s = trajectory.sample(t);
+    (s.pose, s.velocity)
 }
 
 /// Where a run's reference comes from: the trajectory, sampled as the run goes, or a table of
@@ -218,7 +227,16 @@ impl Reference<'_> {
     fn start_pose(self, settings: &SimSettings) -> [f64; 3] {
         match self {
             Reference::Live(trajectory) => settings.start_pose(trajectory),
-            Reference::Table(table) => offset_pose(table.samples[0].pose, settings.initial_offset),
+            Reference::Table(table) => offset_pose(table.readings[0].0, settings.initial_offset),
+        }
+    }
+
+    /// The pose and velocity at the start of step `k` of `dt` (s) (k = N: at the end).
+    #[inline(always)]
+    fn at(self, k: usize, dt: f64) -> Reading {
+        match self {
+            Reference::Live(trajectory) => reading(trajectory, k as f64 * dt),
+            Reference::Table(table) => table.readings[k],
         }
     }
 }
@@ -229,9 +247,9 @@ struct WheelSpeedController<'a> {
     law: StructureController,
     structure: &'a Structure,
     reference: Reference<'a>,
-    /// Reference samples taken so far (the index of the next one in a table).
+    /// Reference samples taken so far (the index of the next one).
     sampled: usize,
-    sample: Option<Sample>,
+    reading: Option<Reading>,
 }
 
 impl Controller for WheelSpeedController<'_> {
@@ -240,18 +258,24 @@ impl Controller for WheelSpeedController<'_> {
     }
 
     fn reference(&mut self, t: f64) -> [f64; 3] {
-        let s = match self.reference {
-            Reference::Live(trajectory) => trajectory.sample(t),
-            Reference::Table(table) => table.samples[self.sampled],
+        let r = match self.reference {
+            Reference::Live(trajectory) => reading(trajectory, t),
+            Reference::Table(table) => table.readings[self.sampled],
         };
         self.sampled += 1;
-        self.sample = Some(s);
-        s.pose
+        self.reading = Some(r);
+        r.0
     }
 
     fn command(&mut self, measured: [f64; 3], dt: f64, out: &mut [f64]) {
-        let r = self.sample.expect("the engine samples the reference first");
-        let v = self.law.command(&r, measured, dt);
+        let (pose, velocity) = self
+            .reading
+            .expect("the engine samples the reference first");
+        // StructureController::command on the sample, from its pose and velocity.
+        let e = pose_error(pose, measured);
+        let v = self
+            .law
+            .command_of_error(velocity, e, math::sin_cos(measured[2]), dt);
         self.structure.wheel_speeds(v, out);
     }
 }
@@ -362,10 +386,7 @@ fn exact_kinematic_run(
         settings.payload_mass,
         settings.gains,
         saturation(settings),
-        |k| match reference {
-            Reference::Live(trajectory) => trajectory.sample(k as f64 * dt),
-            Reference::Table(table) => table.samples[k],
-        },
+        |k| reference.at(k, dt),
     );
     SimReport::new(&run, &account)
 }
@@ -393,7 +414,7 @@ fn run_on<P: Plant<Step = WheelStep>>(
         structure,
         reference,
         sampled: 0,
-        sample: None,
+        reading: None,
     };
     let saturation = saturation(settings);
     let mut observer = (

@@ -123,15 +123,28 @@ impl KinematicPlant<'_> {
         turn: (f64, f64),
     ) -> ([f64; 3], f64) {
         let twist = applied.map_or([0.0; 3], |omega| self.structure.twist(omega));
-        // Σω² over the applied speeds; over none (an empty sum, −0.0) before the first command.
-        let power = applied.unwrap_or(&[]).iter().map(|w| w * w).sum();
+        let power = power_of(applied);
+        self.follow(twist, dt, turn);
+        (twist, power)
+    }
+
+    /// Moves the body for `dt` (s) after the wheels' `twist` (structure frame; through the
+    /// payload lag when loaded), given (sin, cos) of its heading now (`turn`).
+    #[inline(always)]
+    pub(crate) fn follow(&mut self, twist: [f64; 3], dt: f64, turn: (f64, f64)) {
         let blend = self.blend(dt);
         for c in 0..3 {
             self.body[c] += (self.eta * twist[c] - self.body[c]) * blend;
         }
         self.pose = integrate_turned(self.pose, self.body, dt, turn);
-        (twist, power)
     }
+}
+
+/// Σω² (rad²/s²) of the `applied` wheel speeds; over none (an empty sum, −0.0) before the first
+/// command.
+#[inline(always)]
+pub(crate) fn power_of(applied: Option<&[f64]>) -> f64 {
+    applied.unwrap_or(&[]).iter().map(|w| w * w).sum()
 }
 
 #[cfg(test)]

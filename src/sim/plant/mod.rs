@@ -13,6 +13,7 @@ mod unicycle;
 
 pub use crate::physics::PeriodFigures;
 pub use dynamic::DynamicPlant;
+pub(crate) use kinematic::power_of;
 pub use kinematic::{payload_response, KinematicPlant};
 pub use unicycle::{integrate_unicycle, UnicyclePlant};
 
