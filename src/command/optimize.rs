@@ -181,13 +181,14 @@ pub fn run_on(
         )
     });
     // The check's baseline (and the reference samples both its runs read) needs no headings:
-    // with more than one worker thread it runs on a thread of its own while the search (and the
-    // certificate) and then the optimum's run go on here. The samples are taken once, by
-    // whichever thread needs them first (the other waits for them); the results are the same
-    // either way.
+    // with more than one worker thread and a formation as large as the search's pool needs, it
+    // runs on a thread of its own while the search (and the certificate) and then the optimum's
+    // run go on here; a smaller formation's baseline run takes less than starting the thread.
+    // The samples are taken once, by whichever thread needs them first (the other waits for
+    // them); the results are the same either way.
     let table = OnceLock::new();
     let ((solution, optimal), baseline) = beside(
-        settings.threads > 1,
+        check_beside_search(settings.threads, formation.len()),
         || {
             let mut solution = optimize::optimize(&objective, &settings);
             if let Some(c) = &certify {
@@ -228,6 +229,13 @@ pub fn run_on(
         check,
         plot,
     })
+}
+
+/// Whether the energy check's baseline runs on a thread of its own during the search, with
+/// `threads` worker threads for a formation of `modules` modules: as the search's pool, from
+/// [`optimize::POOL_MIN_MODULES`] modules (below, the thread costs more than the baseline's run).
+fn check_beside_search(threads: usize, modules: usize) -> bool {
+    threads > 1 && modules >= optimize::POOL_MIN_MODULES
 }
 
 /// Runs `main` here and `side` (when there is one) beside it: on a scoped thread of its own when
@@ -462,20 +470,27 @@ mod tests {
     #[test]
     fn the_baseline_beside_the_search_gives_the_sequential_check() {
         let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("formations/rectangle-2x3.json");
-        let f = read_formation(&path).unwrap();
-        let run_with = |threads| {
-            let req = OptimizeRequest {
-                threads,
-                ..OptimizeRequest::new(&path)
+        let rectangle = read_formation(&path).unwrap();
+        // The smallest formation whose baseline runs beside the search with two threads.
+        let disc = crate::formation::families::compact_disc(optimize::POOL_MIN_MODULES).unwrap();
+        assert!(!check_beside_search(2, rectangle.len()) && !check_beside_search(1, disc.len()));
+        assert!(check_beside_search(2, disc.len()));
+        for f in [rectangle, disc] {
+            let run_with = |threads| {
+                let req = OptimizeRequest {
+                    threads,
+                    starts: 2,
+                    ..OptimizeRequest::new(&path)
+                };
+                run_on(&req, &f).unwrap().check.unwrap()
             };
-            run_on(&req, &f).unwrap().check.unwrap()
-        };
-        let (one, two) = (run_with(1), run_with(2));
-        assert_eq!(one.optimal.report, two.optimal.report);
-        let (b1, b2) = (one.baseline.unwrap(), two.baseline.unwrap());
-        assert_eq!(b1.configuration.name, "tangential");
-        assert_eq!((&b1.report, &b1.sweep), (&b2.report, &b2.sweep));
-        assert_eq!(one.optimal.sweep, two.optimal.sweep);
+            let (one, two) = (run_with(1), run_with(2));
+            assert_eq!(one.optimal.report, two.optimal.report);
+            let (b1, b2) = (one.baseline.unwrap(), two.baseline.unwrap());
+            assert_eq!(b1.configuration.name, "tangential");
+            assert_eq!((&b1.report, &b1.sweep), (&b2.report, &b2.sweep));
+            assert_eq!(one.optimal.sweep, two.optimal.sweep);
+        }
     }
 
     #[test]
