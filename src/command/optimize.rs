@@ -180,30 +180,44 @@ pub fn run_on(
             plot.is_some(),
         )
     });
-    // The check's baseline (and the reference samples both its runs read) needs no headings:
-    // with more than one worker thread and a formation as large as the search's pool needs, it
-    // runs on a thread of its own while the search (and the certificate) and then the optimum's
-    // run go on here; a smaller formation's baseline run takes less than starting the thread.
-    // The samples are taken once, by whichever thread needs them first (the other waits for
-    // them); the results are the same either way.
-    let table = OnceLock::new();
-    let ((solution, optimal), baseline) = beside(
-        check_beside_search(settings.threads, formation.len()),
-        || {
-            let mut solution = optimize::optimize(&objective, &settings);
-            if let Some(c) = &certify {
-                optimize::certify_solution(&objective, &mut solution, c);
-            }
-            let finite = report::non_finite_field(&solution).is_none();
-            let optimal = plan
-                .as_ref()
-                .filter(|_| finite)
-                .map(|p| p.optimal_run(&solution.headings, table.get_or_init(|| p.table())));
-            (solution, optimal)
-        },
-        plan.as_ref()
-            .map(|p| || p.baseline_run(table.get_or_init(|| p.table()))),
-    );
+    let search = || {
+        let mut solution = optimize::optimize(&objective, &settings);
+        if let Some(c) = &certify {
+            optimize::certify_solution(&objective, &mut solution, c);
+        }
+        solution
+    };
+    let finite = |s: &Solution| report::non_finite_field(s).is_none();
+    let (solution, runs) = if check_beside_search(settings.threads, formation.len()) {
+        // The check's baseline (and the reference samples both its runs read) needs no
+        // headings: it runs on a thread of its own while the search (and the certificate) and
+        // then the optimum's run go on here. The samples are taken once, by whichever thread
+        // needs them first (the other waits for them); the results are the same either way.
+        let table = OnceLock::new();
+        let ((solution, optimal), baseline) = beside(
+            true,
+            || {
+                let solution = search();
+                let optimal = plan
+                    .as_ref()
+                    .filter(|_| finite(&solution))
+                    .map(|p| p.optimal_run(&solution.headings, table.get_or_init(|| p.table())));
+                (solution, optimal)
+            },
+            plan.as_ref()
+                .map(|p| || p.baseline_run(table.get_or_init(|| p.table()))),
+        );
+        (solution, optimal.zip(baseline))
+    } else {
+        // A smaller formation's two runs take less than starting a thread: after the search,
+        // in step (each reference sample taken once for both).
+        let solution = search();
+        let runs = plan
+            .as_ref()
+            .filter(|_| finite(&solution))
+            .map(|p| p.both_runs(&solution.headings));
+        (solution, runs)
+    };
     if let Some(field) = report::non_finite_field(&solution) {
         return Err(bad(format!(
             "{}: the optimum's `{field}` is not a finite number; no result written",
@@ -212,9 +226,8 @@ pub fn run_on(
     }
     let mut result = report::result_formation(formation, &solution, &settings);
     let check = plan
-        .zip(optimal)
-        .zip(baseline)
-        .map(|((plan, optimal), baseline)| {
+        .zip(runs)
+        .map(|(plan, (optimal, baseline))| {
             plan.assemble(optimal, baseline)
                 .ctx(|| format!("{}: energy check", req.formation.display()))
         })

@@ -4,7 +4,8 @@
 
 use super::compare::{alternatives, tangential, Configuration, ConfigurationRow};
 use super::{
-    simulate_sampled, PlantModel, ReferenceTable, SimError, SimSettings, Structure, StructureBody,
+    simulate_sampled, simulate_together, PlantModel, ReferenceTable, SimError, SimSettings,
+    Structure, StructureBody,
 };
 use crate::params::{max_wheel_speed, MAX_LINEAR_SPEED};
 use crate::trajectory::Trajectory;
@@ -140,7 +141,7 @@ impl<'a> CheckPlan<'a> {
         structure: Structure,
         table: &ReferenceTable,
     ) -> Result<ConfigurationRow, SimError> {
-        let structure = structure.with_body(Some(self.body.clone()));
+        let structure = self.with_body(structure);
         let run = simulate_sampled(&structure, table, &self.settings)?;
         Ok(ConfigurationRow::of_run(configuration, structure, run))
     }
@@ -156,17 +157,24 @@ impl<'a> CheckPlan<'a> {
         &self,
         table: &ReferenceTable,
     ) -> Result<Option<ConfigurationRow>, SimError> {
+        self.baseline()
+            .map(|(c, s)| self.row(c, s, table))
+            .transpose()
+    }
+
+    /// The baseline configuration and its structure: all wheels tangential or the first
+    /// full-rank of two hand-designed alternatives (None when none has full rank).
+    fn baseline(&self) -> Option<(Configuration, Structure)> {
         let mut candidates = vec![Configuration {
             name: "tangential".into(),
             headings: tangential(self.positions),
         }];
         candidates.extend(alternatives(self.positions, 0).into_iter().skip(1).take(2));
-        for c in candidates {
-            if let Ok(s) = Structure::new(self.positions, &c.headings, self.wheel_radius) {
-                return self.row(c, s, table).map(Some);
-            }
-        }
-        Ok(None)
+        candidates.into_iter().find_map(|c| {
+            Structure::new(self.positions, &c.headings, self.wheel_radius)
+                .ok()
+                .map(|s| (c, s))
+        })
     }
 
     /// The run of `headings` (rad) on `table` ([`CheckPlan::table`]); errors if M is
@@ -176,12 +184,55 @@ impl<'a> CheckPlan<'a> {
         headings: &[f64],
         table: &ReferenceTable,
     ) -> Result<ConfigurationRow, SimError> {
+        let (configuration, structure) = self.optimal(headings)?;
+        self.row(configuration, structure, table)
+    }
+
+    /// The configuration of `headings` (rad) and its structure; errors if M is rank-deficient.
+    fn optimal(&self, headings: &[f64]) -> Result<(Configuration, Structure), SimError> {
         let structure = Structure::new(self.positions, headings, self.wheel_radius)?;
         let configuration = Configuration {
             name: "optimized".into(),
             headings: headings.to_vec(),
         };
-        self.row(configuration, structure, table)
+        Ok((configuration, structure))
+    }
+
+    /// Both runs ([`CheckPlan::optimal_run`] of `headings`, [`CheckPlan::baseline_run`]), the
+    /// same rows bit for bit: in step, each reference sample taken once for both and no table
+    /// kept, when the level allows it (the kinematic plant, no time series); else on one table.
+    pub fn both_runs(
+        &self,
+        headings: &[f64],
+    ) -> (
+        Result<ConfigurationRow, SimError>,
+        Result<Option<ConfigurationRow>, SimError>,
+    ) {
+        if let (Ok((oc, os)), Some((bc, bs))) = (self.optimal(headings), self.baseline()) {
+            let (os, bs) = (self.with_body(os), self.with_body(bs));
+            match simulate_together(&[&os, &bs], &self.trajectory, &self.settings) {
+                Ok(Some(mut reports)) => {
+                    let b = reports.pop().expect("two reports");
+                    let o = reports.pop().expect("two reports");
+                    return (
+                        Ok(ConfigurationRow::of_run(oc, os, (o, None))),
+                        Ok(Some(ConfigurationRow::of_run(bc, bs, (b, None)))),
+                    );
+                }
+                Err(e) => return (Err(e), Ok(None)),
+                Ok(None) => {}
+            }
+        }
+        let table = self.table();
+        (
+            self.optimal_run(headings, &table),
+            self.baseline_run(&table),
+        )
+    }
+
+    /// `structure` with the plan's bodies (the dynamic level's module diameter and docks).
+    fn with_body(&self, structure: Structure) -> Structure {
+        structure.with_body(Some(self.body.clone()))
     }
 
     /// The check of the two runs ([`CheckPlan::optimal_run`], [`CheckPlan::baseline_run`]):
@@ -205,8 +256,8 @@ impl<'a> CheckPlan<'a> {
 
 /// Runs the check for `headings` (rad) at `positions` (m) with wheel radius `wheel_radius` (m)
 /// and the modules' `body` (diameter in m and docks: the dynamic level's bodies), keeping the
-/// time series when `record`; errors if M is rank-deficient. The plan's two runs one after the
-/// other (`optimize` runs the baseline's beside the search).
+/// time series when `record`; errors if M is rank-deficient. The plan's two runs together
+/// ([`CheckPlan::both_runs`]; `optimize` runs the baseline's beside the search of a large formation).
 pub fn run(
     positions: &[[f64; 2]],
     headings: &[f64],
@@ -216,9 +267,7 @@ pub fn run(
     record: bool,
 ) -> Result<EnergyCheck, SimError> {
     let plan = CheckPlan::new(positions, wheel_radius, body, level, record);
-    let table = plan.table();
-    let optimal = plan.optimal_run(headings, &table);
-    let baseline = plan.baseline_run(&table);
+    let (optimal, baseline) = plan.both_runs(headings);
     plan.assemble(optimal, baseline)
 }
 
@@ -265,11 +314,22 @@ mod tests {
         );
         let optimal = plan.optimal_run(&th, &table);
         let halves = plan.assemble(optimal, baseline).unwrap();
+        // The whole check ran both in step without a table; the halves read one.
         assert_eq!(halves.optimal.report, whole.optimal.report);
-        assert_eq!(
-            halves.baseline.unwrap().report,
-            whole.baseline.unwrap().report
-        );
+        assert_eq!(halves.optimal.sweep, whole.optimal.sweep);
+        let (hb, wb) = (halves.baseline.unwrap(), whole.baseline.unwrap());
+        assert_eq!((hb.report, hb.sweep), (wb.report, wb.sweep));
+        for level in [EnergyCheckLevel::Full, EnergyCheckLevel::Quick] {
+            let plan = CheckPlan::new(&pos, 0.028, &body, level, false);
+            let (o, b) = plan.both_runs(&th);
+            let table = plan.table();
+            assert_eq!(
+                o.unwrap().report,
+                plan.optimal_run(&th, &table).unwrap().report
+            );
+            let b = b.unwrap().unwrap();
+            assert_eq!(b.report, plan.baseline_run(&table).unwrap().unwrap().report);
+        }
         // A rank-deficient optimum is the error, whatever the baseline did.
         let plan = CheckPlan::new(&pos, 0.028, &body, EnergyCheckLevel::Quick, false);
         let radial: Vec<f64> = pos.iter().map(|p| p[1].atan2(p[0])).collect();

@@ -45,7 +45,8 @@ pub use signals::Gaussian;
 pub use stats::{DofError, ErrorStats};
 pub use structure::{bound_tolerance, Structure, StructureBody, MAX_SIMULATED_COND};
 pub use structure_run::{
-    simulate, simulate_on, simulate_sampled, ReferenceTable, SimReport, SimSettings, SimTrace,
+    simulate, simulate_on, simulate_sampled, simulate_together, ReferenceTable, SimReport,
+    SimSettings, SimTrace,
 };
 
 /// Why a simulation cannot run.

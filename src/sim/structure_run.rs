@@ -332,12 +332,9 @@ fn simulate_from(
     settings.validate()?;
     let start = reference.start_pose(settings);
     let Some(d) = settings.model.dynamic_settings() else {
-        let plan = settings.plan();
-        if !settings.record && plan.noise.position == 0.0 && plan.noise.heading == 0.0 {
-            return Ok((
-                exact_kinematic_run(structure, reference, settings, start),
-                None,
-            ));
+        if one_loop(settings) {
+            let report = one_loop_reports(&[structure], reference, settings).remove(0);
+            return Ok((report, None));
         }
         let mut plant = KinematicPlant::new(structure, start, settings.payload_mass);
         return run_on(structure, reference, settings, &mut plant);
@@ -369,26 +366,56 @@ pub fn simulate_on<P: Plant<Step = WheelStep>>(
     run_on(structure, Reference::Live(trajectory), settings, plant)
 }
 
-/// The report of the kinematic run of `settings` (validated; no noise, no trace) from `start`
-/// (m, m, rad) on `reference`, by [`kinematic_run`]: the report [`run_on`] gives, bit for bit.
-fn exact_kinematic_run(
-    structure: &Structure,
+/// Whether `settings` is a run of [`kinematic_run`]: the kinematic plant, no measurement noise,
+/// no time series.
+fn one_loop(settings: &SimSettings) -> bool {
+    settings.model.dynamic_settings().is_none()
+        && !settings.record
+        && settings.noise_position == 0.0
+        && settings.noise_heading == 0.0
+}
+
+/// The reports of `settings` (validated, [`one_loop`]) for `structures` (one wheel count) on
+/// `reference`, by [`kinematic_run`] in step: the reports [`run_on`] gives, bit for bit.
+fn one_loop_reports(
+    structures: &[&Structure],
     reference: Reference<'_>,
     settings: &SimSettings,
-    start: [f64; 3],
-) -> SimReport {
+) -> Vec<SimReport> {
     let plan = settings.plan();
     let dt = plan.dt;
-    let (run, account) = kinematic_run::run(
-        &plan,
-        structure,
-        start,
-        settings.payload_mass,
-        settings.gains,
-        saturation(settings),
-        |k| reference.at(k, dt),
-    );
-    SimReport::new(&run, &account)
+    let run = kinematic_run::Run {
+        plan: &plan,
+        start: reference.start_pose(settings),
+        payload_mass: settings.payload_mass,
+        gains: settings.gains,
+        saturation: saturation(settings),
+    };
+    run.run(structures, |k| reference.at(k, dt))
+        .iter()
+        .map(|(summary, account)| SimReport::new(summary, account))
+        .collect()
+}
+
+/// The reports of [`simulate`] for every one of `structures` (the same wheel count) on
+/// `trajectory`, bit for bit, computed in step so that each reference sample is taken once for
+/// all: for report-only runs on the kinematic plant without noise (the energy check's); `None`
+/// for other settings (run [`simulate`] on each).
+pub fn simulate_together(
+    structures: &[&Structure],
+    trajectory: &Trajectory,
+    settings: &SimSettings,
+) -> Result<Option<Vec<SimReport>>, SimError> {
+    settings.validate()?;
+    let n = structures.first().map_or(0, |s| s.len());
+    if !one_loop(settings) || structures.iter().any(|s| s.len() != n) {
+        return Ok(None);
+    }
+    Ok(Some(one_loop_reports(
+        structures,
+        Reference::Live(trajectory),
+        settings,
+    )))
 }
 
 /// The wheels' limit of `settings`: all scaled together when saturation is on and the model
@@ -622,6 +649,42 @@ mod tests {
             );
         }
         assert!(runs >= 18, "{runs}");
+    }
+
+    #[test]
+    fn runs_in_step_give_each_ones_report_bit_for_bit() {
+        let a = rectangle();
+        let b = Structure::new(a.positions(), &[2.1, 0.2, 1.0, 1.4, 3.0, 2.5], 0.028).unwrap();
+        let tr = Trajectory::parse("figure8").unwrap();
+        let cfg = SimSettings {
+            duration: 30.0,
+            max_wheel_speed: 1.0,
+            record: false,
+            ..SimSettings::default()
+        };
+        let together = simulate_together(&[&a, &b, &a], &tr, &cfg)
+            .unwrap()
+            .unwrap();
+        let alone = |s: &Structure| simulate(s, &tr, &cfg).unwrap().0;
+        assert_eq!(together, vec![alone(&a), alone(&b), alone(&a)]);
+        assert_ne!(together[0], together[1]);
+        // Not such a run: a time series, noise, other wheel counts; bad settings are errors.
+        let recorded = SimSettings {
+            record: true,
+            ..cfg.clone()
+        };
+        assert!(simulate_together(&[&a], &tr, &recorded).unwrap().is_none());
+        let noisy = SimSettings {
+            noise_heading: 0.01,
+            ..cfg.clone()
+        };
+        assert!(simulate_together(&[&a], &tr, &noisy).unwrap().is_none());
+        let three = Structure::new(&a.positions()[..3], &[0.3, 1.9, 2.6], 0.028).unwrap();
+        assert!(simulate_together(&[&a, &three], &tr, &cfg)
+            .unwrap()
+            .is_none());
+        let bad = SimSettings { dt: 0.0, ..cfg };
+        assert!(simulate_together(&[&a], &tr, &bad).is_err());
     }
 
     #[test]
