@@ -13,7 +13,8 @@ use crate::trajectory::Trajectory;
 /// How much simulation the energy check runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EnergyCheckLevel {
-    /// One 60 s figure-eight lap at 100 Hz, no delay, no saturation (≈ 1 ms for six modules).
+    /// One 60 s figure-eight lap at 100 Hz, no delay, no saturation (both runs ≈ 8 M instructions,
+    /// under 1 ms, for six modules).
     Quick,
     /// Two laps with the paper's 20 ms command delay and wheel-speed saturation.
     Full,

@@ -4,7 +4,9 @@
 //! Every run goes through one loop, [`engine::run`]: it samples the reference, measures the pose
 //! with seeded noise ([`signals`]), lets a controller compute a command, saturates and delays it,
 //! drives a [`plant`] for one control period and keeps the error statistics ([`stats`]); the
-//! [`engine`] docs give the timing convention. Two runs use it:
+//! [`engine`] docs give the timing convention (a structure on the kinematic plant with an exact
+//! measurement and no time series takes a tighter loop with the same operations, `kinematic_run`,
+//! the same report bit for bit). Two runs use it:
 //! - [`simulate`]: the PI structure controller, Ω = M V for a [`Structure`] (M, M⁺, σ for one
 //!   heading vector), all wheels scaled together under saturation, the kinematic plant V = M⁺Ω
 //!   (with the payload lag) integrated exactly on SE(2), and the [`energy`] account: the paper's

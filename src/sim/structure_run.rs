@@ -586,6 +586,8 @@ mod tests {
             families::ring(3).unwrap(),
             families::line(4).unwrap(),
             families::hexdisc(1).unwrap(),
+            // More wheels than the loop is compiled for: its slices.
+            families::grid(3, 4).unwrap(),
         ];
         let figure8 = reference();
         let others = [
@@ -648,7 +650,7 @@ mod tests {
                 "{limited:?}"
             );
         }
-        assert!(runs >= 18, "{runs}");
+        assert!(runs >= 24, "{runs}");
     }
 
     #[test]

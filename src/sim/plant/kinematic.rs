@@ -132,9 +132,9 @@ impl KinematicPlant<'_> {
     /// payload lag when loaded), given (sin, cos) of its heading now (`turn`).
     #[inline(always)]
     pub(crate) fn follow(&mut self, twist: [f64; 3], dt: f64, turn: (f64, f64)) {
-        let blend = self.blend(dt);
-        for c in 0..3 {
-            self.body[c] += (self.eta * twist[c] - self.body[c]) * blend;
+        let (blend, eta) = (self.blend(dt), self.eta);
+        for (b, t) in self.body.iter_mut().zip(twist) {
+            *b += (eta * t - *b) * blend;
         }
         self.pose = integrate_turned(self.pose, self.body, dt, turn);
     }
