@@ -3,16 +3,18 @@
 
 use super::energy::EnergyAccount;
 use super::engine::{self, offset_pose, Controller, Plant, RunPlan, RunSummary};
+use super::kinematic_run::{self, Reading};
 use super::model::PlantModel;
 use super::plant::{DynamicPlant, KinematicPlant, WheelStep};
 use super::settings::{require, run_fields, BadSetting, RunFields};
 use super::signals::Saturation;
-use super::stats::DofError;
+use super::stats::{pose_error, DofError};
 pub use super::trace::SimTrace;
 use super::{SimError, Structure};
 use crate::control::{PiGains, StructureController};
+use crate::math;
 use crate::params::{self, DEFAULT_DELAY, DEFAULT_DT, DEFAULT_DURATION};
-use crate::trajectory::{Sample, Trajectory};
+use crate::trajectory::Trajectory;
 
 /// Settings of one structure simulation.
 #[derive(Debug, Clone)]
@@ -168,40 +170,48 @@ impl SimReport {
 /// The reference of a run sampled before it at every step's start t_k = k·dt and at its end
 /// t_N = N·dt (N + 1 samples, the times the engine asks for): runs of the same settings on the
 /// same trajectory (the energy check's optimum and baseline) share it instead of each sampling
-/// the trajectory again; a run reads the same samples, bit for bit.
+/// the trajectory again; a run reads the same samples, bit for bit. It keeps what the structure
+/// controller reads of a sample, the pose and the velocity.
 #[derive(Debug, Clone)]
 pub struct ReferenceTable {
     dt: f64,
-    samples: Vec<Sample>,
+    readings: Vec<Reading>,
 }
 
 impl ReferenceTable {
     /// The samples of `trajectory` at the step times of `settings` (its `dt` and step count).
     pub fn new(trajectory: &Trajectory, settings: &SimSettings) -> ReferenceTable {
         let plan = settings.plan();
-        let samples = (0..=plan.steps)
-            .map(|k| trajectory.sample(k as f64 * plan.dt))
+        let readings = (0..=plan.steps)
+            .map(|k| reading(trajectory, k as f64 * plan.dt))
             .collect();
         ReferenceTable {
             dt: plan.dt,
-            samples,
+            readings,
         }
     }
 
     /// Number of samples (steps + 1).
     pub fn len(&self) -> usize {
-        self.samples.len()
+        self.readings.len()
     }
 
     /// Always false: a table holds at least the start and the end of one step.
     pub fn is_empty(&self) -> bool {
-        self.samples.is_empty()
+        self.readings.is_empty()
     }
 
     /// Whether the table has the step times of `plan` (its period and step count).
     fn fits(&self, plan: &RunPlan) -> bool {
-        self.dt == plan.dt && self.samples.len() == plan.steps + 1
+        self.dt == plan.dt && self.readings.len() == plan.steps + 1
     }
+}
+
+/// The pose and velocity of `trajectory` at `t` (s).
+#[inline(always)]
+fn reading(trajectory: &Trajectory, t: f64) -> Reading {
+    let s = trajectory.sample(t);
+    (s.pose, s.velocity)
 }
 
 /// Where a run's reference comes from: the trajectory, sampled as the run goes, or a table of
@@ -217,7 +227,16 @@ impl Reference<'_> {
     fn start_pose(self, settings: &SimSettings) -> [f64; 3] {
         match self {
             Reference::Live(trajectory) => settings.start_pose(trajectory),
-            Reference::Table(table) => offset_pose(table.samples[0].pose, settings.initial_offset),
+            Reference::Table(table) => offset_pose(table.readings[0].0, settings.initial_offset),
+        }
+    }
+
+    /// The pose and velocity at the start of step `k` of `dt` (s) (k = N: at the end).
+    #[inline(always)]
+    fn at(self, k: usize, dt: f64) -> Reading {
+        match self {
+            Reference::Live(trajectory) => reading(trajectory, k as f64 * dt),
+            Reference::Table(table) => table.readings[k],
         }
     }
 }
@@ -228,9 +247,9 @@ struct WheelSpeedController<'a> {
     law: StructureController,
     structure: &'a Structure,
     reference: Reference<'a>,
-    /// Reference samples taken so far (the index of the next one in a table).
+    /// Reference samples taken so far (the index of the next one).
     sampled: usize,
-    sample: Option<Sample>,
+    reading: Option<Reading>,
 }
 
 impl Controller for WheelSpeedController<'_> {
@@ -239,18 +258,24 @@ impl Controller for WheelSpeedController<'_> {
     }
 
     fn reference(&mut self, t: f64) -> [f64; 3] {
-        let s = match self.reference {
-            Reference::Live(trajectory) => trajectory.sample(t),
-            Reference::Table(table) => table.samples[self.sampled],
+        let r = match self.reference {
+            Reference::Live(trajectory) => reading(trajectory, t),
+            Reference::Table(table) => table.readings[self.sampled],
         };
         self.sampled += 1;
-        self.sample = Some(s);
-        s.pose
+        self.reading = Some(r);
+        r.0
     }
 
     fn command(&mut self, measured: [f64; 3], dt: f64, out: &mut [f64]) {
-        let r = self.sample.expect("the engine samples the reference first");
-        let v = self.law.command(&r, measured, dt);
+        let (pose, velocity) = self
+            .reading
+            .expect("the engine samples the reference first");
+        // StructureController::command on the sample, from its pose and velocity.
+        let e = pose_error(pose, measured);
+        let v = self
+            .law
+            .command_of_error(velocity, e, math::sin_cos(measured[2]), dt);
         self.structure.wheel_speeds(v, out);
     }
 }
@@ -307,6 +332,10 @@ fn simulate_from(
     settings.validate()?;
     let start = reference.start_pose(settings);
     let Some(d) = settings.model.dynamic_settings() else {
+        if one_loop(settings) {
+            let report = one_loop_reports(&[structure], reference, settings).remove(0);
+            return Ok((report, None));
+        }
         let mut plant = KinematicPlant::new(structure, start, settings.payload_mass);
         return run_on(structure, reference, settings, &mut plant);
     };
@@ -337,6 +366,68 @@ pub fn simulate_on<P: Plant<Step = WheelStep>>(
     run_on(structure, Reference::Live(trajectory), settings, plant)
 }
 
+/// Whether `settings` is a run of [`kinematic_run`]: the kinematic plant, no measurement noise,
+/// no time series.
+fn one_loop(settings: &SimSettings) -> bool {
+    settings.model.dynamic_settings().is_none()
+        && !settings.record
+        && settings.noise_position == 0.0
+        && settings.noise_heading == 0.0
+}
+
+/// The reports of `settings` (validated, [`one_loop`]) for `structures` (one wheel count) on
+/// `reference`, by [`kinematic_run`] in step: the reports [`run_on`] gives, bit for bit.
+fn one_loop_reports(
+    structures: &[&Structure],
+    reference: Reference<'_>,
+    settings: &SimSettings,
+) -> Vec<SimReport> {
+    let plan = settings.plan();
+    let dt = plan.dt;
+    let run = kinematic_run::Run {
+        plan: &plan,
+        start: reference.start_pose(settings),
+        payload_mass: settings.payload_mass,
+        gains: settings.gains,
+        saturation: saturation(settings),
+    };
+    run.run(structures, |k| reference.at(k, dt))
+        .iter()
+        .map(|(summary, account)| SimReport::new(summary, account))
+        .collect()
+}
+
+/// The reports of [`simulate`] for every one of `structures` (the same wheel count) on
+/// `trajectory`, bit for bit, computed in step so that each reference sample is taken once for
+/// all: for report-only runs on the kinematic plant without noise (the energy check's); `None`
+/// for other settings (run [`simulate`] on each).
+pub fn simulate_together(
+    structures: &[&Structure],
+    trajectory: &Trajectory,
+    settings: &SimSettings,
+) -> Result<Option<Vec<SimReport>>, SimError> {
+    settings.validate()?;
+    let n = structures.first().map_or(0, |s| s.len());
+    if !one_loop(settings) || structures.iter().any(|s| s.len() != n) {
+        return Ok(None);
+    }
+    Ok(Some(one_loop_reports(
+        structures,
+        Reference::Live(trajectory),
+        settings,
+    )))
+}
+
+/// The wheels' limit of `settings`: all scaled together when saturation is on and the model
+/// scales wheels.
+fn saturation(settings: &SimSettings) -> Saturation {
+    if settings.saturation && settings.model.scales_wheels() {
+        Saturation::ScaleAll(settings.max_wheel_speed)
+    } else {
+        Saturation::Off
+    }
+}
+
 /// [`simulate_on`] on `reference` (settings already validated).
 fn run_on<P: Plant<Step = WheelStep>>(
     structure: &Structure,
@@ -350,13 +441,9 @@ fn run_on<P: Plant<Step = WheelStep>>(
         structure,
         reference,
         sampled: 0,
-        sample: None,
+        reading: None,
     };
-    let saturation = if settings.saturation && settings.model.scales_wheels() {
-        Saturation::ScaleAll(settings.max_wheel_speed)
-    } else {
-        Saturation::Off
-    };
+    let saturation = saturation(settings);
     let mut observer = (
         EnergyAccount::new(structure.sigma_max_sq(), structure.evaluation().cond),
         settings
@@ -480,6 +567,126 @@ mod tests {
             );
         }
         assert!(rep.bound_holds && rep.bound_min_slack >= -1e-12);
+    }
+
+    /// The report of `settings` on `reference` through the generic engine ([`run_on`] with the
+    /// kinematic plant), whatever the one-loop path would do.
+    fn engine_report(s: &Structure, reference: Reference<'_>, settings: &SimSettings) -> SimReport {
+        let start = reference.start_pose(settings);
+        let mut plant = KinematicPlant::new(s, start, settings.payload_mass);
+        run_on(s, reference, settings, &mut plant).unwrap().0
+    }
+
+    #[test]
+    fn the_one_loop_kinematic_run_gives_the_engines_report_bit_for_bit() {
+        use crate::formation::families;
+        use crate::sim::energy_check::{level_settings, reference, EnergyCheckLevel};
+        let formations = [
+            families::grid(2, 3).unwrap(),
+            families::ring(3).unwrap(),
+            families::line(4).unwrap(),
+            families::hexdisc(1).unwrap(),
+            // More wheels than the loop is compiled for: its slices.
+            families::grid(3, 4).unwrap(),
+        ];
+        let figure8 = reference();
+        let others = [
+            "circle:radius=0.3,spin=0.05",
+            "s-curve",
+            "spin-translate:rate=0.1",
+        ];
+        let mut runs = 0;
+        for (i, f) in formations.iter().enumerate() {
+            let pos = f.positions();
+            // Headings off every symmetry, so that each formation has full rank.
+            let th: Vec<f64> = (0..pos.len())
+                .map(|j| 0.3 + 1.1 * j as f64 + 0.2 * i as f64)
+                .collect();
+            let Ok(s) = Structure::new(&pos, &th, f.wheel_radius) else {
+                continue;
+            };
+            let lap = figure8.default_duration();
+            let mut cases = vec![
+                level_settings(EnergyCheckLevel::Quick, f.wheel_radius, lap),
+                level_settings(EnergyCheckLevel::Full, f.wheel_radius, lap),
+            ];
+            // Delay, a limit low enough to scale many steps, a payload lag and an offset.
+            cases.push(SimSettings {
+                duration: 20.0,
+                max_wheel_speed: 0.8,
+                payload_mass: 1.2,
+                initial_offset: [0.03, -0.02, 0.2],
+                delay: 0.05,
+                record: false,
+                ..SimSettings::default()
+            });
+            for settings in &cases {
+                let table = ReferenceTable::new(&figure8, settings);
+                for r in [Reference::Live(&figure8), Reference::Table(&table)] {
+                    let (fast, trace) = simulate_from(&s, r, settings).unwrap();
+                    assert!(trace.is_none());
+                    assert_eq!(
+                        fast,
+                        engine_report(&s, r, settings),
+                        "{} {settings:?}",
+                        f.name
+                    );
+                    runs += 1;
+                }
+                for spec in others {
+                    let tr = Trajectory::parse(spec).unwrap();
+                    let (fast, _) = simulate(&s, &tr, settings).unwrap();
+                    assert_eq!(
+                        fast,
+                        engine_report(&s, Reference::Live(&tr), settings),
+                        "{spec}"
+                    );
+                }
+            }
+            // The limited case really was limited, and delayed.
+            let (limited, _) = simulate(&s, &figure8, &cases[2]).unwrap();
+            assert!(
+                limited.saturated_fraction > 0.1 && limited.delay > 0.0,
+                "{limited:?}"
+            );
+        }
+        assert!(runs >= 24, "{runs}");
+    }
+
+    #[test]
+    fn runs_in_step_give_each_ones_report_bit_for_bit() {
+        let a = rectangle();
+        let b = Structure::new(a.positions(), &[2.1, 0.2, 1.0, 1.4, 3.0, 2.5], 0.028).unwrap();
+        let tr = Trajectory::parse("figure8").unwrap();
+        let cfg = SimSettings {
+            duration: 30.0,
+            max_wheel_speed: 1.0,
+            record: false,
+            ..SimSettings::default()
+        };
+        let together = simulate_together(&[&a, &b, &a], &tr, &cfg)
+            .unwrap()
+            .unwrap();
+        let alone = |s: &Structure| simulate(s, &tr, &cfg).unwrap().0;
+        assert_eq!(together, vec![alone(&a), alone(&b), alone(&a)]);
+        assert_ne!(together[0], together[1]);
+        // Not such a run: a time series, noise, other wheel counts; bad settings are errors.
+        let recorded = SimSettings {
+            record: true,
+            ..cfg.clone()
+        };
+        assert!(simulate_together(&[&a], &tr, &recorded).unwrap().is_none());
+        let noisy = SimSettings {
+            noise_heading: 0.01,
+            ..cfg.clone()
+        };
+        assert!(simulate_together(&[&a], &tr, &noisy).unwrap().is_none());
+        let three = Structure::new(&a.positions()[..3], &[0.3, 1.9, 2.6], 0.028).unwrap();
+        assert!(simulate_together(&[&a, &three], &tr, &cfg)
+            .unwrap()
+            .is_none());
+        let bad = SimSettings { dt: 0.0, ..cfg };
+        assert!(simulate_together(&[&a], &tr, &bad).is_err());
     }
 
     #[test]
