@@ -193,6 +193,13 @@ impl Objective {
     pub fn evaluate(&self, theta: &[f64]) -> Evaluation {
         debug_assert_eq!(theta.len(), self.x.len());
         let [e1, _, e3] = kernel::gram_eigenvalues(self.avx2, &self.x, &self.y, theta);
+        self.from_gram_extremes(e1, e3, theta)
+    }
+
+    /// The evaluation at `theta` from λ₁ and λ₃ of its scaled Gram matrix: the fast path's
+    /// values, or the SVD's when cond ≥ [`FAST_PATH_MAX_COND`] (or λ₃ is not finite).
+    #[inline(always)]
+    fn from_gram_extremes(&self, e1: f64, e3: f64, theta: &[f64]) -> Evaluation {
         if e3 * (FAST_PATH_MAX_COND * FAST_PATH_MAX_COND) > e1 && e3.is_finite() {
             let inv_r = self.inv_wheel_radius;
             Evaluation::from_sigmas(
@@ -205,6 +212,62 @@ impl Objective {
         } else {
             self.evaluate_svd(theta)
         }
+    }
+
+    /// [`Objective::evaluate`] of every heading vector of `thetas` (rad), handed to `put` with its
+    /// index in index order: the same bits, four vectors at a time in AVX2 lanes where it can.
+    pub fn evaluate_each<T: AsRef<[f64]>>(
+        &self,
+        thetas: &[T],
+        mut put: impl FnMut(usize, Evaluation),
+    ) {
+        let fits = |t: &[f64]| t.len() == self.x.len() && kernel::in_range(t);
+        for (c, chunk) in thetas.chunks(4).enumerate() {
+            let at = 4 * c;
+            let mut lanes = [false; 4];
+            for (ok, t) in lanes.iter_mut().zip(chunk) {
+                *ok = self.avx2 && fits(t.as_ref());
+            }
+            let extremes = match lanes.iter().position(|&ok| ok) {
+                Some(first) if lanes.iter().filter(|&&ok| ok).count() > 1 => {
+                    // Lanes of vectors the batch cannot take, and past the chunk, repeat a vector
+                    // it can (their results are dropped).
+                    let pick = |k: usize| {
+                        let k = if lanes[k] { k } else { first };
+                        chunk[k].as_ref()
+                    };
+                    kernel::extreme_eigenvalues_x4(
+                        self.avx2,
+                        &self.x,
+                        &self.y,
+                        [pick(0), pick(1), pick(2), pick(3)],
+                    )
+                }
+                _ => None,
+            };
+            for (k, theta) in chunk.iter().enumerate() {
+                let theta = theta.as_ref();
+                let e = match extremes {
+                    Some(e) if lanes[k] => self.from_gram_extremes(e[k][0], e[k][1], theta),
+                    _ => self.evaluate(theta),
+                };
+                put(at + k, e);
+            }
+        }
+    }
+
+    /// f of every heading vector of `thetas` (rad) into `out` (as long): [`Objective::value`]'s
+    /// bits, four vectors at a time where the CPU has AVX2.
+    pub fn values<T: AsRef<[f64]>>(&self, thetas: &[T], out: &mut [f64]) {
+        assert_eq!(thetas.len(), out.len(), "one value per heading vector");
+        self.evaluate_each(thetas, |k, e| out[k] = e.objective);
+    }
+
+    /// [`Objective::penalized`] of every heading vector of `thetas` (rad) into `out` (as long),
+    /// with its bits: four vectors at a time where the CPU has AVX2.
+    pub fn penalized_values<T: AsRef<[f64]>>(&self, thetas: &[T], out: &mut [f64]) {
+        assert_eq!(thetas.len(), out.len(), "one value per heading vector");
+        self.evaluate_each(thetas, |k, e| out[k] = penalty(e.objective));
     }
 
     /// f(θ) and its parts from the SVD of M (the reference computation).
@@ -240,12 +303,7 @@ impl Objective {
     /// f(θ) for solvers: [`RANK_PENALTY`] instead of ∞ or NaN.
     #[inline]
     pub fn penalized(&self, theta: &[f64]) -> f64 {
-        let f = self.value(theta);
-        if f.is_finite() {
-            f.min(RANK_PENALTY)
-        } else {
-            RANK_PENALTY
-        }
+        penalty(self.value(theta))
     }
 
     /// ∇f(θ) (per radian) from the SVD of M, where the singular values are distinct; None otherwise.
@@ -273,6 +331,16 @@ impl Objective {
             })
             .collect();
         Some(grad)
+    }
+}
+
+/// f for solvers: [`RANK_PENALTY`] instead of ∞ or NaN, f capped at it.
+#[inline]
+fn penalty(f: f64) -> f64 {
+    if f.is_finite() {
+        f.min(RANK_PENALTY)
+    } else {
+        RANK_PENALTY
     }
 }
 

@@ -66,6 +66,28 @@ trait Lanes: Copy {
     /// `t` = x·2/π + ROUND holds k in its low bits: the quadrant k mod 4 swaps and negates them.
     /// A zero sine comes out as +0·(±1), as `sn·1 + cs·0` would give it.
     fn quadrant(t: Self, sn: Self, cs: Self) -> (Self, Self);
+    /// Lane-wise a / b.
+    fn div(self, b: Self) -> Self;
+    /// Lane-wise √a.
+    fn sqrt(self) -> Self;
+    /// Lane-wise −a (the sign bit flipped).
+    fn neg(self) -> Self;
+    /// Lane-wise |a| (the sign bit cleared).
+    fn abs(self) -> Self;
+    /// Lane-wise a < b (false where either is NaN).
+    fn lt(self, b: Self) -> Self::Mask;
+    /// Lane-wise a ≤ b (false where either is NaN).
+    fn le(self, b: Self) -> Self::Mask;
+    /// Lane-wise a > b (false where either is NaN).
+    fn gt(self, b: Self) -> Self::Mask;
+    /// Lane-wise a ≥ b (false where either is NaN).
+    fn ge(self, b: Self) -> Self::Mask;
+    /// Lane-wise `m ? a : b`.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Lane-wise m₁ ∧ m₂.
+    fn and(m1: Self::Mask, m2: Self::Mask) -> Self::Mask;
+    /// A lane-wise truth value.
+    type Mask: Copy;
 }
 
 impl Lanes for f64 {
@@ -95,6 +117,51 @@ impl Lanes for f64 {
             f64::from_bits((s + 0.0).to_bits() ^ neg_s),
             f64::from_bits((c + 0.0).to_bits() ^ neg_c),
         )
+    }
+    type Mask = bool;
+    #[inline(always)]
+    fn div(self, b: f64) -> f64 {
+        self / b
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn neg(self) -> f64 {
+        -self
+    }
+    #[inline(always)]
+    fn abs(self) -> f64 {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn lt(self, b: f64) -> bool {
+        self < b
+    }
+    #[inline(always)]
+    fn le(self, b: f64) -> bool {
+        self <= b
+    }
+    #[inline(always)]
+    fn gt(self, b: f64) -> bool {
+        self > b
+    }
+    #[inline(always)]
+    fn ge(self, b: f64) -> bool {
+        self >= b
+    }
+    #[inline(always)]
+    fn select(m: bool, a: f64, b: f64) -> f64 {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn and(m1: bool, m2: bool) -> bool {
+        m1 & m2
     }
 }
 
@@ -131,7 +198,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
 
 /// Whether every angle of `theta` is within the polynomial's range (false for NaN).
 #[inline(always)]
-fn in_range(theta: &[f64]) -> bool {
+pub(super) fn in_range(theta: &[f64]) -> bool {
     // Without an early exit, so that the test vectorizes.
     theta
         .iter()
@@ -226,6 +293,28 @@ pub(super) fn gram_eigenvalues(avx2: bool, x: &[f64], y: &[f64], theta: &[f64]) 
     sym3_eigenvalues(scaled_gram_portable(x, y, theta))
 }
 
+/// λ₁ and λ₃ of [`gram_eigenvalues`] for four heading vectors at once (each as long as `x` and
+/// `y`, rad), one per AVX2 lane and with the bits of each vector's own evaluation; None when
+/// `avx2` is false or an angle is outside the polynomial's range (NaN included).
+#[inline]
+pub(super) fn extreme_eigenvalues_x4(
+    avx2: bool,
+    x: &[f64],
+    y: &[f64],
+    theta: [&[f64]; 4],
+) -> Option<[[f64; 2]; 4]> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let fits = |t: &[f64]| t.len() == x.len() && x.len() == y.len() && in_range(t);
+        if avx2 && theta.iter().all(|t| fits(t)) {
+            // SAFETY: `avx2` is true only where the CPU was found to support AVX2.
+            return Some(unsafe { batch::extreme_eigenvalues_x4(x, y, theta) });
+        }
+    }
+    let _ = (avx2, x, y, theta);
+    None
+}
+
 /// Whether this CPU runs the AVX2 path (asked once per objective).
 #[inline]
 pub(super) fn avx2_available() -> bool {
@@ -264,7 +353,7 @@ mod avx2 {
 
     /// Four f64 lanes.
     #[derive(Clone, Copy)]
-    pub(super) struct Avx2(__m256d);
+    pub(super) struct Avx2(pub(super) __m256d);
 
     // SAFETY (every `unsafe` block below): values of `Avx2` exist only inside functions compiled
     // with AVX2 enabled, which run only on CPUs that have it.
@@ -308,6 +397,47 @@ mod avx2 {
                     )),
                 )
             }
+        }
+        type Mask = __m256d;
+        #[inline(always)]
+        fn div(self, b: Avx2) -> Avx2 {
+            Avx2(unsafe { _mm256_div_pd(self.0, b.0) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Avx2 {
+            Avx2(unsafe { _mm256_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        fn neg(self) -> Avx2 {
+            Avx2(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
+        }
+        #[inline(always)]
+        fn abs(self) -> Avx2 {
+            Avx2(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn lt(self, b: Avx2) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, b.0) }
+        }
+        #[inline(always)]
+        fn le(self, b: Avx2) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0, b.0) }
+        }
+        #[inline(always)]
+        fn gt(self, b: Avx2) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, b.0) }
+        }
+        #[inline(always)]
+        fn ge(self, b: Avx2) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_GE_OQ>(self.0, b.0) }
+        }
+        #[inline(always)]
+        fn select(m: __m256d, a: Avx2, b: Avx2) -> Avx2 {
+            Avx2(unsafe { _mm256_blendv_pd(b.0, a.0, m) })
+        }
+        #[inline(always)]
+        fn and(m1: __m256d, m2: __m256d) -> __m256d {
+            unsafe { _mm256_and_pd(m1, m2) }
         }
     }
 
@@ -411,6 +541,9 @@ mod avx2 {
         g
     }
 }
+
+#[path = "objective_batch.rs"]
+mod batch;
 
 #[cfg(test)]
 #[path = "objective_kernel_tests.rs"]

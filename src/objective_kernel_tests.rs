@@ -47,13 +47,13 @@ fn gram_as_first_written(x: &[f64], y: &[f64], theta: &[f64]) -> Sym3 {
     g
 }
 
-fn bits(v: &[f64]) -> Vec<u64> {
+pub(super) fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
 }
 
 /// An angle of random magnitude (10⁻³⁰⁰ to 10⁵ rad), sign and position in its quadrant, or an
 /// exact quadrant edge kπ/4 moved by a few ulp.
-fn angle(rng: &mut rand::rngs::StdRng) -> f64 {
+pub(super) fn angle(rng: &mut rand::rngs::StdRng) -> f64 {
     let x = match rng.random_range(0..4) {
         0 => (rng.random::<f64>() * 2.0 - 1.0) * 4.0,
         1 => 10f64.powf(rng.random_range(-300.0..5.0)),
@@ -94,7 +94,7 @@ fn the_bitwise_quadrant_gives_the_float_quadrants_bits() {
 
 /// Random positions (m) and headings (rad) of n modules; with `large`, one angle past the
 /// polynomial's range (or a NaN) in a random module.
-fn formation(
+pub(super) fn formation(
     rng: &mut rand::rngs::StdRng,
     n: usize,
     large: bool,
@@ -163,7 +163,7 @@ fn the_avx2_path_gives_the_portable_paths_bits() {
     }
 }
 
-fn evaluation_bits(e: &Evaluation) -> (u64, u64, u64, u64, usize) {
+pub(super) fn evaluation_bits(e: &Evaluation) -> (u64, u64, u64, u64, usize) {
     (
         e.objective.to_bits(),
         e.cond.to_bits(),

@@ -210,7 +210,7 @@ fn compressed_half_gap<const Z: usize>(a: &Sym3, v: [f64; 3], vv: f64) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
@@ -269,7 +269,7 @@ mod tests {
     }
 
     /// A random symmetric matrix Q diag(λ) Qᵀ with the given spectrum and a random rotation.
-    fn with_spectrum(rng: &mut rand::rngs::StdRng, lam: [f64; 3]) -> Sym3 {
+    pub(crate) fn with_spectrum(rng: &mut rand::rngs::StdRng, lam: [f64; 3]) -> Sym3 {
         let axis = nalgebra::Vector3::new(
             rng.random::<f64>() - 0.5,
             rng.random::<f64>() - 0.5,
