@@ -193,13 +193,13 @@ impl Objective {
     pub fn evaluate(&self, theta: &[f64]) -> Evaluation {
         debug_assert_eq!(theta.len(), self.x.len());
         let [e1, _, e3] = kernel::gram_eigenvalues(self.avx2, &self.x, &self.y, theta);
-        self.from_gram_extremes(e1, e3, theta)
+        self.evaluation_from_extremes(e1, e3, theta)
     }
 
     /// The evaluation at `theta` from λ₁ and λ₃ of its scaled Gram matrix: the fast path's
     /// values, or the SVD's when cond ≥ [`FAST_PATH_MAX_COND`] (or λ₃ is not finite).
     #[inline(always)]
-    fn from_gram_extremes(&self, e1: f64, e3: f64, theta: &[f64]) -> Evaluation {
+    fn evaluation_from_extremes(&self, e1: f64, e3: f64, theta: &[f64]) -> Evaluation {
         if e3 * (FAST_PATH_MAX_COND * FAST_PATH_MAX_COND) > e1 && e3.is_finite() {
             let inv_r = self.inv_wheel_radius;
             Evaluation::from_sigmas(
@@ -248,7 +248,7 @@ impl Objective {
             for (k, theta) in chunk.iter().enumerate() {
                 let theta = theta.as_ref();
                 let e = match extremes {
-                    Some(e) if lanes[k] => self.from_gram_extremes(e[k][0], e[k][1], theta),
+                    Some(e) if lanes[k] => self.evaluation_from_extremes(e[k][0], e[k][1], theta),
                     _ => self.evaluate(theta),
                 };
                 put(at + k, e);

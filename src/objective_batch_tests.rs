@@ -1,7 +1,7 @@
 //! Bit-for-bit tests of the batch: the lane-wise eigen-solve against the scalar solver (one f64
 //! lane and four AVX2 lanes) on matrices of every kind the branches separate, and batches of
 //! evaluations against one evaluation at a time (random, near-singular, rank-deficient,
-//! NaN and out-of-range headings; n = 3 to 200; the portable path too).
+//! NaN and out-of-range headings; n = 1 to 200; the portable path too).
 
 use super::super::tests::{angle, bits, evaluation_bits, formation};
 use super::*;
@@ -168,7 +168,7 @@ fn headings(rng: &mut StdRng, n: usize, odd: bool) -> Vec<f64> {
 #[test]
 fn a_batch_gives_every_vector_its_own_evaluations_bits() {
     let mut rng = StdRng::seed_from_u64(33);
-    let sizes = (3..=70).chain([100, 200]);
+    let sizes = (1..=70).chain([100, 200]);
     let mut lanes_used = 0;
     for n in sizes {
         let (x, y, _) = formation(&mut rng, n, false);

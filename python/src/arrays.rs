@@ -62,8 +62,15 @@ fn matrices(b: &Batch) -> Result<Array3<f64>, String> {
 /// f = cond(M) + σ_max(M)² for each heading vector (∞ where M is rank-deficient): (k,).
 fn objectives(b: &Batch) -> Array1<f64> {
     let objective = Objective::new(&b.positions, b.wheel_radius);
-    let values = b.headings.chunks_exact(b.positions.len());
-    Array1::from_iter(values.map(|t| objective.value(t)))
+    let thetas: Vec<&[f64]> = b.headings.chunks_exact(b.positions.len()).collect();
+    // One batch: four heading vectors at a time where the CPU has AVX2, each value with the
+    // bits of `Objective::value`.
+    let mut values = Array1::zeros(thetas.len());
+    objective.values(
+        &thetas,
+        values.as_slice_mut().expect("a new array is contiguous"),
+    );
+    values
 }
 
 /// For positions (n, 2) m and a batch of headings (k, n) rad with wheel radius R (m): the
