@@ -302,6 +302,37 @@ proptest! {
         }
     }
 
+    /// A batch of heading vectors (lattice-aligned and continuous angles, one to nine vectors)
+    /// gives every vector the bits of its single evaluation, through `evaluate_each`, `values`
+    /// and `penalized_values`.
+    #[test]
+    fn a_batch_has_the_bits_of_single_evaluations(
+        (s, thetas) in shape().prop_flat_map(|s| {
+            let n = s.len();
+            (Just(s), prop::collection::vec(prop::collection::vec(stress_angle(), n), 1..10))
+        })
+    ) {
+        let obj = s.objective();
+        let k = thetas.len();
+        let (mut values, mut penalized, mut seen) = (vec![0.0; k], vec![0.0; k], Vec::new());
+        obj.values(&thetas, &mut values);
+        obj.penalized_values(&thetas, &mut penalized);
+        obj.evaluate_each(&thetas, |j, e| seen.push((j, e)));
+        prop_assert_eq!(seen.len(), k);
+        for (j, theta) in thetas.iter().enumerate() {
+            let one = obj.evaluate(theta);
+            prop_assert_eq!(seen[j].0, j);
+            let e = seen[j].1;
+            prop_assert_eq!(
+                [e.objective, e.cond, e.sigma_max, e.sigma_min].map(f64::to_bits),
+                [one.objective, one.cond, one.sigma_max, one.sigma_min].map(f64::to_bits)
+            );
+            prop_assert_eq!((e.rank, e.method), (one.rank, one.method));
+            prop_assert_eq!(values[j].to_bits(), one.objective.to_bits());
+            prop_assert_eq!(penalized[j].to_bits(), obj.penalized(theta).to_bits());
+        }
+    }
+
     /// (g) Where evaluate() takes the fast Gram path, σ_max and σ_min agree with faer's SVD to
     /// 1e-10 relative (headings include lattice-aligned multiples of 15°).
     #[test]
