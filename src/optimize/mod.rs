@@ -392,7 +392,7 @@ pub fn certify_solution(
     solution: &mut Solution,
     settings: &certify::CertifySettings,
 ) {
-    let out = certify::certify(objective, solution.objective, settings);
+    let out = certify::certify_from(objective, solution.objective, &solution.headings, settings);
     let mut cert = out.certificate;
     if let Some((theta, value)) = out.better {
         let (mut theta, _, _) = refine(objective, &theta, value);

@@ -18,6 +18,14 @@ const EPS: f64 = f64::EPSILON;
 /// overestimate a minimum.
 const ARC_MARGIN: f64 = 1e-9;
 
+/// A term with √(α² + β²) at most this fraction of its scale counts as flat and gets its global
+/// minimum k − √(α² + β²). Below it the direction test could misjudge the minimizer's side by
+/// an angle η ≈ e/√(α² + β²) with e ≤ 40ε·scale the rounding of (α, β), and an end value would
+/// then exceed the minimum by ≤ √(α² + β²)·η²/2 ≤ e²/(2·1e-12·scale) < 1e-16·scale, inside the
+/// per-module allowance. (It was 1e-6, which cost up to 2e-6·scale per flat module: with
+/// c = W/R² ≈ 1.3e3 in the scale, 1e-2 of f on polyhex-6-0009's global dual.)
+const FLAT_TERM: f64 = 1e-12;
+
 /// Error allowance per module, in units of ε·scale_i (the rounding of Q_i, k, α, β, the hypot
 /// and the end-point sines and cosines is below 40 such units).
 const MODULE_ERROR_UNITS: f64 = 64.0;
@@ -143,7 +151,7 @@ fn cross(p: [f64; 2], q: [f64; 2]) -> f64 {
 /// counts as inside, so the result is never above the true minimum.
 fn arc_min([k, a, b]: [f64; 3], arc: &Arc, scale: f64) -> f64 {
     let rad = (a * a + b * b).sqrt();
-    if arc.full || rad <= 1e-6 * scale {
+    if arc.full || rad <= FLAT_TERM * scale {
         return k - rad;
     }
     let d = [-a, -b];
@@ -271,6 +279,22 @@ mod tests {
         assert!((m(PI + 1e-6, 4.0) - (PI + 1e-6).cos()).abs() < 1e-15);
     }
 
+    /// The arc minimum of k + a cos u + b sin u on [lo, lo + width] (scale 1), the minimum of a
+    /// 20,001-point sample of the arc, and the rounding allowed between them (a few ulp of
+    /// |k| + |a| + |b|: the end values and the sample are each rounded).
+    fn arc_and_sample([k, a, b]: [f64; 3], lo: f64, width: f64) -> (f64, f64, f64) {
+        let arc_value = arc_min([k, a, b], &Arc::new(lo, lo + width), 1.0);
+        let sampled = (0..=20_000)
+            .map(|j| lo + width * j as f64 / 20_000.0)
+            .map(|u| k + a * u.cos() + b * u.sin())
+            .fold(f64::INFINITY, f64::min);
+        (
+            arc_value,
+            sampled,
+            8.0 * f64::EPSILON * (k.abs() + a.abs() + b.abs()),
+        )
+    }
+
     proptest::proptest! {
         #![proptest_config(proptest::test_runner::Config {
             cases: 256, failure_persistence: None, ..Default::default()
@@ -283,18 +307,30 @@ mod tests {
             k in -1.0f64..1.0, a in -1.0f64..1.0, b in -1.0f64..1.0,
             lo in -7.0f64..7.0, width in 0.0f64..6.5,
         ) {
-            let arc_value = arc_min([k, a, b], &Arc::new(lo, lo + width), 1.0);
-            let sampled = (0..=20_000)
-                .map(|j| lo + width * j as f64 / 20_000.0)
-                .map(|u| k + a * u.cos() + b * u.sin())
-                .fold(f64::INFINITY, f64::min);
+            let (arc_value, sampled, rounding) = arc_and_sample([k, a, b], lo, width);
             // "To rounding": the arc's end values and the sample's are each rounded (a few ulp of
             // |k| + |a| + |b|), so the comparison allows that much (the sums that use the arc
             // minimum subtract their own rounding allowance).
-            let rounding = 8.0 * f64::EPSILON * (k.abs() + a.abs() + b.abs());
             proptest::prop_assert!(arc_value <= sampled + rounding, "{arc_value} > {sampled}");
             // The sample's spacing is 3.3e-4 rad: its minimum is within (spacing)²·|(a, b)| of the arc's.
             proptest::prop_assert!(sampled - arc_value <= 1e-7, "{arc_value} ≪ {sampled}");
+        }
+
+        /// Nearly flat terms (√(α² + β²) from 1e-14 to 1e-2 of the scale) keep their arc's own
+        /// minimum to within the sample's spacing, not the circle's k − √(α² + β²), unless below
+        /// [`FLAT_TERM`]; and the result is still never above the sample.
+        #[test]
+        fn a_nearly_flat_term_keeps_its_arc_minimum(
+            k in -1.0f64..1.0, angle in -3.2f64..3.2, log_rad in -14.0f64..-2.0,
+            lo in -7.0f64..7.0, width in 0.0f64..6.5,
+        ) {
+            let rad = 10f64.powf(log_rad);
+            let (a, b) = (rad * angle.cos(), rad * angle.sin());
+            let (arc_value, sampled, rounding) = arc_and_sample([k, a, b], lo, width);
+            proptest::prop_assert!(arc_value <= sampled + rounding, "{arc_value} > {sampled}");
+            // Flat terms (below 1e-12) may lose 2·√(α² + β²) ≤ 2e-12; none may lose more.
+            let slack = 1e-7 * rad + 2e-12 + rounding;
+            proptest::prop_assert!(sampled - arc_value <= slack, "{arc_value} ≪ {sampled} (rad {rad})");
         }
     }
 }

@@ -59,9 +59,11 @@ impl Bounder {
         }
         let e3 = c.vectors[2];
         let rho_b = Form::single(1.0 / (dot3(e3, e3) * (1.0 - 16.0 * EPS)), e3);
-        // The form c·ρ_A − s·ρ_B of the floor bound with s its slope at t (L₁ = n/2).
+        // The form (c + p)·ρ_A − s·ρ_B of the floor bound with s its slope at t and p its gain
+        // (L₁ = n/2, U₁ the global bound of λ̂₁).
         let slope = 0.5 * self.half_n.sqrt() / (t * t.sqrt());
-        let (r, phi) = self.stationary_density_for(&c, theta, self.c, -slope);
+        let gain = super::node::floor_gain(self.half_n, self.top, t);
+        let (r, phi) = self.stationary_density_for(&c, theta, self.c + gain, -slope);
         let n = theta.len();
         let root = Arcs::new(&vec![0.0; n], &vec![std::f64::consts::PI; n]);
         let b_up = self.modules.upper_sum(&rho_b, &root);
@@ -77,7 +79,14 @@ impl Bounder {
 
     /// The global dual bound of f on the box with these `arcs` (rigorous; see the module docs).
     pub(crate) fn dual_bound(&self, d: &GlobalDual, arcs: &Arcs) -> f64 {
-        self.floor_bound(&d.rho_a, &d.rho_b, self.half_n, d.t, d.b_up, arcs)
+        self.floor_bound(
+            &d.rho_a,
+            &d.rho_b,
+            (self.half_n, self.top),
+            d.t,
+            d.b_up,
+            arcs,
+        )
     }
 }
 

@@ -281,6 +281,27 @@ pub fn certify(
     incumbent: f64,
     settings: &CertifySettings,
 ) -> CertifyOutcome {
+    search(objective, incumbent, None, settings)
+}
+
+/// [`certify`] with the incumbent's headings (radians) too: their polished point's global dual
+/// forms are installed from the start (the forms of a point at the optimum are the tightest).
+pub fn certify_from(
+    objective: &Objective,
+    incumbent: f64,
+    headings: &[f64],
+    settings: &CertifySettings,
+) -> CertifyOutcome {
+    search(objective, incumbent, Some(headings), settings)
+}
+
+/// The branch and bound of [`certify`] and [`certify_from`].
+fn search(
+    objective: &Objective,
+    incumbent: f64,
+    headings: Option<&[f64]>,
+    settings: &CertifySettings,
+) -> CertifyOutcome {
     let start = Instant::now();
     let tol = settings.tolerance.max(0.0);
     let mut s = Search {
@@ -292,7 +313,10 @@ pub fn certify(
         closed_min: f64::INFINITY,
         seq: 0,
     };
-    if let Some(theta) = dual::floor_point(objective) {
+    let given = headings
+        .filter(|h| h.len() == objective.len())
+        .and_then(|h| dual::polished(objective, h));
+    for theta in given.into_iter().chain(dual::floor_point(objective)) {
         s.bounder.install_duals(objective, &theta);
     }
     let mut heap = BinaryHeap::new();

@@ -44,6 +44,8 @@ pub(crate) struct Bounder {
     pub(crate) half_n: f64,
     /// The closed-form lower bound LB, valid everywhere.
     pub(crate) global: f64,
+    /// An upper bound of λ̂₁ for every heading vector: tr Ĝ ≤ n + Σ|p_i|² (rounded up).
+    pub(crate) top: f64,
     /// The global dual forms (`dual.rs`): a near-optimal point and its symmetric images.
     pub(crate) duals: Vec<GlobalDual>,
 }
@@ -143,6 +145,10 @@ impl Bounder {
             c: objective.sigma_weight() / (r * r),
             half_n: 0.5 * pos.len() as f64,
             global: objective.lower_bound(),
+            top: pos
+                .iter()
+                .fold(pos.len() as f64, |t, p| t + (p[0] * p[0] + p[1] * p[1]))
+                * (1.0 + 1e-12),
             duals: Vec::new(),
         }
     }
@@ -211,8 +217,9 @@ impl Bounder {
         let mut bound = self.global.max(simple).max(best).max(dual);
         if bound < target {
             let l1 = self.half_n.max(a_low);
+            let u1 = self.top_on_box(&c, lo, hi);
             let starts = [(0.0, 0.0, b_range.1), (r, phi, b_range.1), (0.0, 0.0, b0)];
-            let floor = self.floor_search(&c, &arcs, &rho_b, l1, b_range.1, &starts, target);
+            let floor = self.floor_search(&c, &arcs, &rho_b, (l1, u1), b_range.1, &starts, target);
             bound = bound.max(floor);
         }
         let near = target - bound <= LEVEL_GATE * target.abs();
@@ -319,15 +326,17 @@ impl Bounder {
         best
     }
 
-    /// The floor bound: with A = ⟨ρ_A, Ĝ⟩ ≤ λ̂₁, B = ⟨ρ_B, Ĝ⟩ ≥ λ̂₃ and λ̂₁ ≥ L₁ (`l1`),
-    /// f = c·λ̂₁ + √(λ̂₁/λ̂₃) ≥ c·A + √L₁·B^(−1/2) ≥ c·A + √L₁·(3/(2√t) − B/(2t^(3/2))) for any
-    /// tangent point t > 0 (B^(−1/2) is convex): a separable form with no curvature term, tight
-    /// where the box's minimum sits on the energy floor (λ̂₁ ≈ n/2). `b_up` ≥ B on the box.
+    /// The floor bound: with A = ⟨ρ_A, Ĝ⟩ ≤ λ̂₁, B = ⟨ρ_B, Ĝ⟩ ≥ λ̂₃ and λ̂₁ ∈ [L₁, U₁]
+    /// (`l1`, `u1`), f = c·λ̂₁ + √λ̂₁·λ̂₃^(−1/2) ≥ (c + p)·A + √L₁·(3/(2√t) − B/(2t^(3/2))) − p·L₁
+    /// for any tangent point t > 0 and p = [`floor_gain`]`(L₁, U₁, t)`: a separable form with no
+    /// curvature term, tight where the box's minimum sits on the energy floor (λ̂₁ ≈ n/2).
+    /// `b_up` ≥ B on the box.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn floor_bound(
         &self,
         rho_a: &Form,
         rho_b: &Form,
-        l1: f64,
+        (l1, u1): (f64, f64),
         t: f64,
         b_up: f64,
         arcs: &Arcs,
@@ -335,18 +344,38 @@ impl Bounder {
         if !(t > 0.0 && t.is_finite() && l1 > 0.0 && b_up.is_finite()) {
             return f64::NEG_INFINITY;
         }
-        // √L₁ and c rounded down (f only grows with both); the tangent's constant and slope are
-        // within 8ε of the exact ones at t, which costs at most 8ε·(constant + slope·B_U).
+        // √L₁ rounded down and c + p rounded down (f only grows with both); the tangent's
+        // constant and slope are within 8ε of the exact ones at t, which costs at most
+        // 8ε·(constant + slope·B_U), and p·L₁ is rounded by at most 8ε of itself.
         let k = l1.sqrt() * (1.0 - 4.0 * EPS);
+        let p = floor_gain(l1, u1, t);
         let rt = t.sqrt();
-        let constant = 1.5 * k / rt;
+        let tangent = 1.5 * k / rt;
         let slope = 0.5 * k / (t * rt);
         let lin = rho_a
-            .scaled(self.c * (1.0 - 8.0 * EPS))
+            .scaled((self.c + p) * (1.0 - 8.0 * EPS))
             .sum(&rho_b.scaled(-slope));
         let sum = self.modules.lower_sum(&lin, arcs, None);
-        let err = 8.0 * EPS * (constant + slope * b_up.abs());
+        let constant = tangent - p * l1;
+        let err = 8.0 * EPS * (tangent + slope * b_up.abs() + p * l1);
         constant + sum - err - 4.0 * EPS * (constant.abs() + sum.abs())
+    }
+
+    /// An upper bound U₁ of λ̂₁ on the box [lo, hi] with centre `c`: λ̂₁ at the centre plus
+    /// Σ_i (hi_i − lo_i)(1 + |p_i|²), since moving θ_i by δ changes m̂_i m̂_iᵀ by at most
+    /// 2|δ|(1 + |p_i|²) in spectral norm (Weyl), with a generous allowance for the centre's
+    /// rounded eigenvalue; never above the global [`Bounder::top`].
+    pub(super) fn top_on_box(&self, c: &Centre, lo: &[f64], hi: &[f64]) -> f64 {
+        let m = &self.modules;
+        let spread: f64 = (0..lo.len())
+            .map(|i| (hi[i] - lo[i]) * (1.0 + m.x[i] * m.x[i] + m.y[i] * m.y[i]))
+            .sum();
+        let u = (c.values[0] + spread) * (1.0 + 1e-9) + 1e-9;
+        if u.is_finite() {
+            u.min(self.top)
+        } else {
+            self.top
+        }
     }
 
     /// The largest [`Self::floor_bound`] a compass search over (r, φ, t) finds from `starts`
@@ -357,7 +386,7 @@ impl Bounder {
         c: &Centre,
         arcs: &Arcs,
         rho_b: &Form,
-        l1: f64,
+        l1: (f64, f64),
         b_up: f64,
         starts: &[(f64, f64, f64)],
         stop: f64,
@@ -456,6 +485,30 @@ impl Bounder {
             }
         }
         best.filter(|&(_, l)| l > 0.0).map(|(i, _)| i)
+    }
+}
+
+/// The largest gain p ≥ 0 (rounded down) with √a·b^(−1/2) ≥ √L·(3/(2√t) − b/(2t^(3/2))) + p·(a − L)
+/// for every a ∈ [L, U] and b > 0 (L, U, t > 0).
+///
+/// The left side minus the right is concave in a, so the two ends suffice. At a = L it is the
+/// convexity of b^(−1/2) (tangent at t). At a = U its minimum over b is at b = t·(U/L)^(1/3) and
+/// equals (3/(2√t))·L^(1/6)·(U^(1/3) − L^(1/3)) − p·(U − L), which is ≥ 0 for
+/// p ≤ (3/(2√t))·L^(1/6) / (U^(2/3) + (UL)^(1/3) + L^(2/3)) (no cancellation). As U → L this is
+/// ½/√(Lt), the exact slope of √(a/t): with p the floor bound loses only a fraction of
+/// (√λ̂₁ − √L)/√t where λ̂₁ sits slightly above the floor. The float result is scaled down by
+/// 1e-12, far more than its rounding (a few ε).
+pub(super) fn floor_gain(l: f64, u: f64, t: f64) -> f64 {
+    let u = u.max(l);
+    if !(l > 0.0 && t > 0.0 && u.is_finite() && t.is_finite()) {
+        return 0.0;
+    }
+    let (cl, cu) = (l.cbrt(), u.cbrt());
+    let p = 1.5 / t.sqrt() * l.powf(1.0 / 6.0) / (cu * cu + cu * cl + cl * cl);
+    if p.is_finite() {
+        p * (1.0 - 1e-12)
+    } else {
+        0.0
     }
 }
 
@@ -677,7 +730,17 @@ mod tests {
             let e3 = c.vectors[2];
             let rho_b = Form::single(1.0 / (dot3(e3, e3) * (1.0 - 16.0 * EPS)), e3);
             let b_up = bounder.modules.upper_sum(&rho_b, &arcs);
-            let l1 = bounder.half_n;
+            let l1 = (bounder.half_n, bounder.top_on_box(&c, &lo, &hi));
+            // U₁ bounds λ̂₁ on the box (corners of the sample included).
+            for k in 0..500 {
+                let theta: Vec<f64> = (0..n)
+                    .map(|i| lo[i] + (hi[i] - lo[i]) * (0.5 + k as f64 * (0.618_033_988_7 + 0.414_213_562 * i as f64)).fract())
+                    .collect();
+                let lam1 = crate::linalg::sym3_eigenvalues(obj.scaled_gram(&theta))
+                    .into_iter()
+                    .fold(f64::MIN, f64::max);
+                prop_assert!(lam1 <= l1.1, "λ̂₁ {lam1} > U₁ {} (w {w})", l1.1);
+            }
             let floor = bounder.floor_bound(&top_density(&c, hint_r, hint_phi).1, &rho_b, l1, t_scale * c.values[2], b_up, &arcs);
             prop_assert!(floor <= fmin, "floor bound {floor} > sampled {fmin} (w {w})");
             let inside: Vec<f64> = lo.iter().zip(&hi).zip(&offsets).map(|((a, b), o)| a + (b - a) * o).collect();
@@ -692,6 +755,37 @@ mod tests {
                 let r = with_duals.bound(&lo, &hi, &mid, gram, target, None);
                 prop_assert!(r.bound <= fmin, "bound with duals {} > sampled {fmin} (w {w})", r.bound);
             }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(Config { cases: 256, failure_persistence: None, ..Config::default() })]
+
+        /// The floor gain's line never exceeds √a·b^(−1/2) on a dense grid of a ∈ [L, U] and
+        /// b over eight decades around t (with the minimizing b at a = U), to rounding; and
+        /// for U close to L it is within 1 % of the exact slope ½/√(Lt).
+        #[test]
+        fn the_floor_gains_line_never_exceeds_the_condition_term(
+            l in 0.5f64..10.0, spread in 0.0f64..3.0, t in 1e-3f64..10.0,
+        ) {
+            let u = l * (1.0 + spread);
+            let p = floor_gain(l, u, t);
+            prop_assert!(p >= 0.0);
+            let line = |a: f64, b: f64| {
+                l.sqrt() * (1.5 / t.sqrt() - 0.5 * b / (t * t.sqrt())) + p * (a - l)
+            };
+            let bstar = t * (u / l).cbrt();
+            for ja in 0..=100 {
+                let a = l + (u - l) * ja as f64 / 100.0;
+                let bs = (0..=400).map(|jb| t * 10f64.powf(-4.0 + 8.0 * jb as f64 / 400.0));
+                for b in bs.chain([bstar, t]) {
+                    let (exact, lower) = ((a / b).sqrt(), line(a, b));
+                    let rounding = 16.0 * EPS * (exact + (l / t).sqrt() * (1.5 + b / t) + p * u);
+                    prop_assert!(lower <= exact + rounding, "a {a} b {b}: {lower} > {exact}");
+                }
+            }
+            let near = floor_gain(l, l * 1.0001, t);
+            prop_assert!(near >= 0.99 * 0.5 / (l * t).sqrt(), "{near}");
         }
     }
 
