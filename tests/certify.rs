@@ -349,3 +349,13 @@ fn the_global_dual_proves_shapes_that_were_open_at_the_sweep_limit_and_none_is_b
     assert_eq!((c.status, c.nodes), (CertificateStatus::Proven, 0), "{c:?}");
     assert_sampling_stays_above(&obj, &s.headings, &c, &mut rng, "rectangle");
 }
+
+#[test]
+fn the_floor_gain_and_flat_terms_prove_shapes_that_were_open_at_the_sweep_limit() {
+    // Open at 20,000 boxes with the global dual alone: polyhex-5-0005 and -6-0081 stopped on the
+    // dual's plateau (√λ̂₁ − √(n/2))/√λ̂₃ of 1.6e-9 and 9.2e-10 (relative), which the floor gain
+    // cuts to a fifth (proven in 475 and 19,813 boxes); polyhex-6-0009 on 5.4e-7 from a nearly
+    // flat module term that took the circle's minimum (2,439 boxes now).
+    let shapes = [polyhex(5, 5), polyhex(6, 9), polyhex(6, 81)];
+    assert_proven_at_the_sweep_limit(&shapes, &mut StdRng::seed_from_u64(2026));
+}

@@ -10,8 +10,9 @@
 //! Where some term is not minimal there (another local optimum of nearly the same value, or an
 //! image under a symmetry that fixes no module), the same form still closes every box away from
 //! it, at the cost of one separable sum per box. Any θ* gives a valid bound; a poor one only a
-//! weak bound. θ* comes from the floor problem's dual (`optimize::floor`) polished onto the
-//! kink (`optimize::kink::polish`), and is replaced during the search by the polished box
+//! weak bound. θ* comes from the incumbent's headings when the caller gives them and from the
+//! floor problem's dual (`optimize::floor`), each polished onto the kink
+//! (`optimize::kink::polish`), and is replaced during the search by the polished box
 //! centres during the search (the lowest seen and the hardest open box's), one set of forms per
 //! distinct point; the forms of its images under the positions' symmetries
 //! (`symmetry.rs`) are used alongside.

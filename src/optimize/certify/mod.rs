@@ -32,12 +32,15 @@
 //!    r = 1 (a scan and a golden-section search); near a kink, where the top pair's
 //!    off-diagonal part turns across the box, it is far from the centre's φ = 0 and lifts the
 //!    simple bound's λ̂₁ ≥ max(n/2, A_L) by c·|z| (`node.rs`).
-//! 3. The **floor bound** drops the curvature term: since λ̂₁ ≥ L₁ = max(n/2, A_L),
-//!    f ≥ c·A + √L₁·B^(−1/2) ≥ c·A + √L₁·(3/(2√t) − B/(2t^(3/2))) for any tangent point t > 0
-//!    (B^(−1/2) is convex), again a separable form (`node.rs`, searched over (r, φ, t)).
+//! 3. The **floor bound** drops the curvature term: since L₁ = max(n/2, A_L) ≤ λ̂₁ ≤ U₁,
+//!    f ≥ c·A + √λ̂₁·B^(−1/2) ≥ (c + p)·A + √L₁·(3/(2√t) − B/(2t^(3/2))) − p·L₁ for any tangent
+//!    point t > 0 (B^(−1/2) is convex) and any gain 0 ≤ p ≤ `floor_gain`(L₁, U₁, t) (a line
+//!    below √a·b^(−1/2) for all a ∈ [L₁, U₁], b > 0), again a separable form (`node.rs`, searched
+//!    over (r, φ, t)).
 //!    The **global dual** (`dual.rs`) is the floor bound with one form fixed for the whole
-//!    search: the density stationary at a near-optimal point θ* (the floor problem's dual
-//!    polished onto the kink, later polished box centres: one set of forms per distinct point), and the same at θ*'s images
+//!    search: the density stationary at a near-optimal point θ* (the incumbent's headings when
+//!    given ([`certify_from`]) and the floor problem's dual, each polished onto the kink, later
+//!    polished box centres: one set of forms per distinct point), and the same at θ*'s images
 //!    under the positions' symmetries. With full circles as arcs it bounds f over the whole
 //!    search space, and it proves many formations (the 2×3 rectangle among them) at the root.
 //! 4. The box bound is the largest of LB, the global dual, the simple, joint and floor bounds,
@@ -51,8 +54,8 @@
 //! the safe way, so they are exactly valid ρ; every sum subtracts an explicit allowance for its
 //! rounding (`bound.rs`: per module 64ε times the term's scale, plus (n + 2)ε times the sum of
 //! magnitudes, doubled), and the combination in step 2 subtracts 8ε times every quantity it adds.
-//! Arcs whose minimizer lies within 1e-9 rad of them use the unconstrained minimum, so no
-//! rounded comparison can overestimate a minimum.
+//! Arcs whose minimizer lies within 1e-9 rad of them use the unconstrained minimum, and so do
+//! terms flatter than 1e-12 of their scale, so no rounded comparison can overestimate a minimum.
 //!
 //! Limits: the number of boxes needed grows quickly with n and with how flat f is around the
 //! optimum; a certificate that hits `node_limit` is "open" with the best bound reached.
