@@ -10,8 +10,9 @@
 //! Where some term is not minimal there (another local optimum of nearly the same value, or an
 //! image under a symmetry that fixes no module), the same form still closes every box away from
 //! it, at the cost of one separable sum per box. Any θ* gives a valid bound; a poor one only a
-//! weak bound. θ* comes from the floor problem's dual (`optimize::floor`) polished onto the
-//! kink (`optimize::kink::polish`), and is replaced during the search by the polished box
+//! weak bound. θ* comes from the incumbent's headings when the caller gives them and from the
+//! floor problem's dual (`optimize::floor`), each polished onto the kink
+//! (`optimize::kink::polish`), and is replaced during the search by the polished box
 //! centres during the search (the lowest seen and the hardest open box's), one set of forms per
 //! distinct point; the forms of its images under the positions' symmetries
 //! (`symmetry.rs`) are used alongside.
@@ -59,9 +60,11 @@ impl Bounder {
         }
         let e3 = c.vectors[2];
         let rho_b = Form::single(1.0 / (dot3(e3, e3) * (1.0 - 16.0 * EPS)), e3);
-        // The form c·ρ_A − s·ρ_B of the floor bound with s its slope at t (L₁ = n/2).
+        // The form (c + p)·ρ_A − s·ρ_B of the floor bound with s its slope at t and p its gain
+        // (L₁ = n/2, U₁ the global bound of λ̂₁).
         let slope = 0.5 * self.half_n.sqrt() / (t * t.sqrt());
-        let (r, phi) = self.stationary_density_for(&c, theta, self.c, -slope);
+        let gain = super::node::floor_gain(self.half_n, self.top, t);
+        let (r, phi) = self.stationary_density_for(&c, theta, self.c + gain, -slope);
         let n = theta.len();
         let root = Arcs::new(&vec![0.0; n], &vec![std::f64::consts::PI; n]);
         let b_up = self.modules.upper_sum(&rho_b, &root);
@@ -77,7 +80,14 @@ impl Bounder {
 
     /// The global dual bound of f on the box with these `arcs` (rigorous; see the module docs).
     pub(crate) fn dual_bound(&self, d: &GlobalDual, arcs: &Arcs) -> f64 {
-        self.floor_bound(&d.rho_a, &d.rho_b, self.half_n, d.t, d.b_up, arcs)
+        self.floor_bound(
+            &d.rho_a,
+            &d.rho_b,
+            (self.half_n, self.top),
+            d.t,
+            d.b_up,
+            arcs,
+        )
     }
 }
 
