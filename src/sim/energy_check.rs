@@ -142,7 +142,16 @@ impl<'a> CheckPlan<'a> {
         structure: Structure,
         table: &ReferenceTable,
     ) -> Result<ConfigurationRow, SimError> {
-        let structure = self.with_body(structure);
+        self.run_row(configuration, self.with_body(structure), table)
+    }
+
+    /// The run of `configuration` on its `structure`, which has the plan's bodies already.
+    fn run_row(
+        &self,
+        configuration: Configuration,
+        structure: Structure,
+        table: &ReferenceTable,
+    ) -> Result<ConfigurationRow, SimError> {
         let run = simulate_sampled(&structure, table, &self.settings)?;
         Ok(ConfigurationRow::of_run(configuration, structure, run))
     }
@@ -209,15 +218,25 @@ impl<'a> CheckPlan<'a> {
         Result<ConfigurationRow, SimError>,
         Result<Option<ConfigurationRow>, SimError>,
     ) {
-        if let (Ok((oc, os)), Some((bc, bs))) = (self.optimal(headings), self.baseline()) {
-            let (os, bs) = (self.with_body(os), self.with_body(bs));
-            match simulate_together(&[&os, &bs], &self.trajectory, &self.settings) {
+        // Each configuration's structure is built once (with the plan's bodies), for either path.
+        let optimal = self.optimal(headings).map(|(c, s)| (c, self.with_body(s)));
+        let baseline = self.baseline().map(|(c, s)| (c, self.with_body(s)));
+        if let (Ok((_, os)), Some((_, bs))) = (&optimal, &baseline) {
+            match simulate_together(&[os, bs], &self.trajectory, &self.settings) {
                 Ok(Some(mut reports)) => {
-                    let b = reports.pop().expect("two reports");
-                    let o = reports.pop().expect("two reports");
+                    let (b, o) = (reports.pop(), reports.pop());
+                    let ((oc, os), (bc, bs)) = (optimal.expect("Ok"), baseline.expect("Some"));
                     return (
-                        Ok(ConfigurationRow::of_run(oc, os, (o, None))),
-                        Ok(Some(ConfigurationRow::of_run(bc, bs, (b, None)))),
+                        Ok(ConfigurationRow::of_run(
+                            oc,
+                            os,
+                            (o.expect("two reports"), None),
+                        )),
+                        Ok(Some(ConfigurationRow::of_run(
+                            bc,
+                            bs,
+                            (b.expect("two reports"), None),
+                        ))),
                     );
                 }
                 Err(e) => return (Err(e), Ok(None)),
@@ -226,8 +245,10 @@ impl<'a> CheckPlan<'a> {
         }
         let table = self.table();
         (
-            self.optimal_run(headings, &table),
-            self.baseline_run(&table),
+            optimal.and_then(|(c, s)| self.run_row(c, s, &table)),
+            baseline
+                .map(|(c, s)| self.run_row(c, s, &table))
+                .transpose(),
         )
     }
 
@@ -320,8 +341,13 @@ mod tests {
         assert_eq!(halves.optimal.sweep, whole.optimal.sweep);
         let (hb, wb) = (halves.baseline.unwrap(), whole.baseline.unwrap());
         assert_eq!((hb.report, hb.sweep), (wb.report, wb.sweep));
-        for level in [EnergyCheckLevel::Full, EnergyCheckLevel::Quick] {
-            let plan = CheckPlan::new(&pos, 0.028, &body, level, false);
+        // Recording the time series takes the table path (the structures built once there too).
+        for (level, record) in [
+            (EnergyCheckLevel::Full, false),
+            (EnergyCheckLevel::Quick, false),
+            (EnergyCheckLevel::Quick, true),
+        ] {
+            let plan = CheckPlan::new(&pos, 0.028, &body, level, record);
             let (o, b) = plan.both_runs(&th);
             let table = plan.table();
             assert_eq!(
