@@ -1,11 +1,13 @@
 //! The `omniform` command line: a thin shell over the library (see `omniform --help`).
 
-/// mimalloc instead of the system allocator: argmin's solvers allocate a parameter vector per
-/// step, and a sweep spends about a tenth of its time in glibc's malloc/free otherwise.
+/// mimalloc for a sweep, the system allocator otherwise (chosen from the subcommand before
+/// `main`; see the module).
 #[cfg(not(target_arch = "wasm32"))]
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: allocator::Chosen = allocator::Chosen;
 
+#[cfg(not(target_arch = "wasm32"))]
+mod allocator;
 mod cli;
 
 fn main() -> std::process::ExitCode {
