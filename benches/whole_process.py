@@ -12,6 +12,11 @@ times
 and prints the median, minimum and maximum of each, the ratio of the medians, both objectives and
 the load average before and after (timings on a loaded machine mean little).
 
+Each round runs omniform twice in a row: the first run follows the scipy solve of the round before
+(the machine's caches hold Python's and numpy's memory, as for a script that calls omniform once
+between other work), the second follows the first ("warm": as for a script that calls it in a
+loop). The ratio is the first run's; the warm figures are printed beside it.
+
     python3 benches/whole_process.py [--binary target/release/omniform] \
         [--formation formations/rectangle-2x3.json] [--runs 30] [--warmup 3] [--starts 32] \
         [--other-binary OLD]
@@ -116,6 +121,7 @@ def main(argv: list[str]) -> int:
     p, r = structure(args.formation)
     load_before = os.getloadavg()
     ours: list[float] = []
+    warm: list[float] = []
     theirs: list[float] = []
     other: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -126,19 +132,23 @@ def main(argv: list[str]) -> int:
                 if k >= args.warmup:
                     other.append(t_other)
             t_ours = omniform_process(args.binary, args.formation, out)
+            t_warm = omniform_process(args.binary, args.formation, out)
             t0 = time.perf_counter()
             f_scipy = scipy_solve(p, r, args.starts, args.seed)
             t_theirs = time.perf_counter() - t0
             if k >= args.warmup:
                 ours.append(t_ours)
+                warm.append(t_warm)
                 theirs.append(t_theirs)
         f_ours = json.loads(out.read_text())["optimization"]["objective"]
     load_after = os.getloadavg()
     ratio = statistics.median(theirs) / statistics.median(ours)
     print(f"formation {args.formation.name}, n = {len(p)}")
     print(summary("omniform optimize --out, whole process", ours))
+    print(summary("the same, run again at once (warm)", warm))
     print(summary(f"scipy Nelder-Mead solve alone ({args.starts} starts)", theirs))
-    print(f"ratio of the medians: {ratio:.1f}x")
+    warm_ratio = statistics.median(theirs) / statistics.median(warm)
+    print(f"ratio of the medians: {ratio:.1f}x (warm: {warm_ratio:.1f}x)")
     if other:
         print(summary(f"{args.other_binary} (other binary), whole process", other))
         print(f"its ratio: {statistics.median(theirs) / statistics.median(other):.1f}x")

@@ -47,6 +47,7 @@ def test_the_comparison_runs_and_scipy_stays_above_the_certified_bound(capsys):
     assert wp.main([*args, "--starts", "2"]) == 0
     out = capsys.readouterr().out
     assert "whole process: median" in out and "ratio of the medians" in out
+    assert "run again at once (warm): median" in out and "(warm: " in out
     assert "(other binary), whole process: median" in out and "its ratio" in out
     m = re.search(r"objective: omniform (\S+), scipy (\S+) ", out)
     assert m, out
