@@ -14,6 +14,8 @@
 //! library (neither feeds a result file). A test below keeps the rest of the library on this
 //! module.
 
+pub(crate) mod pair;
+
 /// sin x (x in rad).
 #[inline]
 pub fn sin(x: f64) -> f64 {

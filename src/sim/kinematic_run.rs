@@ -36,7 +36,7 @@ pub(super) struct Run<'a> {
 }
 
 /// The reference's pose (m, m, rad) and velocity (m/s, m/s, rad/s) at one step.
-pub(super) type Reading = ([f64; 3], [f64; 3]);
+pub(crate) type Reading = ([f64; 3], [f64; 3]);
 
 impl Run<'_> {
     /// Runs every one of `structures` (the same wheel count) under these settings, all in step
@@ -51,6 +51,12 @@ impl Run<'_> {
             return Vec::new();
         };
         assert!(structures.iter().all(|s| s.len() == n), "one wheel count");
+        // Two runs without delay or limit (the quick energy check's): in the lanes of one loop.
+        if let [a, b] = structures {
+            if self.plan.delay_steps == 0 && self.saturation == Saturation::Off {
+                return self.pair(a, b, reference).into();
+            }
+        }
         // Up to 8 wheels the loop is compiled for the wheel count: the per-wheel sums unrolled,
         // the same operations in the same order.
         match n {

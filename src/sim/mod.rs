@@ -23,6 +23,7 @@ pub mod compare;
 pub mod energy;
 pub mod energy_check;
 pub mod engine;
+mod kinematic_pair;
 mod kinematic_run;
 pub mod model;
 mod module_run;

@@ -107,6 +107,24 @@ impl ErrorStats {
         }
     }
 
+    /// The statistics with these running figures: `count` steps in the window from
+    /// `window_start`, their per-coordinate sums of squares and peaks, and step 0's |error|.
+    pub(crate) fn from_parts(
+        window_start: usize,
+        count: usize,
+        sum_sq: [f64; 3],
+        max: [f64; 3],
+        initial: [f64; 3],
+    ) -> ErrorStats {
+        ErrorStats {
+            window_start,
+            count,
+            sum_sq,
+            max,
+            initial,
+        }
+    }
+
     /// Adds the error `e` (m, m, rad) of step `k`.
     pub fn add(&mut self, k: usize, e: [f64; 3]) {
         if k == 0 {

@@ -31,8 +31,9 @@ pub(super) fn circle(radius: f64, speed: f64, heading: f64, spin: f64, t: f64) -
 /// ψ = `heading_amplitude`·sin ωt (rad).
 pub(super) fn figure8(size: f64, period: f64, heading_amplitude: f64, t: f64) -> Sample {
     let w = TAU / period;
-    let (s1, c1) = math::sin_cos(w * t);
-    let (s2, c2) = math::sin_cos(2.0 * w * t);
+    // Both sines and cosines at once (the bits of math::sin_cos of each).
+    let (s, c) = math::pair::sin_cos(math::pair::F2([w * t, 2.0 * w * t]));
+    let ([s1, s2], [c1, c2]) = (s.0, c.0);
     Sample {
         pose: [size * s1, 0.5 * size * s2, heading_amplitude * s1],
         velocity: [size * w * c1, size * w * c2, heading_amplitude * w * c1],

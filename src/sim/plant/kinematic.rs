@@ -76,6 +76,12 @@ impl<'a> KinematicPlant<'a> {
         }
     }
 
+    /// The body twist's first-order lag for steps of `dt` (s): the per-step blend 1 − e^(−dt/τ)
+    /// and the gain η the twist is scaled by.
+    pub(crate) fn lag(&mut self, dt: f64) -> (f64, f64) {
+        (self.blend(dt), self.eta)
+    }
+
     fn blend(&mut self, dt: f64) -> f64 {
         if self.blend.0 != dt {
             let b = if self.tau > 0.0 {
