@@ -384,13 +384,21 @@ fn values<const K: usize>(
 /// (every step of a simulation) skips the remainder, which is `a` itself there (fmod is exact).
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {
-    let r = if a.abs() < TAU { a } else { a % TAU };
+    let r = if a.abs() < TAU { a } else { rem_tau(a) };
     let w = if r < 0.0 { r + TAU } else { r };
     if w > PI {
         w - TAU
     } else {
         w
     }
+}
+
+/// a % 2π, out of line: the compiler would otherwise compute the remainder (a library call) on
+/// every [`wrap_angle`] and select it away, since `%` on floats counts as cheap to it.
+#[cold]
+#[inline(never)]
+fn rem_tau(a: f64) -> f64 {
+    a % TAU
 }
 
 #[cfg(test)]
