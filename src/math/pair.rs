@@ -232,7 +232,7 @@ fn reduce(x: f64) -> Option<(i32, f64, f64)> {
 }
 
 /// (sin x, cos x) of each lane of `x` (rad): the bits of [`super::sin_cos`] of each lane.
-#[inline]
+#[inline(always)]
 pub(crate) fn sin_cos(x: F2) -> (F2, F2) {
     let (Some((n0, a0, b0)), Some((n1, a1, b1))) = (reduce(x.0[0]), reduce(x.0[1])) else {
         let ([s0, c0], [s1, c1]) = (
