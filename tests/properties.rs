@@ -21,7 +21,7 @@ use omniform::objective::Method;
 use omniform::optimize::{optimize, OptimizeSettings, Solution};
 use omniform::{Formation, Objective};
 use proptest::prelude::*;
-use proptest::test_runner::Config;
+use proptest::test_runner::{Config, RngSeed};
 
 /// Docked center-to-center distance of the default module, metres.
 const D: f64 = 0.1;
@@ -155,16 +155,23 @@ fn rotate(p: [f64; 2], alpha: f64) -> [f64; 2] {
     [c * p[0] - s * p[1], s * p[0] + c * p[1]]
 }
 
-/// Case counts: full in release builds, fewer in debug builds (they are ~20× slower).
+/// Case counts: full in release builds, fewer in debug builds (they are ~20× slower). The cases
+/// come from a fixed seed, so every run (CI's included) checks the same inputs and a failure can
+/// be rerun; set `PROPTEST_RNG_SEED` to draw others.
 fn cases(release: u32) -> Config {
     let n = if cfg!(debug_assertions) {
         (release / 8).max(4)
     } else {
         release
     };
+    let seed = std::env::var("PROPTEST_RNG_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2508);
     Config {
         cases: n,
         failure_persistence: None,
+        rng_seed: RngSeed::Fixed(seed),
         ..Config::default()
     }
 }
@@ -712,4 +719,33 @@ proptest! {
             structure.evaluation().cond, rep.bound_violations, rep.bound_min_relative_slack
         );
     }
+}
+
+/// The case a random draw of `rotated_formation_has_the_same_optimum` once found: a bent
+/// 3-module triangle turned by α = 5.546 rad, where four kink starts ended on a kink 0.7 % above
+/// the optimum (1938.716 instead of 1924.949). Small formations now run more kink starts.
+#[test]
+fn the_turned_bent_triangle_finds_the_same_optimum() {
+    let centers = [
+        [0.0, 0.0],
+        [-0.05, -0.08660254037844387],
+        [-0.15000000000000002, -0.08660254037844387],
+    ];
+    let alpha = 5.5462387507432105;
+    let f = Formation::from_centers("bent", &centers).unwrap();
+    let turned: Vec<[f64; 2]> = centers.iter().map(|&c| rotate(c, alpha)).collect();
+    let g = Formation::from_centers("turned", &turned).unwrap();
+    let a = solve(&Objective::new(&f.positions(), f.wheel_radius));
+    let b = solve(&Objective::new(&g.positions(), g.wheel_radius));
+    assert!(
+        (a.objective - 1924.948500523803).abs() < 1e-6,
+        "{}",
+        a.objective
+    );
+    assert!(
+        (b.objective - a.objective).abs() <= 1e-6,
+        "{} vs {}",
+        b.objective,
+        a.objective
+    );
 }

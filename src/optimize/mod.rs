@@ -61,12 +61,27 @@ const KINK_MARGIN: f64 = 2.0;
 /// kink-polish results already.
 const KINK_MAX_CANDIDATES: usize = 2;
 
-/// Random kink-polish starts for `starts` requested starts: ⌈starts/2⌉. Some optima lie on kinks
-/// whose basins neither the floor starts nor their kink polishes reach: without kink starts 10 of
-/// the 38,957 polyhexes of 3–10 modules ended worse (by up to 1.5e-5 relative) than with the four
-/// of the sweep before; with ⌈8/2⌉ = 4 none did (1, 2 and 3 left 5, 3 and 2 of those 10 worse).
-fn kink_starts(starts: u64) -> u64 {
-    starts.div_ceil(2)
+/// Random kink-polish starts for `starts` requested starts and `n` modules: ⌈starts/2⌉, times
+/// [`small_kink_factor`]. Some optima lie on kinks whose basins neither the floor starts nor their
+/// kink polishes reach: without kink starts 10 of the 38,957 polyhexes of 3–10 modules ended worse
+/// (by up to 1.5e-5 relative) than with the four of the sweep before; with ⌈8/2⌉ = 4 none did (1, 2
+/// and 3 left 5, 3 and 2 of those 10 worse).
+fn kink_starts(starts: u64, n: usize) -> u64 {
+    starts.div_ceil(2) * small_kink_factor(n)
+}
+
+/// How many times the kink starts run for `n` modules: 4 up to 4 modules, 2 up to 8, then 1.
+/// Small formations' kink basins are few and uneven, so which start lands where depends on how the
+/// formation is turned: with 4 kink starts a bent 3-module triangle missed its optimum (1924.95)
+/// (1938.72 instead, 0.7 % above) for 2 of 40 random rotations and a 4-module T for 1; with 8
+/// none did. A kink start costs O(n²) per iteration, so the extra ones cost little where they
+/// run, and n ≥ 9 (most of a sweep's time) keeps its 4.
+fn small_kink_factor(n: usize) -> u64 {
+    match n {
+        0..=4 => 4,
+        5..=8 => 2,
+        _ => 1,
+    }
 }
 
 /// Smallest formation whose search runs on a thread pool when more than one thread is asked for:
@@ -242,7 +257,7 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     let start = Instant::now();
     let floor = FloorProblem::new(&objective.positions());
     let budget = Budget::for_modules(objective.len());
-    let tasks = plan_tasks(options, &budget);
+    let tasks = plan_tasks(options, &budget, objective.len());
     let pool = if options.threads > 1 && objective.len() >= POOL_MIN_MODULES {
         rayon::ThreadPoolBuilder::new()
             .num_threads(options.threads)
@@ -319,8 +334,8 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     }
 }
 
-/// The search's tasks in their fixed order (the reduction order of the results).
-fn plan_tasks(options: &OptimizeSettings, budget: &Budget) -> Vec<Task> {
+/// The search's tasks for `n` modules in their fixed order (the reduction order of the results).
+fn plan_tasks(options: &OptimizeSettings, budget: &Budget, n: usize) -> Vec<Task> {
     let mut tasks = Vec::new();
     if options.polish || options.solver == SolverChoice::Polish {
         tasks.push(Task::Dual);
@@ -336,7 +351,7 @@ fn plan_tasks(options: &OptimizeSettings, budget: &Budget) -> Vec<Task> {
     if options.polish {
         tasks.extend((0..FLOOR_STARTS_PER_START * starts).map(Task::FloorStart));
         if budget.kink_starts {
-            tasks.extend((0..kink_starts(starts)).map(Task::KinkStart));
+            tasks.extend((0..kink_starts(starts, n)).map(Task::KinkStart));
         }
     }
     tasks
@@ -788,10 +803,16 @@ mod tests {
     fn the_default_plan_runs_the_polish_starts_and_kink_starts_below_the_large_size() {
         let options = OptimizeSettings::default();
         assert_eq!(options.solver, SolverChoice::Polish);
-        let small = plan_tasks(&options, &Budget::for_modules(11));
+        let small = plan_tasks(&options, &Budget::for_modules(11), 11);
         assert!(matches!(small[..2], [Task::Dual, Task::Tangential]));
         assert_eq!(task_counts(&small), [0, 0, 16, 4]);
-        let large = plan_tasks(&options, &Budget::for_modules(LARGE_FORMATION + 1));
+        // Smaller formations run more kink starts: twice as many up to 8 modules, 4× up to 4.
+        for (n, kink) in [(9, 4), (8, 8), (5, 8), (4, 16), (3, 16)] {
+            let tasks = plan_tasks(&options, &Budget::for_modules(n), n);
+            assert_eq!(task_counts(&tasks), [0, 0, 16, kink], "{n} modules");
+        }
+        let n = LARGE_FORMATION + 1;
+        let large = plan_tasks(&options, &Budget::for_modules(n), n);
         assert_eq!(task_counts(&large), [0, 0, 16, 0]);
         let both = OptimizeSettings {
             solver: SolverChoice::Both,
@@ -799,15 +820,15 @@ mod tests {
             ..OptimizeSettings::default()
         };
         assert_eq!(
-            task_counts(&plan_tasks(&both, &Budget::for_modules(4))),
-            [9, 2, 18, 5]
+            task_counts(&plan_tasks(&both, &Budget::for_modules(4), 4)),
+            [9, 2, 18, 20]
         );
         let pso = OptimizeSettings {
             solver: SolverChoice::Pso,
             ..both.clone()
         };
         assert_eq!(
-            task_counts(&plan_tasks(&pso, &Budget::for_modules(12))),
+            task_counts(&plan_tasks(&pso, &Budget::for_modules(12), 12)),
             [0, 2, 18, 5]
         );
         // Without the polish only the derivative-free searches run (the dual's and the
@@ -816,7 +837,7 @@ mod tests {
             polish: false,
             ..OptimizeSettings::default()
         };
-        let tasks = plan_tasks(&raw, &Budget::for_modules(6));
+        let tasks = plan_tasks(&raw, &Budget::for_modules(6), 6);
         assert_eq!(task_counts(&tasks), [0, 0, 0, 0]);
         assert!(!tasks.is_empty());
         for name in ["polish", "nelder-mead", "pso", "both"] {
