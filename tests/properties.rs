@@ -164,15 +164,17 @@ fn cases(release: u32) -> Config {
     } else {
         release
     };
-    let seed = std::env::var("PROPTEST_RNG_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(2508);
+    // proptest reads PROPTEST_RNG_SEED itself; without it, a fixed seed instead of a random one.
+    let default = Config::default();
+    let rng_seed = match default.rng_seed {
+        RngSeed::Random => RngSeed::Fixed(2508),
+        chosen => chosen,
+    };
     Config {
         cases: n,
         failure_persistence: None,
-        rng_seed: RngSeed::Fixed(seed),
-        ..Config::default()
+        rng_seed,
+        ..default
     }
 }
 

@@ -227,16 +227,17 @@ impl<R: AsRef<[[F2; 3]]>, C: AsRef<[F2]> + AsMut<[F2]>> Pair<R, C> {
             F2::splat(1.0) - a2 / F2::splat(6.0),
             a / F2::splat(2.0) - a * a2 / F2::splat(24.0),
         );
+        // integrate_turned's series below |a| = 1e-4 (NaN takes the trigonometric form, as there).
+        let size = a.abs();
         let small = F2::splat(1e-4);
-        let far = a.abs().lt_select(small, F2::splat(0.0), F2::splat(1.0));
-        let (s_a, c_a) = if far.0 == [0.0, 0.0] {
+        let (s_a, c_a) = if size.0.iter().all(|&x| x < 1e-4) {
             series
         } else {
             let (sa, ca) = pair::sin_cos(a);
             let trig = (sa / a, (F2::splat(1.0) - ca) / a);
             (
-                a.abs().lt_select(small, series.0, trig.0),
-                a.abs().lt_select(small, series.1, trig.1),
+                size.lt_select(small, series.0, trig.0),
+                size.lt_select(small, series.1, trig.1),
             )
         };
         let bx = h * (s_a * body[0] - c_a * body[1]);

@@ -36,7 +36,7 @@ pub(super) struct Run<'a> {
 }
 
 /// The reference's pose (m, m, rad) and velocity (m/s, m/s, rad/s) at one step.
-pub(crate) type Reading = ([f64; 3], [f64; 3]);
+pub(super) type Reading = ([f64; 3], [f64; 3]);
 
 impl Run<'_> {
     /// Runs every one of `structures` (the same wheel count) under these settings, all in step
