@@ -84,6 +84,10 @@ fn small_kink_factor(n: usize) -> u64 {
     }
 }
 
+/// Ulps of f within which a candidate does not displace the point the dual proved the best
+/// floor point (f's own rounding, from the SVD of M, is a few ulps).
+const CERTIFIED_TIE_ULPS: f64 = 16.0;
+
 /// Smallest formation whose search runs on a thread pool when more than one thread is asked for:
 /// below it the tasks take tens of microseconds each, less than starting the pool's threads
 /// (the result is the same either way).
@@ -251,9 +255,24 @@ struct Candidate {
     dual_bound: Option<f64>,
 }
 
+/// Whether the random floor starts run when the dual has proven its point the best floor point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum FloorStarts {
+    /// They are dropped then (the search's rule).
+    UnlessCertified,
+    /// They always run (tests compare the two).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Always,
+}
+
 /// The search in the modules' given order (see the module docs for the method); callers use
 /// [`optimize`], which first puts the modules in a canonical order.
 fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
+    search_with(objective, options, FloorStarts::UnlessCertified)
+}
+
+/// [`search`] with the floor-start rule given.
+fn search_with(objective: &Objective, options: &OptimizeSettings, rule: FloorStarts) -> Solution {
     let start = Instant::now();
     let floor = FloorProblem::new(&objective.positions());
     let budget = Budget::for_modules(objective.len());
@@ -266,9 +285,32 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     } else {
         None
     };
-    let candidates: Vec<Candidate> = par_map(pool.as_ref(), &tasks, |task| {
-        run_task(objective, &floor, options, &budget, *task)
-    });
+    let run = |task: &Task| run_task(objective, &floor, options, &budget, *task);
+    // The dual (the first task when it runs) goes first. When it proves its point the best floor
+    // point (`certified_by`: a floor point whose K meets the dual bound) and that K is at most
+    // n/2 (else the formation is wide, the optimum an isotropic point that floor starts reach), a
+    // random floor start can only end at a floor point no better than it, to rounding, so the
+    // floor starts are dropped. Which tasks run depends on the dual's result alone, never on the
+    // threads.
+    let mut candidates: Vec<Candidate> = Vec::with_capacity(tasks.len());
+    let mut rest: &[Task] = &tasks;
+    let mut certified = false;
+    if let [Task::Dual, others @ ..] = &tasks[..] {
+        let dual = run(&Task::Dual);
+        certified = rule == FloorStarts::UnlessCertified
+            && dual.dual_bound.is_some_and(|b| {
+                let u: Vec<f64> = dual.theta.iter().map(|t| 2.0 * t).collect();
+                floor.certified_by(&u, b) && floor.k_of(&u) <= floor.isotropic_target()
+            });
+        candidates.push(dual);
+        rest = others;
+    }
+    let rest: Vec<Task> = rest
+        .iter()
+        .filter(|t| !(certified && matches!(t, Task::FloorStart(_))))
+        .copied()
+        .collect();
+    candidates.extend(par_map(pool.as_ref(), &rest, run));
     let mut search = SearchSummary::of_candidates(
         candidates.iter().map(|c| {
             let raw = c.raw.as_ref().map_or(c.value, |r| r.1);
@@ -289,6 +331,18 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     }
     points.sort_by(|a, b| a.1.total_cmp(&b.1));
     let mut best = (points[0].0.to_vec(), points[0].1, points[0].2);
+    // The point the dual proved the best floor point wins ties within the rounding of f: a
+    // candidate within that of it is the same optimum reached less exactly (a kink start's end
+    // on the floor is ~1e-10 rad off), and only a genuine kink point below the floor beats it.
+    let tie = |v: f64| CERTIFIED_TIE_ULPS * f64::EPSILON * v.abs();
+    let mut best_certified = false;
+    if certified {
+        let dual = &candidates[0];
+        if dual.value <= best.1 + tie(dual.value) {
+            best = (dual.theta.clone(), dual.value, Origin::Dual);
+            best_certified = true;
+        }
+    }
     if options.polish {
         let picked = kink_candidates(objective, &candidates, &points, &budget);
         search.kink_polishes += picked.iter().filter(|p| p.2 != Origin::KinkStart).count() as u64;
@@ -303,8 +357,9 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
         });
         for ((t, v, evals), p) in polished.into_iter().zip(&picked) {
             evaluations += evals;
-            if v < best.1 {
+            if v < best.1 - if best_certified { tie(best.1) } else { 0.0 } {
                 best = (t, v, p.2);
+                best_certified = false;
             }
         }
     }
@@ -782,6 +837,59 @@ mod tests {
             &Objective::new(&f.positions(), f.wheel_radius),
             &OptimizeSettings::default(),
         )
+    }
+
+    #[test]
+    fn floor_starts_are_dropped_exactly_when_the_dual_proves_the_best_floor_point() {
+        // Every polyhex of 4–6 modules: with the floor starts dropped the optimum is the same to
+        // rounding (a floor start ends at a floor point, and the dual proved none is better), and
+        // where the dual proves nothing the search is the one with every start, bit for bit.
+        use crate::sweep::enumerate::{centers, free_shapes, Lattice};
+        let options = OptimizeSettings::default();
+        let (mut dropped, mut kept) = (0, 0);
+        for n in 4..=6 {
+            for cells in free_shapes(Lattice::Triangular, n) {
+                let pos = centers(Lattice::Triangular, &cells, 0.1);
+                let f = crate::Formation::from_centers("p", &pos).unwrap();
+                let obj = Objective::new(&f.positions(), f.wheel_radius);
+                let floor = FloorProblem::new(&obj.positions());
+                let budget = Budget::for_modules(n);
+                let dual = run_task(&obj, &floor, &options, &budget, Task::Dual);
+                let certified = dual.dual_bound.is_some_and(|b| {
+                    let u: Vec<f64> = dual.theta.iter().map(|t| 2.0 * t).collect();
+                    floor.certified_by(&u, b) && floor.k_of(&u) <= floor.isotropic_target()
+                });
+                let rule = search_with(&obj, &options, FloorStarts::UnlessCertified);
+                let all = search_with(&obj, &options, FloorStarts::Always);
+                if certified {
+                    dropped += 1;
+                    // 16 floor starts fewer, each one polish at least.
+                    assert!(rule.evaluations + 16 <= all.evaluations, "{cells:?}");
+                    assert!(
+                        rule.objective <= all.objective * (1.0 + 1e-13),
+                        "{cells:?}: {} > {}",
+                        rule.objective,
+                        all.objective
+                    );
+                } else {
+                    kept += 1;
+                    assert_eq!(rule.evaluations, all.evaluations, "{cells:?}");
+                    assert_eq!(rule.objective.to_bits(), all.objective.to_bits());
+                    let bits = |s: &Solution| s.headings.iter().map(|t| t.to_bits()).collect();
+                    let (a, b): (Vec<u64>, Vec<u64>) = (bits(&rule), bits(&all));
+                    assert_eq!(a, b, "{cells:?}");
+                }
+            }
+        }
+        assert!(dropped > 20 && kept > 5, "dropped {dropped}, kept {kept}");
+        // A wide ring: its max-K point is certified but K > n/2, so the floor starts still run
+        // (they reach the isotropic point, f = LB).
+        let f = families::ring(50).unwrap();
+        let obj = Objective::new(&f.positions(), f.wheel_radius);
+        let rule = search_with(&obj, &options, FloorStarts::UnlessCertified);
+        let all = search_with(&obj, &options, FloorStarts::Always);
+        assert_eq!(rule.evaluations, all.evaluations);
+        assert!(rule.gap.abs() < 1e-9, "gap {}", rule.gap);
     }
 
     /// (Nelder-Mead, swarm, floor-start, kink-start) task counts of a plan.
