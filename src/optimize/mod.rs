@@ -84,6 +84,16 @@ fn small_kink_factor(n: usize) -> u64 {
     }
 }
 
+/// From this many modules the random kink starts are dropped too when the dual proves its point
+/// the best floor point. Unlike the floor starts' rule this one is measured, not proven: a kink
+/// start could still find a kink optimum below the floor that the kink polish of the floor
+/// candidates misses. On every polyhex of 3–11 modules (182,509, 2026-12-24) dropping them
+/// wherever the dual proved its point (61 % of the 11-module shapes) left no objective worse than
+/// with them (to 1e-12 relative; ≤ 2.3e-13 either way, the kink polish's own tolerance), and the
+/// sweep's CPU time fell by about half. Small formations, whose kink optima below the floor are
+/// common (pentominoes) and whose kink basins are few and uneven, keep theirs.
+const CERTIFIED_KINK_STARTS_FROM: usize = 9;
+
 /// Ulps of f within which a candidate does not displace the point the dual proved the best
 /// floor point (f's own rounding, from the SVD of M, is a few ulps).
 const CERTIFIED_TIE_ULPS: f64 = 16.0;
@@ -255,10 +265,11 @@ struct Candidate {
     dual_bound: Option<f64>,
 }
 
-/// Whether the random floor starts run when the dual has proven its point the best floor point.
+/// Whether the random starts run when the dual has proven its point the best floor point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum FloorStarts {
-    /// They are dropped then (the search's rule).
+enum Starts {
+    /// The floor starts are dropped then, and the kink starts too from
+    /// [`CERTIFIED_KINK_STARTS_FROM`] modules (the search's rule).
     UnlessCertified,
     /// They always run (tests compare the two).
     #[cfg_attr(not(test), allow(dead_code))]
@@ -268,11 +279,11 @@ enum FloorStarts {
 /// The search in the modules' given order (see the module docs for the method); callers use
 /// [`optimize`], which first puts the modules in a canonical order.
 fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
-    search_with(objective, options, FloorStarts::UnlessCertified)
+    search_with(objective, options, Starts::UnlessCertified)
 }
 
 /// [`search`] with the floor-start rule given.
-fn search_with(objective: &Objective, options: &OptimizeSettings, rule: FloorStarts) -> Solution {
+fn search_with(objective: &Objective, options: &OptimizeSettings, rule: Starts) -> Solution {
     let start = Instant::now();
     let floor = FloorProblem::new(&objective.positions());
     let budget = Budget::for_modules(objective.len());
@@ -290,14 +301,15 @@ fn search_with(objective: &Objective, options: &OptimizeSettings, rule: FloorSta
     // point (`certified_by`: a floor point whose K meets the dual bound) and that K is at most
     // n/2 (else the formation is wide, the optimum an isotropic point that floor starts reach), a
     // random floor start can only end at a floor point no better than it, to rounding, so the
-    // floor starts are dropped. Which tasks run depends on the dual's result alone, never on the
-    // threads.
+    // floor starts are dropped; from [`CERTIFIED_KINK_STARTS_FROM`] modules the kink starts are
+    // dropped too (a measured rule, see there). Which tasks run depends on the dual's result
+    // alone, never on the threads.
     let mut candidates: Vec<Candidate> = Vec::with_capacity(tasks.len());
     let mut rest: &[Task] = &tasks;
     let mut certified = false;
     if let [Task::Dual, others @ ..] = &tasks[..] {
         let dual = run(&Task::Dual);
-        certified = rule == FloorStarts::UnlessCertified
+        certified = rule == Starts::UnlessCertified
             && dual.dual_bound.is_some_and(|b| {
                 let u: Vec<f64> = dual.theta.iter().map(|t| 2.0 * t).collect();
                 floor.certified_by(&u, b) && floor.k_of(&u) <= floor.isotropic_target()
@@ -305,9 +317,14 @@ fn search_with(objective: &Objective, options: &OptimizeSettings, rule: FloorSta
         candidates.push(dual);
         rest = others;
     }
+    let drop_kink_starts = certified && objective.len() >= CERTIFIED_KINK_STARTS_FROM;
     let rest: Vec<Task> = rest
         .iter()
-        .filter(|t| !(certified && matches!(t, Task::FloorStart(_))))
+        .filter(|t| match t {
+            Task::FloorStart(_) => !certified,
+            Task::KinkStart(_) => !drop_kink_starts,
+            _ => true,
+        })
         .copied()
         .collect();
     candidates.extend(par_map(pool.as_ref(), &rest, run));
@@ -840,16 +857,21 @@ mod tests {
     }
 
     #[test]
-    fn floor_starts_are_dropped_exactly_when_the_dual_proves_the_best_floor_point() {
-        // Every polyhex of 4–6 modules: with the floor starts dropped the optimum is the same to
-        // rounding (a floor start ends at a floor point, and the dual proved none is better), and
-        // where the dual proves nothing the search is the one with every start, bit for bit.
+    fn starts_are_dropped_exactly_when_the_dual_proves_the_best_floor_point() {
+        // Every polyhex of 4–6 modules and every 40th of 9 and 10: where the dual proves its point
+        // the floor starts (and from 9 modules the kink starts) are dropped and the optimum stays
+        // (to rounding for the floor starts' rule, a proof; within 1e-12 for the kink starts', a
+        // measured rule); where it proves nothing the search is the one with every start, bit for
+        // bit.
         use crate::sweep::enumerate::{centers, free_shapes, Lattice};
         let options = OptimizeSettings::default();
-        let (mut dropped, mut kept) = (0, 0);
-        for n in 4..=6 {
-            for cells in free_shapes(Lattice::Triangular, n) {
-                let pos = centers(Lattice::Triangular, &cells, 0.1);
+        let mut dropped = [0; 2];
+        let mut kept = 0;
+        for n in [4, 5, 6, 9, 10] {
+            let shapes = free_shapes(Lattice::Triangular, n);
+            let every = if n < 9 { 1 } else { 40 };
+            for cells in shapes.iter().step_by(every) {
+                let pos = centers(Lattice::Triangular, cells, 0.1);
                 let f = crate::Formation::from_centers("p", &pos).unwrap();
                 let obj = Objective::new(&f.positions(), f.wheel_radius);
                 let floor = FloorProblem::new(&obj.positions());
@@ -859,14 +881,17 @@ mod tests {
                     let u: Vec<f64> = dual.theta.iter().map(|t| 2.0 * t).collect();
                     floor.certified_by(&u, b) && floor.k_of(&u) <= floor.isotropic_target()
                 });
-                let rule = search_with(&obj, &options, FloorStarts::UnlessCertified);
-                let all = search_with(&obj, &options, FloorStarts::Always);
+                let rule = search_with(&obj, &options, Starts::UnlessCertified);
+                let all = search_with(&obj, &options, Starts::Always);
                 if certified {
-                    dropped += 1;
-                    // 16 floor starts fewer, each one polish at least.
-                    assert!(rule.evaluations + 16 <= all.evaluations, "{cells:?}");
+                    let large = n >= CERTIFIED_KINK_STARTS_FROM;
+                    dropped[large as usize] += 1;
+                    // 16 floor starts fewer (one polish each at least), and 4 kink starts (2 each).
+                    let fewer = 16 + if large { 8 } else { 0 };
+                    assert!(rule.evaluations + fewer <= all.evaluations, "{cells:?}");
+                    let tol = if large { 1e-12 } else { 1e-13 };
                     assert!(
-                        rule.objective <= all.objective * (1.0 + 1e-13),
+                        rule.objective <= all.objective * (1.0 + tol),
                         "{cells:?}: {} > {}",
                         rule.objective,
                         all.objective
@@ -881,13 +906,16 @@ mod tests {
                 }
             }
         }
-        assert!(dropped > 20 && kept > 5, "dropped {dropped}, kept {kept}");
-        // A wide ring: its max-K point is certified but K > n/2, so the floor starts still run
-        // (they reach the isotropic point, f = LB).
+        assert!(
+            dropped[0] > 20 && dropped[1] > 20 && kept > 5,
+            "dropped {dropped:?}, kept {kept}"
+        );
+        // A wide ring: its max-K point is certified but K > n/2, so every start still runs (the
+        // floor starts reach the isotropic point, f = LB).
         let f = families::ring(50).unwrap();
         let obj = Objective::new(&f.positions(), f.wheel_radius);
-        let rule = search_with(&obj, &options, FloorStarts::UnlessCertified);
-        let all = search_with(&obj, &options, FloorStarts::Always);
+        let rule = search_with(&obj, &options, Starts::UnlessCertified);
+        let all = search_with(&obj, &options, Starts::Always);
         assert_eq!(rule.evaluations, all.evaluations);
         assert!(rule.gap.abs() < 1e-9, "gap {}", rule.gap);
     }
