@@ -282,7 +282,7 @@ fn search(objective: &Objective, options: &OptimizeSettings) -> Solution {
     search_with(objective, options, Starts::UnlessCertified)
 }
 
-/// [`search`] with the floor-start rule given.
+/// [`search`] with the start rule given.
 fn search_with(objective: &Objective, options: &OptimizeSettings, rule: Starts) -> Solution {
     let start = Instant::now();
     let floor = FloorProblem::new(&objective.positions());
