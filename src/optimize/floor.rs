@@ -254,10 +254,24 @@ impl FloorProblem {
     /// Re Σ a_i w_i is within 1e-9·scale of `bound` (a [`DualSolution::bound`]): then u maximizes
     /// K over the floor, and the dual certifies it the best floor point.
     pub fn certified_by(&self, u: &[f64], bound: f64) -> bool {
+        self.certified_k(u, bound).is_some()
+    }
+
+    /// Whether [`FloorProblem::certified_by`] holds and the certified K is at most n/2: then u is
+    /// the optimum of f over the floor (with K > n/2 the formation is wide, and an isotropic
+    /// point, K = n/2, is better).
+    pub fn proves_floor_optimum(&self, u: &[f64], bound: f64) -> bool {
+        self.certified_k(u, bound)
+            .is_some_and(|k| k <= self.isotropic_target())
+    }
+
+    /// K(u) (m², as [`FloorProblem::k_of`]) when u is certified by `bound`, else None.
+    fn certified_k(&self, u: &[f64], bound: f64) -> Option<f64> {
         let scale = self.sum_rho2 + self.pc.len() as f64;
         let tol = 1e-9 * scale;
         let (phi, c) = self.with_mode(Mode::MaxK).values(u);
-        c[..4].iter().all(|c| c.abs() <= tol) && phi - bound <= tol
+        (c[..4].iter().all(|c| c.abs() <= tol) && phi - bound <= tol)
+            .then_some(0.5 * (self.sum_rho2 - phi))
     }
 
     fn with_mode(&self, mode: Mode) -> FloorProblem {

@@ -88,9 +88,9 @@ fn small_kink_factor(n: usize) -> u64 {
 /// the best floor point. Unlike the floor starts' rule this one is measured, not proven: a kink
 /// start could still find a kink optimum below the floor that the kink polish of the floor
 /// candidates misses. On every polyhex of 3–11 modules (182,509, 2026-12-24) dropping them
-/// wherever the dual proved its point (61 % of the 11-module shapes) left no objective worse than
-/// with them (to 1e-12 relative; ≤ 2.3e-13 either way, the kink polish's own tolerance), and the
-/// sweep's CPU time fell by about half. Small formations, whose kink optima below the floor are
+/// wherever the dual proved its point (60 % of the 11-module shapes) left no objective worse than
+/// with them (to 1e-12 relative; ≤ 2.3e-13 either way, the kink polish's own tolerance); with the
+/// floor starts' rule the sweep took 98–105 s of CPU against 218 s. Small formations, whose kink optima below the floor are
 /// common (pentominoes) and whose kink basins are few and uneven, keep theirs.
 const CERTIFIED_KINK_STARTS_FROM: usize = 9;
 
@@ -297,10 +297,8 @@ fn search_with(objective: &Objective, options: &OptimizeSettings, rule: Starts) 
         None
     };
     let run = |task: &Task| run_task(objective, &floor, options, &budget, *task);
-    // The dual (the first task when it runs) goes first. When it proves its point the best floor
-    // point (`certified_by`: a floor point whose K meets the dual bound) and that K is at most
-    // n/2 (else the formation is wide, the optimum an isotropic point that floor starts reach), a
-    // random floor start can only end at a floor point no better than it, to rounding, so the
+    // The dual (the first task when it runs) goes first. When it proves its point the optimum on
+    // the floor ([`proves_floor_optimum`]), a random floor start can only end at a floor point no better than it, to rounding, so the
     // floor starts are dropped; from [`CERTIFIED_KINK_STARTS_FROM`] modules the kink starts are
     // dropped too (a measured rule, see there). Which tasks run depends on the dual's result
     // alone, never on the threads.
@@ -309,11 +307,7 @@ fn search_with(objective: &Objective, options: &OptimizeSettings, rule: Starts) 
     let mut certified = false;
     if let [Task::Dual, others @ ..] = &tasks[..] {
         let dual = run(&Task::Dual);
-        certified = rule == Starts::UnlessCertified
-            && dual.dual_bound.is_some_and(|b| {
-                let u: Vec<f64> = dual.theta.iter().map(|t| 2.0 * t).collect();
-                floor.certified_by(&u, b) && floor.k_of(&u) <= floor.isotropic_target()
-            });
+        certified = rule == Starts::UnlessCertified && proves_floor_optimum(&floor, &dual);
         candidates.push(dual);
         rest = others;
     }
@@ -374,7 +368,8 @@ fn search_with(objective: &Objective, options: &OptimizeSettings, rule: Starts) 
         });
         for ((t, v, evals), p) in polished.into_iter().zip(&picked) {
             evaluations += evals;
-            if v < best.1 - if best_certified { tie(best.1) } else { 0.0 } {
+            let margin = if best_certified { tie(best.1) } else { 0.0 };
+            if v < best.1 - margin {
                 best = (t, v, p.2);
                 best_certified = false;
             }
@@ -404,6 +399,15 @@ fn search_with(objective: &Objective, options: &OptimizeSettings, rule: Starts) 
         certificate: None,
         search,
     }
+}
+
+/// Whether the dual task's candidate is the optimum of f on the floor, proven by its bound
+/// ([`FloorProblem::proves_floor_optimum`]): a random floor start can then do no better.
+fn proves_floor_optimum(floor: &FloorProblem, dual: &Candidate) -> bool {
+    dual.dual_bound.is_some_and(|b| {
+        let u: Vec<f64> = dual.theta.iter().map(|t| 2.0 * t).collect();
+        floor.proves_floor_optimum(&u, b)
+    })
 }
 
 /// The search's tasks for `n` modules in their fixed order (the reduction order of the results).
@@ -877,10 +881,7 @@ mod tests {
                 let floor = FloorProblem::new(&obj.positions());
                 let budget = Budget::for_modules(n);
                 let dual = run_task(&obj, &floor, &options, &budget, Task::Dual);
-                let certified = dual.dual_bound.is_some_and(|b| {
-                    let u: Vec<f64> = dual.theta.iter().map(|t| 2.0 * t).collect();
-                    floor.certified_by(&u, b) && floor.k_of(&u) <= floor.isotropic_target()
-                });
+                let certified = proves_floor_optimum(&floor, &dual);
                 let rule = search_with(&obj, &options, Starts::UnlessCertified);
                 let all = search_with(&obj, &options, Starts::Always);
                 if certified {
