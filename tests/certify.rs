@@ -359,3 +359,17 @@ fn the_floor_gain_and_flat_terms_prove_shapes_that_were_open_at_the_sweep_limit(
     let shapes = [polyhex(5, 5), polyhex(6, 9), polyhex(6, 81)];
     assert_proven_at_the_sweep_limit(&shapes, &mut StdRng::seed_from_u64(2026));
 }
+
+#[test]
+fn the_tilted_top_pair_proves_shapes_that_were_open_at_the_sweep_limit() {
+    // Open at 20,000 boxes before the tilt search (relative gaps 4.6e-9, 2.6e-8, 2.8e-6 and
+    // 5.4e-7): boxes 1e-2 to 5e-2 rad from the optimum, where the top pair's plane turns toward
+    // e₃ and no untilted form came within 5e-9 of f. With axes tilted toward e₃ they are proven.
+    let shapes = [
+        polyhex(6, 79),
+        polyomino(6, 35),
+        polyhex(7, 324),
+        polyomino(7, 98),
+    ];
+    assert_proven_at_the_sweep_limit(&shapes, &mut StdRng::seed_from_u64(2027));
+}

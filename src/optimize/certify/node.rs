@@ -30,6 +30,19 @@ const PHASE_GOLDEN_STEPS: usize = 14;
 /// Most evaluations of the floor bound ([`Bounder::floor_bound`]) on one box.
 const MAX_FLOOR_EVALUATIONS: usize = 32;
 
+/// Most evaluations of the tilted floor bound ([`Bounder::tilt_search`]) on one box. Every
+/// polyhex and polyomino of up to 7 modules is proven at the sweep's limit with 600; with 200,
+/// 7 polyhexes of 7 stay open (every one closes with 600).
+const MAX_TILT_EVALUATIONS: usize = 600;
+
+/// The tilt search's first steps in (r, φ, t, τ₊, τ₋): r and φ as the floor search's halved
+/// twice, t by the factor 1 ± 0.01, the tilts by 1e-3 (the coupling Ĝ_{v,3}/(λ̂₁ − λ̂₃) across
+/// a box near the optimum is 1e-4 to 1e-2).
+const TILT_STEPS: Tilted = [1.0 / 64.0, 1.0 / 32.0, 0.01, 1e-3, 1e-3];
+
+/// The tilt search stops when its tilt step falls below this.
+const MIN_TILT_STEP: f64 = 1e-6;
+
 /// Most evaluations of the box bound spent choosing the density matrix on one box.
 const MAX_DENSITY_EVALUATIONS: usize = 64;
 
@@ -122,14 +135,62 @@ impl Centre {
 /// The density matrix ½(1+r)·v₊v₊ᵀ + ½(1−r)·v₋v₋ᵀ on the centre's top pair (v± rotated by φ/2
 /// from e₁, e₂), scaled so that Σγ|v|² ≤ 1 holds exactly: then ⟨ρ, Ĝ⟩ ≤ λ̂₁.
 pub(super) fn top_density(c: &Centre, r: f64, phi: f64) -> ([(f64, [f64; 3]); 2], Form) {
+    let (vp, vm) = top_axes(c, phi);
+    density(r, vp, vm)
+}
+
+/// The axes v₊ and v₋ of [`top_density`]: e₁ and e₂ of the centre rotated by φ/2.
+fn top_axes(c: &Centre, phi: f64) -> ([f64; 3], [f64; 3]) {
     let (s, co) = (0.5 * phi).sin_cos();
     let [e1, e2, _] = c.vectors;
-    let vp = [0, 1, 2].map(|k| co * e1[k] + s * e2[k]);
-    let vm = [0, 1, 2].map(|k| co * e2[k] - s * e1[k]);
+    (
+        [0, 1, 2].map(|k| co * e1[k] + s * e2[k]),
+        [0, 1, 2].map(|k| co * e2[k] - s * e1[k]),
+    )
+}
+
+/// ½(1+r)·v₊v₊ᵀ + ½(1−r)·v₋v₋ᵀ for any axes v± (not necessarily unit or orthogonal), scaled so
+/// that Σγ|v|² ≤ 1 holds exactly: ρ is then positive semidefinite with trace ≤ 1, so
+/// ⟨ρ, Ĝ⟩ = Σγ vᵀĜv ≤ λ̂₁·Σγ|v|² ≤ λ̂₁.
+fn density(r: f64, vp: [f64; 3], vm: [f64; 3]) -> ([(f64, [f64; 3]); 2], Form) {
     let (wp, wm) = (0.5 * (1.0 + r), 0.5 * (1.0 - r));
     let t = (wp * dot3(vp, vp) + wm * dot3(vm, vm)) * (1.0 + 16.0 * EPS);
     let terms = [(wp / t, vp), (wm / t, vm)];
     (terms, Form::single(terms[0].0, vp).plus(terms[1].0, vm))
+}
+
+/// What the floor bound ([`Bounder::floor_bound`]) of one box holds fixed while its density and
+/// tangent point are searched.
+pub(super) struct FloorBox<'a> {
+    /// The box centre's eigen-pairs.
+    pub(super) centre: &'a Centre,
+    /// The box's arcs of u = 2θ.
+    pub(super) arcs: &'a Arcs,
+    /// The λ̂₃ form ρ_B (B = ⟨ρ_B, Ĝ⟩ ≥ λ̂₃).
+    pub(super) rho_b: &'a Form,
+    /// (L₁, U₁): λ̂₁ ∈ [L₁, U₁] on the box.
+    pub(super) l1: (f64, f64),
+    /// An upper bound of B on the box.
+    pub(super) b_up: f64,
+}
+
+/// A top-pair density and floor tangent point with its axes tilted toward e₃: the point
+/// (r, φ, t, τ₊, τ₋) of [`Bounder::tilt_search`].
+pub(super) type Tilted = [f64; 5];
+
+/// The density of [`top_density`]`(r, φ)` with its axes tilted toward the centre's e₃,
+/// v± + τ±·e₃ (`tilt` = [τ₊, τ₋]), normalized the same way.
+///
+/// Near the energy floor the top pair's plane turns toward e₃ across a box: λ̂₁ exceeds the
+/// untilted ⟨ρ, Ĝ⟩ by about |Ĝ_{v,3}|²/(λ̂₁ − λ̂₃) (the coupling of v to e₃), and a form fixed at
+/// the centre's eigenvectors loses that, second order in the box but with the weight c ≈ 1,276
+/// of the energy term. Tilted axes follow the eigenvector where the box's minimum sits.
+pub(super) fn tilted_density(c: &Centre, r: f64, phi: f64, tilt: [f64; 2]) -> Form {
+    let (vp, vm) = top_axes(c, phi);
+    let e3 = c.vectors[2];
+    let vp = [0, 1, 2].map(|k| vp[k] + tilt[0] * e3[k]);
+    let vm = [0, 1, 2].map(|k| vm[k] + tilt[1] * e3[k]);
+    density(r, vp, vm).1
 }
 
 impl Bounder {
@@ -219,8 +280,19 @@ impl Bounder {
             let l1 = self.half_n.max(a_low);
             let u1 = self.top_on_box(&c, lo, hi);
             let starts = [(0.0, 0.0, b_range.1), (r, phi, b_range.1), (0.0, 0.0, b0)];
-            let floor = self.floor_search(&c, &arcs, &rho_b, (l1, u1), b_range.1, &starts, target);
+            let fb = FloorBox {
+                centre: &c,
+                arcs: &arcs,
+                rho_b: &rho_b,
+                l1: (l1, u1),
+                b_up: b_range.1,
+            };
+            let (point, floor) = self.floor_search(&fb, &starts, target);
             bound = bound.max(floor);
+            if bound < target {
+                let start = [point.0, point.1, point.2, 0.0, 0.0];
+                bound = bound.max(self.tilt_search(&fb, start, target));
+            }
         }
         let near = target - bound <= LEVEL_GATE * target.abs();
         if bound < target && near && self.level_test(&c, centre, &arcs, &rho_b, target) {
@@ -378,21 +450,18 @@ impl Bounder {
         }
     }
 
-    /// The largest [`Self::floor_bound`] a compass search over (r, φ, t) finds from `starts`
-    /// (top-pair densities and tangent points), stopping once it reaches `stop`.
-    #[allow(clippy::too_many_arguments)]
+    /// The largest [`Self::floor_bound`] on `fb` a compass search over (r, φ, t) finds from
+    /// `starts` (top-pair densities and tangent points), stopping once it reaches `stop`; with
+    /// its point.
     fn floor_search(
         &self,
-        c: &Centre,
-        arcs: &Arcs,
-        rho_b: &Form,
-        l1: (f64, f64),
-        b_up: f64,
+        fb: &FloorBox,
         starts: &[(f64, f64, f64)],
         stop: f64,
-    ) -> f64 {
+    ) -> ((f64, f64, f64), f64) {
         let eval = |(r, phi, t): (f64, f64, f64)| {
-            self.floor_bound(&top_density(c, r, phi).1, rho_b, l1, t, b_up, arcs)
+            let rho_a = top_density(fb.centre, r, phi).1;
+            self.floor_bound(&rho_a, fb.rho_b, fb.l1, t, fb.b_up, fb.arcs)
         };
         compass3(
             starts,
@@ -402,7 +471,17 @@ impl Bounder {
             MAX_FLOOR_EVALUATIONS,
             MIN_PHASE_STEP,
         )
-        .1
+    }
+
+    /// The largest [`Self::floor_bound`] on `fb` with a [`tilted_density`] that a compass
+    /// search over (r, φ, t, τ₊, τ₋) finds from `start` (the untilted floor search's point),
+    /// stopping once it reaches `stop` or after [`MAX_TILT_EVALUATIONS`].
+    pub(super) fn tilt_search(&self, fb: &FloorBox, start: Tilted, stop: f64) -> f64 {
+        let eval = |q: Tilted| {
+            let rho_a = tilted_density(fb.centre, q[0], q[1], [q[3], q[4]]);
+            self.floor_bound(&rho_a, fb.rho_b, fb.l1, q[2], fb.b_up, fb.arcs)
+        };
+        compass(start, eval, stop, TILT_STEPS, MAX_TILT_EVALUATIONS).1
     }
 
     /// f ≥ √(L₁/U₃) + c·L₁ from λ̂₁ ≥ L₁ = max(n/2, A_L) (A_L a certified lower bound of a
@@ -580,6 +659,52 @@ pub(super) fn compass3(
     best
 }
 
+/// Compass search over a [`Tilted`] point (r clamped to [0, 1], t stepped by the factor
+/// 1 ± its step, the others added to) from `start` with first steps `steps`: coordinates are
+/// tried in order, + before −; the first improvement is taken and its step doubled, and all
+/// steps halve when none improves. It stops once the value reaches `stop`, after
+/// `max_evaluations`, or when the tilt step falls below [`MIN_TILT_STEP`]. Returns the best
+/// point and its value.
+fn compass(
+    start: Tilted,
+    eval: impl Fn(Tilted) -> f64,
+    stop: f64,
+    mut steps: Tilted,
+    max_evaluations: usize,
+) -> (Tilted, f64) {
+    let mut best = (start, eval(start));
+    let mut count = 1;
+    while best.1 < stop && count < max_evaluations && steps[3] > MIN_TILT_STEP {
+        let mut improved = None;
+        'directions: for d in 0..5 {
+            for sign in [1.0, -1.0] {
+                let mut q = best.0;
+                if d == 2 {
+                    q[2] *= 1.0 + sign * steps[2];
+                } else {
+                    q[d] += sign * steps[d];
+                }
+                q[0] = q[0].clamp(0.0, 1.0);
+                if q == best.0 {
+                    continue;
+                }
+                let v = eval(q);
+                count += 1;
+                if v > best.1 {
+                    best = (q, v);
+                    improved = Some(d);
+                    break 'directions;
+                }
+            }
+        }
+        match improved {
+            Some(d) => steps[d] *= 2.0,
+            None => steps.iter_mut().for_each(|s| *s *= 0.5),
+        }
+    }
+    best
+}
+
 /// Maximizes `eval(r, φ)` over r ∈ [0, 1], φ ∈ ℝ: the given starts and a few fixed ones, then
 /// a compass search from the best; stops as soon as a value reaches `stop` (the box closes: a
 /// larger bound would not matter).
@@ -704,6 +829,7 @@ mod tests {
             t_scale in 0.2f64..5.0,
             offsets in proptest::collection::vec(0.0f64..1.0, 6),
             elsewhere in proptest::collection::vec(0.0..std::f64::consts::PI, 6),
+            tilt in proptest::collection::vec(-0.3f64..0.3, 2),
         ) {
             let p = shape(&cells);
             let obj = Objective::new(&p, 0.028);
@@ -743,6 +869,16 @@ mod tests {
             }
             let floor = bounder.floor_bound(&top_density(&c, hint_r, hint_phi).1, &rho_b, l1, t_scale * c.values[2], b_up, &arcs);
             prop_assert!(floor <= fmin, "floor bound {floor} > sampled {fmin} (w {w})");
+            // The same with the axes tilted toward e₃, and the tilt search from that point.
+            let t = t_scale * c.values[2];
+            let tilted = tilted_density(&c, hint_r, hint_phi, [tilt[0], tilt[1]]);
+            let floor = bounder.floor_bound(&tilted, &rho_b, l1, t, b_up, &arcs);
+            prop_assert!(floor <= fmin, "tilted floor bound {floor} > sampled {fmin} (w {w})");
+            let start = [hint_r, hint_phi, t, tilt[0], tilt[1]];
+            let fb = FloorBox { centre: &c, arcs: &arcs, rho_b: &rho_b, l1, b_up };
+            let searched = bounder.tilt_search(&fb, start, f64::INFINITY);
+            prop_assert!(searched <= fmin, "tilt search {searched} > sampled {fmin} (w {w})");
+            prop_assert!(searched >= floor, "the search keeps its start: {searched} < {floor}");
             let inside: Vec<f64> = lo.iter().zip(&hi).zip(&offsets).map(|((a, b), o)| a + (b - a) * o).collect();
             let mut with_duals = bounder.clone();
             with_duals.install_duals(&obj, &inside);
