@@ -36,7 +36,12 @@
 //!    f ≥ c·A + √λ̂₁·B^(−1/2) ≥ (c + p)·A + √L₁·(3/(2√t) − B/(2t^(3/2))) − p·L₁ for any tangent
 //!    point t > 0 (B^(−1/2) is convex) and any gain 0 ≤ p ≤ `floor_gain`(L₁, U₁, t) (a line
 //!    below √a·b^(−1/2) for all a ∈ [L₁, U₁], b > 0), again a separable form (`node.rs`, searched
-//!    over (r, φ, t)).
+//!    over (r, φ, t)). Where that leaves the box open, the search goes on with the top pair's
+//!    axes **tilted toward e₃**, v± + τ±e₃ (still a valid ρ once normalized as in 1: nothing
+//!    needs the axes orthogonal or unit): near the energy floor the top pair's plane turns
+//!    toward e₃ across a box, and λ̂₁ then exceeds the untilted ⟨ρ, Ĝ⟩ by about
+//!    |Ĝ_{v,3}|²/(λ̂₁ − λ̂₃), weighted by c ≈ 1,276 in f (a compass search over
+//!    (r, φ, t, τ₊, τ₋)).
 //!    The **global dual** (`dual.rs`) is the floor bound with one form fixed for the whole
 //!    search: the density stationary at a near-optimal point θ* (the incumbent's headings when
 //!    given ([`certify_from`]) and the floor problem's dual, each polished onto the kink, later
