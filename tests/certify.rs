@@ -373,3 +373,12 @@ fn the_tilted_top_pair_proves_shapes_that_were_open_at_the_sweep_limit() {
     ];
     assert_proven_at_the_sweep_limit(&shapes, &mut StdRng::seed_from_u64(2027));
 }
+
+#[test]
+fn recentring_on_the_boxes_minimizer_proves_polyhexes_of_eight_left_open() {
+    // Open at 20,000 boxes with the tilt search at the box centre's eigenvectors alone
+    // (relative gaps 9.6e-9 and 1.1e-7): on wide boxes those eigenvectors are far from the ones
+    // where the box's minimum sits. Linearized again there, they are proven.
+    let shapes = [polyhex(8, 1394), polyhex(8, 1153)];
+    assert_proven_at_the_sweep_limit(&shapes, &mut StdRng::seed_from_u64(2028));
+}

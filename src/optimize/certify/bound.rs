@@ -10,6 +10,9 @@
 
 use std::f64::consts::TAU;
 
+use crate::kinematics::unit_row;
+use crate::linalg::{sym3_add_outer, Sym3};
+
 /// Unit round-off of f64.
 const EPS: f64 = f64::EPSILON;
 
@@ -170,6 +173,33 @@ fn arc_min([k, a, b]: [f64; 3], arc: &Arc, scale: f64) -> f64 {
     (k + a * cl + b * sl).min(k + a * ch + b * sh)
 }
 
+/// The minimizer (cos u, sin u) of k + α cos u + β sin u over the arc, as [`arc_min`] finds it
+/// but without its margins (a linearization point, not part of any bound): the direction −(α, β)
+/// where the arc holds it, else the end with the smaller value (the low end of equals).
+fn arc_argmin([_, a, b]: [f64; 3], arc: &Arc) -> [f64; 2] {
+    let rad = (a * a + b * b).sqrt();
+    if !(rad > 0.0 && rad.is_finite()) {
+        return arc.lo;
+    }
+    let d = [-a / rad, -b / rad];
+    let inside = if arc.full {
+        true
+    } else if arc.wide {
+        !(cross(arc.hi, d) > 0.0 && cross(d, arc.lo) > 0.0)
+    } else {
+        cross(arc.lo, d) >= 0.0 && cross(d, arc.hi) >= 0.0
+    };
+    let [cl, sl] = arc.lo;
+    let [ch, sh] = arc.hi;
+    if inside {
+        d
+    } else if a * cl + b * sl <= a * ch + b * sh {
+        arc.lo
+    } else {
+        arc.hi
+    }
+}
+
 /// The modules' positions (metres, structure frame).
 #[derive(Debug, Clone)]
 pub(crate) struct Modules {
@@ -209,6 +239,27 @@ impl Modules {
         let total_err = MODULE_ERROR_UNITS * EPS * err + (n + 2.0) * EPS * abs_sum;
         // The subtraction's own rounding is covered by doubling the allowance.
         sum - 2.0 * total_err
+    }
+
+    /// Ĝ = Σ_i m̂_i m̂_iᵀ at the heading vector where `form`'s sum is smallest on the box (each
+    /// module at its minimizer on its arc, [`arc_argmin`]), as [g00, g01, g02, g11, g12, g22]:
+    /// a point to linearize at, not a bound. θ comes from u = 2θ by the half-angle formulas
+    /// (the sign of (cos θ, sin θ) does not change m̂ m̂ᵀ).
+    pub(crate) fn argmin_gram(&self, form: &Form, arcs: &Arcs) -> Sym3 {
+        let mut g = [0.0; 6];
+        for i in 0..self.len() {
+            let (coefficients, _) = form.coefficients(self.x[i], self.y[i]);
+            let [cu, su] = arc_argmin(coefficients, &arcs.0[i]);
+            let (c, s) = if cu >= 0.0 {
+                let c = (0.5 * (1.0 + cu)).sqrt();
+                (c, su / (2.0 * c))
+            } else {
+                let s = (0.5 * (1.0 - cu)).sqrt();
+                (su / (2.0 * s), s)
+            };
+            sym3_add_outer(&mut g, unit_row([self.x[i], self.y[i]], s, c));
+        }
+        g
     }
 
     /// A rigorous upper bound of the same sum over the box.
@@ -299,6 +350,30 @@ mod tests {
         #![proptest_config(proptest::test_runner::Config {
             cases: 256, failure_persistence: None, ..Default::default()
         })]
+
+        /// The Gram matrix at each module's arc minimizer gives the form the box's minimum: ⟨Λ,
+        /// Ĝ⟩ there is never below the rigorous lower sum and within rounding of it (short, wide
+        /// and wrapping arcs, forms of either sign).
+        #[test]
+        fn the_argmin_gram_attains_the_box_minimum(
+            g in proptest::collection::vec(-1.0f64..1.0, 2),
+            v in proptest::collection::vec(-1.0f64..1.0, 6),
+            lo in proptest::collection::vec(-3.5f64..3.5, 4),
+            width in proptest::collection::vec(0.0f64..3.3, 4),
+        ) {
+            let m = modules();
+            let form = Form::single(g[0], [v[0], v[1], v[2]]).plus(g[1], [v[3], v[4], v[5]]);
+            let hi: Vec<f64> = lo.iter().zip(&width).map(|(l, w)| l + w).collect();
+            let arcs = Arcs::new(&lo, &hi);
+            let gram = m.argmin_gram(&form, &arcs);
+            let at_argmin: f64 = form.terms[..form.len]
+                .iter()
+                .map(|&(gamma, u)| gamma * crate::linalg::dot3(u, crate::linalg::sym3_mul(&gram, u)))
+                .sum();
+            let lower = m.lower_sum(&form, &arcs, None);
+            proptest::prop_assert!(at_argmin >= lower, "{at_argmin} < {lower}");
+            proptest::prop_assert!(at_argmin - lower <= 1e-12, "{at_argmin} ≫ {lower}");
+        }
 
         /// The arc minimum is never above a dense sample of the arc and within 1e-7 of it
         /// (short, wide and wrapping arcs alike).

@@ -159,8 +159,26 @@ fn density(r: f64, vp: [f64; 3], vm: [f64; 3]) -> ([(f64, [f64; 3]); 2], Form) {
     (terms, Form::single(terms[0].0, vp).plus(terms[1].0, vm))
 }
 
+/// Rounds of [`Bounder::recentred_search`] on one box: 1 proved 17 of the 26 polyhexes of 8
+/// modules the tilt search left open at the sweep's limit, 2 proved 19 and 4 proved 20 (with
+/// about 40 % more CPU time on those shapes, less where a box closes sooner).
+const MAX_RECENTRE_ROUNDS: usize = 4;
+
+/// The separable form of the floor bound at one tangent point and the parts of its line.
+struct FloorForm {
+    /// (c + p)·ρ_A − slope·ρ_B, rounded the safe way.
+    lin: Form,
+    /// The line's constant 3√L₁/(2√t) before −p·L₁.
+    tangent: f64,
+    /// √L₁/(2t^(3/2)), the weight of B.
+    slope: f64,
+    /// The floor gain p.
+    p: f64,
+}
+
 /// What the floor bound ([`Bounder::floor_bound`]) of one box holds fixed while its density and
 /// tangent point are searched.
+#[derive(Clone, Copy)]
 pub(super) struct FloorBox<'a> {
     /// The box centre's eigen-pairs.
     pub(super) centre: &'a Centre,
@@ -291,7 +309,7 @@ impl Bounder {
             bound = bound.max(floor);
             if bound < target {
                 let start = [point.0, point.1, point.2, 0.0, 0.0];
-                bound = bound.max(self.tilt_search(&fb, start, target));
+                bound = bound.max(self.recentred_search(&fb, start, target));
             }
         }
         let near = target - bound <= LEVEL_GATE * target.abs();
@@ -416,6 +434,21 @@ impl Bounder {
         if !(t > 0.0 && t.is_finite() && l1 > 0.0 && b_up.is_finite()) {
             return f64::NEG_INFINITY;
         }
+        let FloorForm {
+            lin,
+            tangent,
+            slope,
+            p,
+        } = self.floor_form(rho_a, rho_b, (l1, u1), t);
+        let sum = self.modules.lower_sum(&lin, arcs, None);
+        let constant = tangent - p * l1;
+        let err = 8.0 * EPS * (tangent + slope * b_up.abs() + p * l1);
+        constant + sum - err - 4.0 * EPS * (constant.abs() + sum.abs())
+    }
+
+    /// The separable form (c + p)·ρ_A − slope·ρ_B of [`Self::floor_bound`] at the tangent point
+    /// t, with its line's constant and slope.
+    fn floor_form(&self, rho_a: &Form, rho_b: &Form, (l1, u1): (f64, f64), t: f64) -> FloorForm {
         // √L₁ rounded down and c + p rounded down (f only grows with both); the tangent's
         // constant and slope are within 8ε of the exact ones at t, which costs at most
         // 8ε·(constant + slope·B_U), and p·L₁ is rounded by at most 8ε of itself.
@@ -427,10 +460,12 @@ impl Bounder {
         let lin = rho_a
             .scaled((self.c + p) * (1.0 - 8.0 * EPS))
             .sum(&rho_b.scaled(-slope));
-        let sum = self.modules.lower_sum(&lin, arcs, None);
-        let constant = tangent - p * l1;
-        let err = 8.0 * EPS * (tangent + slope * b_up.abs() + p * l1);
-        constant + sum - err - 4.0 * EPS * (constant.abs() + sum.abs())
+        FloorForm {
+            lin,
+            tangent,
+            slope,
+            p,
+        }
     }
 
     /// An upper bound U₁ of λ̂₁ on the box [lo, hi] with centre `c`: λ̂₁ at the centre plus
@@ -476,12 +511,52 @@ impl Bounder {
     /// The largest [`Self::floor_bound`] on `fb` with a [`tilted_density`] that a compass
     /// search over (r, φ, t, τ₊, τ₋) finds from `start` (the untilted floor search's point),
     /// stopping once it reaches `stop` or after [`MAX_TILT_EVALUATIONS`].
-    pub(super) fn tilt_search(&self, fb: &FloorBox, start: Tilted, stop: f64) -> f64 {
+    pub(super) fn tilt_search(&self, fb: &FloorBox, start: Tilted, stop: f64) -> (Tilted, f64) {
         let eval = |q: Tilted| {
             let rho_a = tilted_density(fb.centre, q[0], q[1], [q[3], q[4]]);
             self.floor_bound(&rho_a, fb.rho_b, fb.l1, q[2], fb.b_up, fb.arcs)
         };
-        compass(start, eval, stop, TILT_STEPS, MAX_TILT_EVALUATIONS).1
+        compass(start, eval, stop, TILT_STEPS, MAX_TILT_EVALUATIONS)
+    }
+
+    /// The [`Self::tilt_search`] on `fb` from `start`, then up to [`MAX_RECENTRE_ROUNDS`] rounds
+    /// that move the linearization point from the box centre to where the best form so far has
+    /// its box minimum (each module's minimizer on its arc, `Modules::argmin_gram`): the floor
+    /// and tilt searches again with that point's eigenvectors, kept while they raise the bound.
+    ///
+    /// On a wide box the centre's eigenvectors can be far from those of the point where f is
+    /// smallest, and every density built on them loses the difference; any density is valid, so
+    /// the bound stays rigorous whichever point supplies it. Stops once the value reaches `stop`.
+    pub(super) fn recentred_search(&self, fb: &FloorBox, start: Tilted, stop: f64) -> f64 {
+        let (mut point, mut value) = self.tilt_search(fb, start, stop);
+        let mut centre: Option<Centre> = None;
+        for _ in 0..MAX_RECENTRE_ROUNDS {
+            if value >= stop {
+                break;
+            }
+            let from = centre.as_ref().unwrap_or(fb.centre);
+            let rho_a = tilted_density(from, point[0], point[1], [point[3], point[4]]);
+            let form = self.floor_form(&rho_a, fb.rho_b, fb.l1, point[2]).lin;
+            let next = Centre::new(self.modules.argmin_gram(&form, fb.arcs));
+            let there = FloorBox {
+                centre: &next,
+                ..*fb
+            };
+            let t = point[2];
+            let starts = [(0.0, 0.0, t), (1.0, 0.0, t), (0.0, 0.0, fb.b_up)];
+            let (p, floor) = self.floor_search(&there, &starts, stop);
+            let (q, v) = if floor < stop {
+                self.tilt_search(&there, [p.0, p.1, p.2, 0.0, 0.0], stop)
+            } else {
+                ([p.0, p.1, p.2, 0.0, 0.0], floor)
+            };
+            if v <= value {
+                break;
+            }
+            (point, value) = (q, v.max(floor));
+            centre = Some(next);
+        }
+        value
     }
 
     /// f ≥ √(L₁/U₃) + c·L₁ from λ̂₁ ≥ L₁ = max(n/2, A_L) (A_L a certified lower bound of a
@@ -880,7 +955,7 @@ mod tests {
             prop_assert!(floor <= fmin, "tilted floor bound {floor} > sampled {fmin} (w {w})");
             let start = [hint_r, hint_phi, t, tilt[0], tilt[1]];
             let fb = FloorBox { centre: &c, arcs: &arcs, rho_b: &rho_b, l1, b_up };
-            let searched = bounder.tilt_search(&fb, start, f64::INFINITY);
+            let searched = bounder.tilt_search(&fb, start, f64::INFINITY).1;
             prop_assert!(searched <= fmin, "tilt search {searched} > sampled {fmin} (w {w})");
             prop_assert!(searched >= floor, "the search keeps its start: {searched} < {floor}");
             let inside: Vec<f64> = lo.iter().zip(&hi).zip(&offsets).map(|((a, b), o)| a + (b - a) * o).collect();
