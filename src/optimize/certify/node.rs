@@ -159,9 +159,9 @@ fn density(r: f64, vp: [f64; 3], vm: [f64; 3]) -> ([(f64, [f64; 3]); 2], Form) {
     (terms, Form::single(terms[0].0, vp).plus(terms[1].0, vm))
 }
 
-/// Rounds of [`Bounder::recentred_search`] on one box: 1 proved 17 of the 26 polyhexes of 8
-/// modules the tilt search left open at the sweep's limit, 2 proved 19 and 4 proved 20 (with
-/// about 40 % more CPU time on those shapes, less where a box closes sooner).
+/// Rounds of [`Bounder::recentred_search`] on one box: in the experiment that chose it, 1 round
+/// proved 17 of the 26 polyhexes of 8 modules the tilt search left open at the sweep's limit,
+/// 2 rounds 19 and 4 rounds 20 (the final code 19), at about 40 % more CPU time on those shapes.
 const MAX_RECENTRE_ROUNDS: usize = 4;
 
 /// The separable form of the floor bound at one tangent point and the parts of its line.
