@@ -30,9 +30,10 @@ const PHASE_GOLDEN_STEPS: usize = 14;
 /// Most evaluations of the floor bound ([`Bounder::floor_bound`]) on one box.
 const MAX_FLOOR_EVALUATIONS: usize = 32;
 
-/// Most evaluations of the tilted floor bound ([`Bounder::tilt_search`]) on one box. Every
-/// polyhex and polyomino of up to 7 modules is proven at the sweep's limit with 600; with 200,
-/// 7 polyhexes of 7 stay open (every one closes with 600).
+/// Most evaluations of the tilted floor bound ([`Bounder::tilt_search`]) on one search. Chosen
+/// before the re-linearization, with the moves in a fixed order: every polyhex and polyomino of
+/// up to 7 modules was proven at the sweep's limit with 600; with 200, 7 polyhexes of 7 stayed
+/// open (every one closed with 600).
 const MAX_TILT_EVALUATIONS: usize = 600;
 
 /// The tilt search's first steps in (r, φ, t, τ₊, τ₋): r and φ as the floor search's halved
@@ -958,6 +959,9 @@ mod tests {
             let searched = bounder.tilt_search(&fb, start, f64::INFINITY).1;
             prop_assert!(searched <= fmin, "tilt search {searched} > sampled {fmin} (w {w})");
             prop_assert!(searched >= floor, "the search keeps its start: {searched} < {floor}");
+            let recentred = bounder.recentred_search(&fb, start, f64::INFINITY);
+            prop_assert!(recentred <= fmin, "re-linearized {recentred} > sampled {fmin} (w {w})");
+            prop_assert!(recentred >= searched, "re-linearizing never lowers: {recentred} < {searched}");
             let inside: Vec<f64> = lo.iter().zip(&hi).zip(&offsets).map(|((a, b), o)| a + (b - a) * o).collect();
             let mut with_duals = bounder.clone();
             with_duals.install_duals(&obj, &inside);
