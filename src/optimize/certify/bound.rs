@@ -127,6 +127,19 @@ impl Arc {
     }
 }
 
+impl Arc {
+    /// Whether the direction `d` lies on the arc, counting directions within `margin` (the
+    /// cross product's value: |d| times the sine of the angle) of an end as inside.
+    fn holds(&self, d: [f64; 2], margin: f64) -> bool {
+        if self.wide {
+            // Outside only when strictly inside the short complementary arc (hi, lo + 2π).
+            !(cross(self.hi, d) > margin && cross(d, self.lo) > margin)
+        } else {
+            cross(self.lo, d) >= -margin && cross(d, self.hi) >= -margin
+        }
+    }
+}
+
 /// The arcs of u = 2θ of a box of headings θ ∈ [lo, hi] (radians), one per module.
 #[derive(Debug, Clone)]
 pub(crate) struct Arcs(Vec<Arc>);
@@ -157,15 +170,7 @@ fn arc_min([k, a, b]: [f64; 3], arc: &Arc, scale: f64) -> f64 {
     if arc.full || rad <= FLAT_TERM * scale {
         return k - rad;
     }
-    let d = [-a, -b];
-    let margin = ARC_MARGIN * rad;
-    let inside = if arc.wide {
-        // Outside only when strictly inside the short complementary arc (hi, lo + 2π).
-        !(cross(arc.hi, d) > margin && cross(d, arc.lo) > margin)
-    } else {
-        cross(arc.lo, d) >= -margin && cross(d, arc.hi) >= -margin
-    };
-    if inside {
+    if arc.holds([-a, -b], ARC_MARGIN * rad) {
         return k - rad;
     }
     let [cl, sl] = arc.lo;
@@ -182,16 +187,9 @@ fn arc_argmin([_, a, b]: [f64; 3], arc: &Arc) -> [f64; 2] {
         return arc.lo;
     }
     let d = [-a / rad, -b / rad];
-    let inside = if arc.full {
-        true
-    } else if arc.wide {
-        !(cross(arc.hi, d) > 0.0 && cross(d, arc.lo) > 0.0)
-    } else {
-        cross(arc.lo, d) >= 0.0 && cross(d, arc.hi) >= 0.0
-    };
     let [cl, sl] = arc.lo;
     let [ch, sh] = arc.hi;
-    if inside {
+    if arc.full || arc.holds(d, 0.0) {
         d
     } else if a * cl + b * sl <= a * ch + b * sh {
         arc.lo

@@ -162,7 +162,8 @@ fn density(r: f64, vp: [f64; 3], vm: [f64; 3]) -> ([(f64, [f64; 3]); 2], Form) {
 
 /// Rounds of [`Bounder::recentred_search`] on one box: in the experiment that chose it, 1 round
 /// proved 17 of the 26 polyhexes of 8 modules the tilt search left open at the sweep's limit,
-/// 2 rounds 19 and 4 rounds 20 (the final code 19), at about 40 % more CPU time on those shapes.
+/// 2 rounds 19 and 4 rounds 20 (the final code 19). CPU time on those 34 shapes and the 3×4 grid
+/// (one run each, 2 threads): 34 % more than without it in the experiment, 70 % with the final code.
 const MAX_RECENTRE_ROUNDS: usize = 4;
 
 /// The separable form of the floor bound at one tangent point and the parts of its line.
@@ -545,16 +546,14 @@ impl Bounder {
             };
             let t = point[2];
             let starts = [(0.0, 0.0, t), (1.0, 0.0, t), (0.0, 0.0, fb.b_up)];
-            let (p, floor) = self.floor_search(&there, &starts, stop);
-            let (q, v) = if floor < stop {
-                self.tilt_search(&there, [p.0, p.1, p.2, 0.0, 0.0], stop)
-            } else {
-                ([p.0, p.1, p.2, 0.0, 0.0], floor)
-            };
+            // The tilt search starts at the floor search's point with its value (no tilt), and
+            // returns at once when that already reaches `stop`.
+            let (p, _) = self.floor_search(&there, &starts, stop);
+            let (q, v) = self.tilt_search(&there, [p.0, p.1, p.2, 0.0, 0.0], stop);
             if v <= value {
                 break;
             }
-            (point, value) = (q, v.max(floor));
+            (point, value) = (q, v);
             centre = Some(next);
         }
         value
@@ -740,7 +739,8 @@ pub(super) fn compass3(
 /// coordinate, + and −) are tried in turn; the first that improves is taken, its step doubled
 /// and the move tried first from then on; all steps halve when none improves. (Keeping the
 /// successful move in front proved 8 of the 34 polyhexes of 8 modules left open by trying the
-/// moves in a fixed order, at the same 600 evaluations, and took 10 % less CPU time.) It stops
+/// moves in a fixed order, at the same 600 evaluations, and took 12 % less CPU time in one paired
+/// run.) It stops
 /// once the value reaches `stop`, after `max_evaluations`, or when the tilt step falls below
 /// [`MIN_TILT_STEP`]. Returns the best point and its value.
 fn compass(
