@@ -382,3 +382,20 @@ fn recentring_on_the_boxes_minimizer_proves_polyhexes_of_eight_left_open() {
     let shapes = [polyhex(8, 1394), polyhex(8, 1153)];
     assert_proven_at_the_sweep_limit(&shapes, &mut StdRng::seed_from_u64(2028));
 }
+
+#[test]
+fn splitting_where_the_floor_form_loses_most_proves_the_3x4_grid_at_the_sweep_limit() {
+    // Open at 20,000 boxes when the split followed the joint form's losses among coordinates at
+    // least a quarter as wide as the widest: the 3×4 grid at 1.3e-7 (relative; proven only at
+    // 163,604 boxes), polyhex-8-0958 at 2.7e-8 and -0339 at 1.0e-9. The grid's open boxes lay
+    // around a second valley (a point 2.3e-5 above the optimum with the two inner modules
+    // turned by about 90°), wide in the headings the joint form weighted least. Split where
+    // the floor form the box ended with loses most, among the widest and those half as wide,
+    // all three are proven.
+    let shapes = [
+        families::grid(3, 4).unwrap(),
+        polyhex(8, 958),
+        polyhex(8, 339),
+    ];
+    assert_proven_at_the_sweep_limit(&shapes, &mut StdRng::seed_from_u64(2029));
+}

@@ -3,7 +3,9 @@
 //! The search runs over boxes of headings θ ∈ [lo, hi] ⊂ [0, π]ⁿ (f is π-periodic in every θ_i),
 //! best bound first. On each box a **rigorous** lower bound of f = cond + W·σ_max² is computed; a
 //! box whose bound reaches the incumbent's value·(1 − T) is closed, the others are split in two at
-//! the middle of one coordinate. The certificate is "proven" when every box is closed, and its
+//! the middle of one coordinate: among the widest and those half as wide, the one whose term of
+//! the box's final floor form (3 below) loses most between the centre and its arc's minimum. The
+//! certificate is "proven" when every box is closed, and its
 //! `lower_bound` is the smallest bound of the closed and open boxes, so f(θ) ≥ lower_bound holds
 //! for every θ.
 //!

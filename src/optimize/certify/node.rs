@@ -274,8 +274,7 @@ impl Bounder {
         let simple = self.simple(a_low, b_range.1);
         let eval = |r: f64, phi: f64| {
             let (terms, rho_a) = top_density(&c, r, phi);
-            self.joint(&rho_a, c.value(&terms), &rho_b, b_range, b0, &arcs, None)
-                .0
+            self.joint(&rho_a, c.value(&terms), &rho_b, b_range, b0, &arcs)
         };
         let mut starts = vec![self.stationary_density(&c, centre), (1.0, phase)];
         starts.extend(hinted);
@@ -284,17 +283,8 @@ impl Bounder {
         } else {
             search_density(&starts, eval, target)
         };
-        let mut per_module = vec![0.0; lo.len()];
-        let mut split = widest(lo, hi);
-        if best.is_finite() && best < target {
-            let (terms, rho_a) = top_density(&c, r, phi);
-            let a0 = c.value(&terms);
-            let pm = Some(per_module.as_mut_slice());
-            let (_, lin) = self.joint(&rho_a, a0, &rho_b, b_range, b0, &arcs, pm);
-            split = self
-                .costliest(&lin, lo, hi, centre, &per_module)
-                .unwrap_or(split);
-        }
+        // The form the floor bound ended with: a box left open is split where it loses most.
+        let mut floor_form = None;
         let mut bound = self.global.max(simple).max(best).max(dual);
         if bound < target {
             let l1 = self.half_n.max(a_low);
@@ -311,13 +301,19 @@ impl Bounder {
             bound = bound.max(floor);
             if bound < target {
                 let start = [point.0, point.1, point.2, 0.0, 0.0];
-                bound = bound.max(self.recentred_search(&fb, start, target));
+                let (value, form) = self.recentred_search(&fb, start, target);
+                bound = bound.max(value);
+                floor_form = Some(form);
             }
         }
         let near = target - bound <= LEVEL_GATE * target.abs();
         if bound < target && near && self.level_test(&c, centre, &arcs, &rho_b, target) {
             bound = target;
         }
+        let split = floor_form
+            .filter(|_| bound < target)
+            .and_then(|form| self.costliest(&form, &arcs, lo, hi, centre))
+            .unwrap_or_else(|| widest(lo, hi));
         BoxResult {
             bound,
             split,
@@ -529,7 +525,8 @@ impl Bounder {
     /// On a wide box the centre's eigenvectors can be far from those of the point where f is
     /// smallest, and every density built on them loses the difference; any density is valid, so
     /// the bound stays rigorous whichever point supplies it. Stops once the value reaches `stop`.
-    pub(super) fn recentred_search(&self, fb: &FloorBox, start: Tilted, stop: f64) -> f64 {
+    /// Returns the value and the floor form ([`Self::floor_form`]'s `lin`) that reached it.
+    pub(super) fn recentred_search(&self, fb: &FloorBox, start: Tilted, stop: f64) -> (f64, Form) {
         let (mut point, mut value) = self.tilt_search(fb, start, stop);
         let mut centre: Option<Centre> = None;
         for _ in 0..MAX_RECENTRE_ROUNDS {
@@ -556,7 +553,12 @@ impl Bounder {
             (point, value) = (q, v);
             centre = Some(next);
         }
-        value
+        let from = centre.as_ref().unwrap_or(fb.centre);
+        let rho_a = tilted_density(from, point[0], point[1], [point[3], point[4]]);
+        (
+            value,
+            self.floor_form(&rho_a, fb.rho_b, fb.l1, point[2]).lin,
+        )
     }
 
     /// f ≥ √(L₁/U₃) + c·L₁ from λ̂₁ ≥ L₁ = max(n/2, A_L) (A_L a certified lower bound of a
@@ -576,7 +578,6 @@ impl Bounder {
     }
 
     /// The joint bound from A = ⟨ρ_A, Ĝ⟩ ≤ λ̂₁ and B = ⟨ρ_B, Ĝ⟩ ≥ λ̂₃ (see the parent module).
-    #[allow(clippy::too_many_arguments)]
     fn joint(
         &self,
         rho_a: &Form,
@@ -585,21 +586,20 @@ impl Bounder {
         (bl, bu): (f64, f64),
         b0: f64,
         arcs: &Arcs,
-        per_module: Option<&mut [f64]>,
-    ) -> (f64, Form) {
+    ) -> f64 {
         let m = &self.modules;
         let al = m.lower_sum(rho_a, arcs, None).min(a0);
         let au = m.upper_sum(rho_a, arcs).max(a0);
         let (bl, bu) = (bl.min(b0), bu.max(b0));
         if !(al > 0.0 && bl > 0.0 && a0.is_finite() && b0.is_finite()) {
-            return (f64::NEG_INFINITY, Form::default());
+            return f64::NEG_INFINITY;
         }
         let (h0, ha, hb) = Self::tangent(a0, b0);
         // h + ½κ(a − a₀)² is convex on the rectangle for κ ≥ (1/3)·a^(−3/2)·b^(−1/2).
         let kappa = (1.0 / 3.0) / (al * al.sqrt() * bl.sqrt()) * (1.0 + 1e-12);
         let (wa, wb) = ((au - a0).max(a0 - al), (bu - b0).max(b0 - bl));
         let lin = rho_a.scaled(ha + self.c).sum(&rho_b.scaled(hb));
-        let sum = m.lower_sum(&lin, arcs, per_module);
+        let sum = m.lower_sum(&lin, arcs, None);
         let curvature = 0.5 * kappa * wa * wa;
         let constant = h0 - ha * a0 - hb * b0 - curvature;
         let err = 8.0
@@ -611,21 +611,24 @@ impl Bounder {
                 + (ha.abs() + self.c) * (wa + au.abs())
                 + hb.abs() * (wb + bu.abs()));
         let value = constant + sum;
-        (value - err - 4.0 * EPS * (constant.abs() + sum.abs()), lin)
+        value - err - 4.0 * EPS * (constant.abs() + sum.abs())
     }
 
-    /// The coordinate whose term loses most between the centre and its box minimum, among those
-    /// at least 1/[`BALANCE`] as wide as the widest (so no interval is left unsplit while the
-    /// others shrink to nothing: a term can be flat in the form yet matter to f).
+    /// The coordinate whose term of `lin` loses most between the centre and its minimum on the
+    /// box's arc, among those at least 1/[`BALANCE`] as wide as the widest (so no interval is
+    /// left unsplit while the others shrink to nothing: a term can be flat in the form yet
+    /// matter to f); `None` when no term loses.
     fn costliest(
         &self,
         lin: &Form,
+        arcs: &Arcs,
         lo: &[f64],
         hi: &[f64],
         centre: &[f64],
-        per_module: &[f64],
     ) -> Option<usize> {
         let m = &self.modules;
+        let mut per_module = vec![0.0; lo.len()];
+        m.lower_sum(lin, arcs, Some(per_module.as_mut_slice()));
         let widest = hi.iter().zip(lo).map(|(h, l)| h - l).fold(0.0f64, f64::max);
         let mut best: Option<(usize, f64)> = None;
         for (i, &t) in centre.iter().enumerate() {
@@ -666,9 +669,12 @@ pub(super) fn floor_gain(l: f64, u: f64, t: f64) -> f64 {
     }
 }
 
-/// Coordinates narrower than the widest by more than this factor are not split first (4 proves
-/// 76 of the 117 lattice shapes of 6 modules at the sweep's limit, 8 proved 53).
-const BALANCE: f64 = 4.0;
+/// Coordinates narrower than the widest by more than this factor are not split first. Widths
+/// halve at each split, so 3 chooses among the widest and those half as wide. With the split
+/// taken from the floor form, `optimize --certify` proves grid-3x4 in 11,669 boxes with any
+/// factor from 2.1 to 3.5; 2 (in rounding, the widest only) takes 21,656, 4 (by rounding, at
+/// times a quarter as wide too) 18,139, 5 16,653 and 8 53,838.
+const BALANCE: f64 = 3.0;
 
 /// The widest coordinate of a box (the first among equals).
 fn widest(lo: &[f64], hi: &[f64]) -> usize {
@@ -959,7 +965,7 @@ mod tests {
             let searched = bounder.tilt_search(&fb, start, f64::INFINITY).1;
             prop_assert!(searched <= fmin, "tilt search {searched} > sampled {fmin} (w {w})");
             prop_assert!(searched >= floor, "the search keeps its start: {searched} < {floor}");
-            let recentred = bounder.recentred_search(&fb, start, f64::INFINITY);
+            let recentred = bounder.recentred_search(&fb, start, f64::INFINITY).0;
             prop_assert!(recentred <= fmin, "re-linearized {recentred} > sampled {fmin} (w {w})");
             prop_assert!(recentred >= searched, "re-linearizing never lowers: {recentred} < {searched}");
             let inside: Vec<f64> = lo.iter().zip(&hi).zip(&offsets).map(|((a, b), o)| a + (b - a) * o).collect();
@@ -1020,6 +1026,66 @@ mod tests {
                 "{r} {phi} -> {r2} {phi2}"
             );
         }
+    }
+
+    #[test]
+    fn the_split_goes_to_the_wide_coordinate_whose_term_loses_most() {
+        // The form (r × heading)²: a module's loss between the centre and its arc's minimum,
+        // sampled densely, must be largest for the coordinate chosen, among those at least a
+        // third as wide as the widest; a narrower coordinate is not chosen even where its term
+        // loses more (the third case).
+        let p = shape(&[(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (-1, 2)]);
+        let obj = Objective::new(&p, 0.028);
+        let b = Bounder::new(&obj);
+        let form = Form::single(1.0, [0.0, 0.0, 1.0]);
+        let q = |i: usize, t: f64| {
+            let (s, c) = t.sin_cos();
+            form.value(unit_row(p[i], s, c))
+        };
+        let lo = [0.1, 0.7, 1.3, 1.9, 2.5, 0.4];
+        let cases = [
+            [0.4, 0.4, 0.4, 0.4, 0.4, 0.4],
+            [0.4, 0.2, 0.1, 0.4, 0.13, 0.3],
+            [0.13, 0.13, 0.13, 0.4, 0.13, 0.13],
+        ];
+        for (case, &widths) in cases.iter().enumerate() {
+            let hi: Vec<f64> = lo.iter().zip(&widths).map(|(l, w)| l + w).collect();
+            let mid: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+            let loss: Vec<f64> = (0..6)
+                .map(|i| {
+                    let m = (0..=4000)
+                        .map(|k| q(i, lo[i] + (hi[i] - lo[i]) * k as f64 / 4000.0))
+                        .fold(f64::INFINITY, f64::min);
+                    q(i, mid[i]) - m
+                })
+                .collect();
+            let eligible = |i: usize| widths[i] * 3.0 >= 0.4;
+            let expect = (0..6)
+                .filter(|&i| eligible(i))
+                .max_by(|&i, &j| loss[i].total_cmp(&loss[j]))
+                .unwrap();
+            let got = b.costliest(&form, &Arcs::new(&lo, &hi), &lo, &hi, &mid);
+            assert_eq!(got, Some(expect), "losses {loss:?}");
+            // The choice is not a tie that sampling could flip.
+            let second = (0..6)
+                .filter(|&i| eligible(i) && i != expect)
+                .map(|i| loss[i])
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert!(loss[expect] > second + 1e-6, "losses {loss:?}");
+            let narrow_most = (0..6)
+                .filter(|&i| !eligible(i))
+                .map(|i| loss[i])
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(case == 2, narrow_most > loss[expect], "losses {loss:?}");
+        }
+        // A term with no loss anywhere leaves the choice to the widest coordinate.
+        let flat = Form::single(1.0, [0.0, 0.0, 0.0]);
+        let hi: Vec<f64> = lo.iter().map(|l| l + 0.4).collect();
+        let mid: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+        assert_eq!(
+            b.costliest(&flat, &Arcs::new(&lo, &hi), &lo, &hi, &mid),
+            None
+        );
     }
 
     #[test]
