@@ -388,8 +388,10 @@ fn splitting_where_the_floor_form_loses_most_proves_the_3x4_grid_at_the_sweep_li
     // Open at 20,000 boxes when the split followed the joint form's losses among coordinates at
     // least a quarter as wide as the widest: the 3×4 grid at 1.3e-7 (relative; proven only at
     // 163,604 boxes), polyhex-8-0958 at 2.7e-8 and -0339 at 1.0e-9. The grid's open boxes lay
-    // around a second valley (a point 2.3e-5 above the optimum with the two inner modules
-    // turned by about 90°), wide in the headings the joint form weighted least. Split where
+    // around a second valley (a point 2.3e-5 above the optimum with the inner modules at
+    // (0.1, 0.1) and (0.2, 0.1) at 129° and 25° instead of 37° and 143°), wide in those two
+    // headings, which the joint form (not the form that set the bound there) ranked below
+    // narrower ones. Split where
     // the floor form the box ended with loses most, among the widest and those half as wide,
     // all three are proven.
     let shapes = [
