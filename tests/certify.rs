@@ -391,9 +391,8 @@ fn splitting_where_the_floor_form_loses_most_proves_the_3x4_grid_at_the_sweep_li
     // around a second valley (a point 2.3e-5 above the optimum with the inner modules at
     // (0.1, 0.1) and (0.2, 0.1) at 129° and 25° instead of 37° and 143°), wide in those two
     // headings, which the joint form (not the form that set the bound there) ranked below
-    // narrower ones. Split where
-    // the floor form the box ended with loses most, among the widest and those half as wide,
-    // all three are proven.
+    // narrower ones. Split where the floor form the box ended with loses most, among the widest
+    // and those half as wide, all three are proven.
     let shapes = [
         families::grid(3, 4).unwrap(),
         polyhex(8, 958),

@@ -299,8 +299,9 @@ fn search_with(objective: &Objective, options: &OptimizeSettings, rule: Starts) 
     let run = |task: &Task| run_task(objective, &floor, options, &budget, *task);
     // The dual (the first task when it runs) goes first. When it proves its point the optimum on
     // the floor ([`proves_floor_optimum`]), a random floor start can only end at a floor point no
-    // better than it, to rounding, so the floor starts are dropped; from [`CERTIFIED_KINK_STARTS_FROM`] modules the kink starts are
-    // dropped too (a measured rule, see there). Which tasks run depends on the dual's result
+    // better than it, to rounding, so the floor starts are dropped; from
+    // [`CERTIFIED_KINK_STARTS_FROM`] modules the kink starts are dropped too (a measured rule,
+    // see there). Which tasks run depends on the dual's result
     // alone, never on the threads.
     let mut candidates: Vec<Candidate> = Vec::with_capacity(tasks.len());
     let mut rest: &[Task] = &tasks;

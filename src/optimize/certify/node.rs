@@ -527,15 +527,16 @@ impl Bounder {
     /// the bound stays rigorous whichever point supplies it. Stops once the value reaches `stop`.
     /// Returns the value and the floor form ([`Self::floor_form`]'s `lin`) that reached it.
     pub(super) fn recentred_search(&self, fb: &FloorBox, start: Tilted, stop: f64) -> (f64, Form) {
+        let form_at = |c: &Centre, q: Tilted| {
+            let rho_a = tilted_density(c, q[0], q[1], [q[3], q[4]]);
+            self.floor_form(&rho_a, fb.rho_b, fb.l1, q[2]).lin
+        };
         let (mut point, mut value) = self.tilt_search(fb, start, stop);
-        let mut centre: Option<Centre> = None;
+        let mut form = form_at(fb.centre, point);
         for _ in 0..MAX_RECENTRE_ROUNDS {
             if value >= stop {
                 break;
             }
-            let from = centre.as_ref().unwrap_or(fb.centre);
-            let rho_a = tilted_density(from, point[0], point[1], [point[3], point[4]]);
-            let form = self.floor_form(&rho_a, fb.rho_b, fb.l1, point[2]).lin;
             let next = Centre::new(self.modules.argmin_gram(&form, fb.arcs));
             let there = FloorBox {
                 centre: &next,
@@ -551,14 +552,9 @@ impl Bounder {
                 break;
             }
             (point, value) = (q, v);
-            centre = Some(next);
+            form = form_at(&next, q);
         }
-        let from = centre.as_ref().unwrap_or(fb.centre);
-        let rho_a = tilted_density(from, point[0], point[1], [point[3], point[4]]);
-        (
-            value,
-            self.floor_form(&rho_a, fb.rho_b, fb.l1, point[2]).lin,
-        )
+        (value, form)
     }
 
     /// f ≥ √(L₁/U₃) + c·L₁ from λ̂₁ ≥ L₁ = max(n/2, A_L) (A_L a certified lower bound of a
